@@ -1,0 +1,38 @@
+# imucal: IMU calibration core library, offline CLI, and (later) the service.
+cmake_minimum_required(VERSION 3.22)
+project(imucal VERSION 0.1.0 LANGUAGES CXX)
+
+option(IMUCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(IMUCAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+set(IMUCAL_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(IMUCAL_SANITIZE)
+  add_compile_options(-fsanitize=${IMUCAL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${IMUCAL_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(api)
+add_subdirectory(cli)
+
+if(IMUCAL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(IMUCAL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,36 @@
+// JSON mapping of calibrations and run-to-run statistics (DESIGN.md, "The service").
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/correction.h"
+#include "core/run_to_run.h"
+#include "core/six_position.h"
+#include "core/status.h"
+
+namespace imucal {
+
+// The calibration object: accelerometer.{bias, scale_factor, misalignment, correction,
+// two_position, ...}, gyroscope.{bias, scale_factor | null, scale_factor_observable, ...},
+// gravity_m_s2, latitude_deg, mode, positions[]. SI units; unknown values are null.
+nlohmann::json ToJson(const SixPositionCalibration& calibration);
+
+// differences[] {from_run, to_run, accelerometer {bias, scale_factor}, gyroscope {...}}
+// and repeatability {accelerometer {bias_std, scale_factor_std, ...}, gyroscope {...}}.
+nlohmann::json ToJson(const RunToRun& drift);
+
+// Reads back what ToJson(SixPositionCalibration) wrote (plus run_id and recorded_at
+// when present). `source` names the document in error messages.
+Result<RunParameters> RunParametersFromJson(const nlohmann::json& calibration,
+                                            const std::string& source);
+
+struct SensorCorrections {
+  Correction accel;
+  Correction gyro;
+};
+Result<SensorCorrections> CorrectionsFromJson(const nlohmann::json& calibration,
+                                              const std::string& source);
+
+}  // namespace imucal

@@ -1,0 +1,17 @@
+// RFC 3339 timestamps ("2024-03-14T10:22:01Z", "...+01:00", fractional seconds).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "core/status.h"
+
+namespace imucal {
+
+// Seconds since 1970-01-01T00:00:00Z. Errors say what part of `text` is wrong.
+Result<double> ParseRfc3339(std::string_view text);
+
+// UTC, whole seconds: "2024-03-14T10:22:01Z".
+std::string FormatRfc3339(double unix_s);
+
+}  // namespace imucal

@@ -1,0 +1,63 @@
+// imucal apply: corrects a recording with a saved calibration.
+#include <iostream>
+
+#include "api/calibration_json.h"
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "cli/file_io.h"
+#include "core/xsens_reader.h"
+#include "core/xsens_writer.h"
+
+namespace imucal::cli {
+
+int Apply(int argc, char** argv) {
+  constexpr const char* kUsage =
+      "usage: imucal apply --calibration RESULT.json [--out FILE] [--gyro-unit rad/s|deg/s]\n"
+      "                    [--accel-unit m/s2|g] FILE\n"
+      "writes FILE corrected (x = C (raw - b)) as an Xsens text export in SI units";
+  Result<Args> args = Args::Parse(argc, argv, 0,
+                                  {{"calibration", true}, {"out", true}, {"gyro-unit", true},
+                                   {"accel-unit", true}, {"help", false}});
+  if (!args.ok()) return Fail("apply", args.status().message() + "\n" + kUsage, 2);
+  if (args->Has("help")) {
+    std::cout << kUsage << "\n";
+    return 0;
+  }
+  const std::optional<std::string> calibration_path = args->Get("calibration");
+  if (!calibration_path || args->positional().size() != 1) {
+    return Fail("apply", std::string("needs --calibration and one FILE\n") + kUsage, 2);
+  }
+  InputUnits units;
+  if (auto u = args->Get("accel-unit")) {
+    Result<AccelUnit> a = ParseAccelUnit(*u);
+    if (!a.ok()) return Fail("apply", a.status().message(), 2);
+    units.accel = *a;
+  }
+  if (auto u = args->Get("gyro-unit")) {
+    Result<GyroUnit> g = ParseGyroUnit(*u);
+    if (!g.ok()) return Fail("apply", g.status().message(), 2);
+    units.gyro = *g;
+  }
+  Result<std::string> calibration_text = ReadFile(*calibration_path);
+  if (!calibration_text.ok()) return Fail("apply", calibration_text.status().message());
+  const nlohmann::json doc = nlohmann::json::parse(*calibration_text, nullptr, false);
+  if (doc.is_discarded()) return Fail("apply", *calibration_path + ": not valid JSON");
+  Result<SensorCorrections> corrections = CorrectionsFromJson(doc, *calibration_path);
+  if (!corrections.ok()) return Fail("apply", corrections.status().message());
+
+  const std::string& path = args->positional()[0];
+  Result<std::string> content = ReadFile(path);
+  if (!content.ok()) return Fail("apply", content.status().message());
+  Result<Recording> recording = ReadXsensText(*content, path, units);
+  if (!recording.ok()) return Fail("apply", recording.status().message());
+  ApplyToRecording(corrections->accel, corrections->gyro, &recording.value());
+  const std::string out = WriteXsensText(TableFromRecording(*recording), XsensFormat{});
+  if (auto out_path = args->Get("out")) {
+    if (Status s = WriteFile(*out_path, out); !s.ok()) return Fail("apply", s.message());
+  } else {
+    std::cout << out;
+  }
+  return 0;
+}
+
+}  // namespace imucal::cli

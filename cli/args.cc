@@ -1,0 +1,63 @@
+// Flag parsing.
+#include "cli/args.h"
+
+#include "core/text_scan.h"
+
+namespace imucal::cli {
+
+Result<Args> Args::Parse(int argc, char** argv, int first, std::initializer_list<FlagSpec> flags) {
+  Args args;
+  for (int i = first; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg.substr(0, 2) != "--" || arg == "--") {
+      args.positional_.emplace_back(arg);
+      continue;
+    }
+    const std::size_t eq = arg.find('=');
+    const std::string_view name = arg.substr(2, eq == std::string_view::npos ? arg.npos : eq - 2);
+    const FlagSpec* spec = nullptr;
+    for (const FlagSpec& f : flags) {
+      if (f.name == name) spec = &f;
+    }
+    if (spec == nullptr) return Status::InvalidInput("unknown flag --" + std::string(name));
+    std::string value;
+    if (spec->takes_value) {
+      if (eq != std::string_view::npos) {
+        value = arg.substr(eq + 1);
+      } else if (i + 1 < argc) {
+        value = argv[++i];
+      } else {
+        return Status::InvalidInput("flag --" + std::string(name) + " needs a value");
+      }
+    } else if (eq != std::string_view::npos) {
+      return Status::InvalidInput("flag --" + std::string(name) + " takes no value");
+    }
+    args.values_[std::string(name)] = value;
+  }
+  return args;
+}
+
+std::optional<std::string> Args::Get(std::string_view name) const {
+  auto it = values_.find(std::string(name));
+  if (it == values_.end()) return std::nullopt;
+  return it->second;
+}
+
+Result<std::optional<double>> Args::OptionalNumber(std::string_view name) const {
+  const std::optional<std::string> v = Get(name);
+  if (!v) return std::optional<double>();
+  double x;
+  if (!text::ParseDouble(*v, &x)) {
+    return Status::InvalidInput("flag --" + std::string(name) + ": " + text::Quote(*v) +
+                                " is not a number");
+  }
+  return std::optional<double>(x);
+}
+
+Result<double> Args::Number(std::string_view name, double fallback) const {
+  Result<std::optional<double>> v = OptionalNumber(name);
+  if (!v.ok()) return v.status();
+  return v->value_or(fallback);
+}
+
+}  // namespace imucal::cli

@@ -1,0 +1,37 @@
+// Command-line flag parsing for the imucal commands: --flag VALUE, --flag=VALUE, --switch.
+#pragma once
+
+#include <initializer_list>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/status.h"
+
+namespace imucal::cli {
+
+struct FlagSpec {
+  std::string_view name;  // without the leading "--"
+  bool takes_value;
+};
+
+class Args {
+ public:
+  // Parses argv[first..argc); flags not in `flags` are errors.
+  static Result<Args> Parse(int argc, char** argv, int first, std::initializer_list<FlagSpec> flags);
+
+  bool Has(std::string_view name) const { return values_.count(std::string(name)) > 0; }
+  std::optional<std::string> Get(std::string_view name) const;
+  // The flag's value as a finite number, `fallback` when absent.
+  Result<double> Number(std::string_view name, double fallback) const;
+  Result<std::optional<double>> OptionalNumber(std::string_view name) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> positional_;
+};
+
+}  // namespace imucal::cli

@@ -1,0 +1,150 @@
+// Text reports: per-pose table, parameters with units and standard errors, verdicts.
+#include "cli/report.h"
+
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include "core/units.h"
+
+namespace imucal::cli {
+namespace {
+
+constexpr double kRadPerSToDegPerH = 3600 / kRadPerDeg;
+
+void Add(std::string* out, const char* fmt, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  *out += buf;
+}
+
+double At(const std::optional<Eigen::Vector3d>& v, int i) { return v ? (*v)[i] : std::nan(""); }
+
+std::string Matrix(const Eigen::Matrix3d& m, const char* indent, double scale, const char* fmt) {
+  std::string out;
+  for (int i = 0; i < 3; ++i) {
+    out += indent;
+    for (int j = 0; j < 3; ++j) Add(&out, fmt, m(i, j) * scale);
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string Report(const SixPositionCalibration& cal) {
+  std::string out;
+  Add(&out, "imucal six-position calibration, mode %s\n", std::string(Name(cal.mode)).c_str());
+  Add(&out, "gravity %.6f m/s2 (%s; latitude %.4f deg, height %.1f m); Earth rate on the up axis "
+            "%.4e rad/s\n\n",
+      cal.gravity_m_s2, std::string(Name(cal.gravity_source)).c_str(), cal.latitude_deg,
+      cal.height_m, cal.earth_rate_up_rad_s);
+
+  Add(&out, "pose  samples  outliers(ax ay az gx gy gz)  tilt deg  accel mean m/s2"
+            "                  gyro mean rad/s                      file\n");
+  for (const CalibratedPosition& p : cal.positions) {
+    const auto& ch = p.summary.channels;
+    const Eigen::Vector3d f = p.summary.accel_mean(), w = p.summary.gyro_mean();
+    Add(&out, "%-4s  %7zu  %4zu %4zu %4zu %4zu %4zu %4zu  %8.3f  %10.6f %10.6f %10.6f  "
+              "%11.3e %11.3e %11.3e  %s\n",
+        Name(p.orientation).c_str(), p.summary.rows, ch[0].outliers_removed,
+        ch[1].outliers_removed, ch[2].outliers_removed, ch[3].outliers_removed,
+        ch[4].outliers_removed, ch[5].outliers_removed, p.tilt_deg, f.x(), f.y(), f.z(), w.x(),
+        w.y(), w.z(), p.summary.file.c_str());
+  }
+
+  const AccelCalibration& a = cal.accelerometer;
+  Add(&out, "\nAccelerometer, %s (u = (I + M) a + b)\n",
+      a.method == AccelMethod::kLeastSquares ? "12-parameter least squares over six poses"
+                                             : "two-position formulas of the seed");
+  Add(&out, "  axis  bias m/s2 (+-1 sigma)        bias mg   scale factor ppm (+-1 sigma)\n");
+  for (int k = 0; k < 3; ++k) {
+    Add(&out, "  %c     %+11.6f +- %9.6f  %+8.3f  %+10.1f +- %7.1f\n", 'x' + k, a.bias[k],
+        At(a.bias_std_error, k), a.bias[k] / kStandardGravity_m_s2 * 1e3, a.scale_factor[k] * 1e6,
+        At(a.scale_factor_std_error, k) * 1e6);
+  }
+  if (a.method == AccelMethod::kLeastSquares) {
+    out += "  misalignment M off-diagonal, mrad (row: output axis, column: input axis)\n";
+    out += Matrix(a.misalignment, "   ", 1e3, " %+9.3f");
+    Add(&out, "  residual rms %.3e m/s2\n", a.residual_rms_m_s2.value_or(std::nan("")));
+    out += "  two-position formulas (seed) for comparison:\n";
+    for (int k = 0; k < 3; ++k) {
+      Add(&out, "  %c     bias %+11.6f m/s2   scale factor %+10.1f ppm\n", 'x' + k,
+          a.two_position.bias[k], a.two_position.scale_factor[k] * 1e6);
+    }
+  }
+
+  const GyroCalibration& g = cal.gyroscope;
+  out += "\nGyroscope (two-position formulas)\n";
+  out += "  axis  bias rad/s (+-1 sigma)        bias deg/h   scale factor\n";
+  for (int k = 0; k < 3; ++k) {
+    Add(&out, "  %c     %+11.4e +- %9.2e  %+10.2f   ", 'x' + k, g.bias[k], At(g.bias_std_error, k),
+        g.bias[k] * kRadPerSToDegPerH);
+    if (g.scale_factor) {
+      Add(&out, "%+.6f +- %.2e\n", (*g.scale_factor)[k], At(g.scale_factor_std_error, k));
+    } else {
+      out += "not observable\n";
+    }
+  }
+  Add(&out, "  scale factor %s\n", g.scale_factor_note.c_str());
+
+  out += "\nCorrection a device applies: x = C (raw - b)\n";
+  out += "  accelerometer C:\n" + Matrix(a.correction.matrix, "   ", 1, " %12.9f");
+  Add(&out, "  accelerometer b: %+.6f %+.6f %+.6f m/s2\n", a.correction.offset.x(),
+      a.correction.offset.y(), a.correction.offset.z());
+  out += "  gyroscope C:\n" + Matrix(g.correction.matrix, "   ", 1, " %12.9f");
+  Add(&out, "  gyroscope b: %+.4e %+.4e %+.4e rad/s\n", g.correction.offset.x(),
+      g.correction.offset.y(), g.correction.offset.z());
+  return out;
+}
+
+std::string Report(const RunToRun& drift) {
+  std::string out;
+  Add(&out, "run-to-run statistics over %zu runs\n", drift.run_ids.size());
+  for (const RunDifference& d : drift.differences) {
+    Add(&out, "\nbetween %s and %s\n", d.from_run.c_str(), d.to_run.c_str());
+    Add(&out, "                      %14s %14s %14s\n", "X", "Y", "Z");
+    Add(&out, "  accel bias m/s2     %+14.6f %+14.6f %+14.6f\n", d.accel_bias.x(), d.accel_bias.y(),
+        d.accel_bias.z());
+    Add(&out, "  accel scale         %+14.6f %+14.6f %+14.6f\n", d.accel_scale_factor.x(),
+        d.accel_scale_factor.y(), d.accel_scale_factor.z());
+    Add(&out, "  gyro bias rad/s     %+14.6f %+14.6f %+14.6f\n", d.gyro_bias.x(), d.gyro_bias.y(),
+        d.gyro_bias.z());
+    if (d.gyro_scale_factor) {
+      Add(&out, "  gyro scale          %+14.6f %+14.6f %+14.6f\n", d.gyro_scale_factor->x(),
+          d.gyro_scale_factor->y(), d.gyro_scale_factor->z());
+    }
+  }
+  const auto stats = [&](const char* name, const ParameterStats& s) {
+    Add(&out, "\n%s\n", name);
+    Add(&out, "  mean                %+14.6e %+14.6e %+14.6e\n", s.mean.x(), s.mean.y(), s.mean.z());
+    Add(&out, "  std (repeatability) %14.6e %14.6e %14.6e\n", s.std.x(), s.std.y(), s.std.z());
+    Add(&out, "  max |difference|    %14.6e %14.6e %14.6e\n", s.max_abs_difference.x(),
+        s.max_abs_difference.y(), s.max_abs_difference.z());
+    if (s.drift_per_day) {
+      Add(&out, "  drift per day       %+14.6e %+14.6e %+14.6e\n", s.drift_per_day->x(),
+          s.drift_per_day->y(), s.drift_per_day->z());
+    } else {
+      out += "  drift per day       (needs recorded_at on every run)\n";
+    }
+  };
+  stats("accelerometer bias, m/s2", drift.accel_bias);
+  stats("accelerometer scale factor", drift.accel_scale_factor);
+  stats("gyroscope bias, rad/s", drift.gyro_bias);
+  if (drift.gyro_scale_factor) {
+    stats("gyroscope scale factor", *drift.gyro_scale_factor);
+  } else {
+    out += "\ngyroscope scale factor: not in every run (not observable), no statistics\n";
+  }
+  out += drift.flags.empty() ? "\nno run outside its tolerance band\n" : "\nflags:\n";
+  for (const RunFlag& f : drift.flags) {
+    Add(&out, "  run %s: %s %c is %+.3e from the other runs' mean (tolerance %.3e)\n",
+        f.run_id.c_str(), f.parameter.c_str(), 'x' + f.axis, f.deviation, f.tolerance);
+  }
+  return out;
+}
+
+}  // namespace imucal::cli

@@ -1,0 +1,16 @@
+# libimucal_core: parsing, filtering, calibration and statistics. Eigen only.
+add_library(imucal_core
+  correction.cc
+  earth.cc
+  outliers.cc
+  position_summary.cc
+  run_to_run.cc
+  simulator.cc
+  six_position.cc
+  triaxial_reader.cc
+  units.cc
+  xsens_reader.cc
+  xsens_writer.cc
+)
+target_include_directories(imucal_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(imucal_core PUBLIC Eigen3::Eigen)

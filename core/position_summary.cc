@@ -1,0 +1,184 @@
+// Per-channel statistics and the static-pose checks of one recording.
+#include "core/position_summary.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Geometry>
+
+#include "core/outliers.h"
+#include "core/units.h"
+
+namespace imucal {
+namespace {
+
+constexpr std::size_t kBatches = 20;
+constexpr std::size_t kMotionWindows = 10;
+
+std::string Format(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c, d);
+  return buf;
+}
+
+// "12.0–18.0 s" from the time column, else "samples 1200–1800".
+std::string Span(const Recording& rec, std::size_t begin, std::size_t end) {
+  if (!rec.time_s.empty() && std::isfinite(rec.time_s[begin]) &&
+      std::isfinite(rec.time_s[end - 1])) {
+    const double t0 = rec.time_s.front();
+    return Format("%.1f-%.1f s", rec.time_s[begin] - t0, rec.time_s[end - 1] - t0);
+  }
+  return Format("samples %.0f-%.0f", double(begin + 1), double(end));
+}
+
+// Mean of x over kept samples in [begin, end); NaN when none is kept.
+double KeptMean(const std::vector<double>& x, const std::vector<std::uint8_t>& kept,
+                std::size_t begin, std::size_t end) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = begin; i < end; ++i) {
+    if (kept[i]) {
+      sum += x[i];
+      ++n;
+    }
+  }
+  return n ? sum / n : std::nan("");
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) / kRadPerDeg;
+}
+
+}  // namespace
+
+Eigen::Vector3d PositionSummary::accel_mean() const {
+  return {channels[0].mean, channels[1].mean, channels[2].mean};
+}
+
+Eigen::Vector3d PositionSummary::gyro_mean() const {
+  return {channels[3].mean, channels[4].mean, channels[5].mean};
+}
+
+double BatchMeansStdError(const std::vector<double>& x, const std::vector<std::uint8_t>& kept) {
+  std::size_t n = 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (kept[i]) {
+      sum += x[i];
+      ++n;
+    }
+  }
+  if (n < 2) return std::nan("");
+  const double mean = sum / n;
+  if (n < kBatches * 10) {
+    double ss = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (kept[i]) ss += (x[i] - mean) * (x[i] - mean);
+    }
+    return std::sqrt(ss / (n - 1) / n);
+  }
+  double batch_sum = 0, batch_ss = 0;
+  std::size_t batches = 0;
+  for (std::size_t b = 0; b < kBatches; ++b) {
+    const double m = KeptMean(x, kept, x.size() * b / kBatches, x.size() * (b + 1) / kBatches);
+    if (std::isnan(m)) continue;
+    batch_sum += m;
+    batch_ss += m * m;
+    ++batches;
+  }
+  const double bm = batch_sum / batches;
+  const double var = std::max(0.0, (batch_ss - batches * bm * bm) / (batches - 1));
+  return std::sqrt(var / batches);
+}
+
+Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOptions& options) {
+  if (!(options.outlier_threshold >= 0)) {
+    return Status::InvalidInput("outlier_threshold " + std::to_string(options.outlier_threshold) +
+                                " must be >= 0 (0 turns the filter off)");
+  }
+  PositionSummary summary;
+  summary.file = rec.source;
+  summary.device_id = rec.device_id;
+  summary.rows = rec.size();
+  std::array<std::vector<std::uint8_t>, kChannelCount> kept;
+  for (int c = 0; c < kChannelCount; ++c) {
+    const std::vector<double>& x = rec.channels[c];
+    ChannelSummary& s = summary.channels[c];
+    s.outliers_removed = ZScoreFilter(x, options.outlier_threshold, &kept[c]);
+    std::size_t n = 0;
+    double sum = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (kept[c][i]) {
+        sum += x[i];
+        ++n;
+      }
+    }
+    if (n < std::max<std::size_t>(options.min_samples, 2)) {
+      return Status::InvalidInput(rec.source + ": column " + kChannelNames[c] + " has " +
+                                  std::to_string(n) + " usable samples, at least " +
+                                  std::to_string(options.min_samples) + " are needed");
+    }
+    s.mean = sum / n;
+    double ss = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (kept[c][i]) ss += (x[i] - s.mean) * (x[i] - s.mean);
+    }
+    s.std = std::sqrt(ss / (n - 1));
+    s.samples = n;
+    s.std_error = BatchMeansStdError(x, kept[c]);
+  }
+
+  // Static-pose checks, window by window.
+  const Eigen::Vector3d f_mean = summary.accel_mean();
+  const std::size_t rows = rec.size();
+  const std::size_t windows = std::min(kMotionWindows, rows / 10);
+  for (std::size_t w = 0; w < windows; ++w) {
+    const std::size_t begin = rows * w / windows, end = rows * (w + 1) / windows;
+    Eigen::Vector3d f, omega;
+    for (int a = 0; a < 3; ++a) {
+      f[a] = KeptMean(rec.channels[a], kept[a], begin, end);
+      omega[a] = KeptMean(rec.channels[3 + a], kept[3 + a], begin, end);
+    }
+    if (f.allFinite()) {
+      const double angle = AngleDeg(f, f_mean);
+      if (angle > options.max_motion_deg) {
+        return Status::InvalidInput(
+            rec.source + ": the IMU moved: in " + Span(rec, begin, end) +
+            Format(" the specific force points %.2f deg away from the recording's mean "
+                   "direction (limit %.2f deg); a six-position file must hold one static pose",
+                   angle, options.max_motion_deg));
+      }
+    }
+    if (omega.allFinite() && omega.norm() > options.max_rate_rad_s) {
+      return Status::InvalidInput(
+          rec.source + ": in " + Span(rec, begin, end) +
+          Format(" the gyroscope reads %.3g rad/s on average (limit %.3g rad/s): the IMU was "
+                 "turning, or the gyroscope was recorded in deg/s (set gyro_unit=deg/s)",
+                 omega.norm(), options.max_rate_rad_s));
+    }
+  }
+  double norm_sum = 0, norm_ss = 0;
+  std::size_t norm_n = 0;
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!(kept[0][i] && kept[1][i] && kept[2][i])) continue;
+    const double norm = Eigen::Vector3d(rec.channels[0][i], rec.channels[1][i],
+                                        rec.channels[2][i]).norm();
+    norm_sum += norm;
+    norm_ss += norm * norm;
+    ++norm_n;
+  }
+  if (norm_n > 1) {
+    const double m = norm_sum / norm_n;
+    const double norm_std = std::sqrt(std::max(0.0, (norm_ss - norm_n * m * m) / (norm_n - 1)));
+    if (norm_std > options.max_accel_norm_std_m_s2) {
+      return Status::InvalidInput(
+          rec.source + Format(": |specific force| varies by %.3g m/s2 (1 sigma, limit %.3g "
+                              "m/s2): the IMU was shaken or vibrating",
+                              norm_std, options.max_accel_norm_std_m_s2));
+    }
+  }
+  return summary;
+}
+
+}  // namespace imucal

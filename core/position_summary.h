@@ -1,0 +1,57 @@
+// Statistics of one static pose: per-channel means after outlier removal, and motion checks.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/orientation.h"
+#include "core/recording.h"
+#include "core/status.h"
+
+namespace imucal {
+
+struct ChannelSummary {
+  double mean = 0;                     // SI: m/s² or rad/s
+  std::optional<double> std;           // sample standard deviation of the kept samples
+  std::optional<std::size_t> samples;  // kept samples
+  std::size_t outliers_removed = 0;
+  std::optional<double> std_error;     // standard error of the mean
+};
+
+// One pose: computed from a Recording, or sent by a lab that already averages
+// (then std, samples and std_error may be missing).
+struct PositionSummary {
+  std::string file;                  // the recording's name, for messages
+  std::optional<Orientation> label;  // the pose the client says this is; checked
+  std::string device_id;             // from the file header, when it had one
+  std::size_t rows = 0;              // samples in the file (0 for client summaries)
+  std::array<ChannelSummary, kChannelCount> channels;
+
+  Eigen::Vector3d accel_mean() const;
+  Eigen::Vector3d gyro_mean() const;
+};
+
+struct SummaryOptions {
+  double outlier_threshold = 2.5;       // Z-score limit of the seed; <= 0 disables
+  std::size_t min_samples = 10;         // kept samples needed in every channel
+  double max_motion_deg = 2.0;          // largest change of the gravity direction
+  double max_rate_rad_s = 0.1;          // largest mean rate over any window
+  double max_accel_norm_std_m_s2 = 0.5; // largest spread of |f| (shaking)
+};
+
+// Standard error of the mean of x over the samples with kept[i] set, by
+// non-overlapping batch means (20 batches in sample order), which stays honest
+// when slow bias drift makes samples correlated; σ/√n when fewer than 200 are kept.
+double BatchMeansStdError(const std::vector<double>& x, const std::vector<std::uint8_t>& kept);
+
+// Filters each channel (ZScoreFilter), averages it, and rejects a recording that
+// is not one static pose: the direction of the specific force or the rate moved
+// between windows of the recording, or |f| spread too much.
+Result<PositionSummary> SummarizePosition(const Recording& recording,
+                                          const SummaryOptions& options);
+
+}  // namespace imucal

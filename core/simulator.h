@@ -1,0 +1,63 @@
+// Simulated IMU recordings with known errors: the truth that estimator tests compare with.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/orientation.h"
+#include "core/status.h"
+#include "core/xsens_writer.h"
+
+namespace imucal {
+
+// The errors of one simulated IMU. Measured u = (I + M) x + b + drift + noise + spikes,
+// x the true specific force (m/s²) or angular rate (rad/s) in the body frame.
+struct ImuErrorModel {
+  Eigen::Vector3d accel_bias_m_s2 = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d accel_m = Eigen::Matrix3d::Zero();  // scale factors on the diagonal
+  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d gyro_m = Eigen::Matrix3d::Zero();
+  double accel_noise_density = 0;  // white noise, m/s²/√Hz
+  double gyro_noise_density = 0;   // white noise, rad/s/√Hz
+  double accel_bias_walk = 0;      // bias random walk, m/s²/√s (slow drift)
+  double gyro_bias_walk = 0;       // bias random walk, rad/s/√s
+  double spike_probability = 0;    // per sample and channel
+  double spike_sigmas = 40;        // spike size in units of the white-noise σ
+};
+
+// kMems: errors of a consumer/industrial MEMS IMU (Xsens MTi class): gyro scale
+// factor not observable from Earth rate. kTactical: a tactical-grade IMU whose
+// gyro noise is low enough for the Earth-rate scale-factor test.
+enum class ImuGrade { kMems, kTactical };
+Result<ImuGrade> ParseImuGrade(std::string_view name);  // "mems", "tactical"
+std::string_view Name(ImuGrade grade);
+
+// Draws biases, scale factors and misalignments uniformly within the grade's
+// ranges, with the grade's noise figures. Deterministic for a given seed.
+ImuErrorModel RandomErrorModel(ImuGrade grade, std::uint64_t seed);
+
+struct SixPositionSimulation {
+  double seconds = 60;       // per pose
+  double rate_hz = 100;
+  double latitude_deg = 52.239;
+  double height_m = 0;
+  std::optional<double> gravity_m_s2;  // default: WGS-84 normal gravity
+  double tilt_deg = 0;       // fixture error: each pose tilted by this angle, random azimuth
+  std::uint64_t seed = 1;
+  std::string device_id = "SIM00001";
+};
+
+struct SimulatedPose {
+  Orientation orientation;
+  XsensTable table;  // MT Manager layout: PacketCounter, SampleTimeFine, Acc, FreeAcc, Gyr, Mag, Euler
+};
+
+// Six static poses (+x, -x, +y, -y, +z, -z up), each at a random heading.
+std::vector<SimulatedPose> SimulateSixPosition(const ImuErrorModel& imu,
+                                               const SixPositionSimulation& sim);
+
+}  // namespace imucal

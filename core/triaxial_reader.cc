@@ -1,0 +1,53 @@
+// Parses "t x y z" text into a TriaxialSeries.
+#include "core/triaxial_reader.h"
+
+#include "core/text_scan.h"
+
+namespace imucal {
+
+Result<TriaxialSeries> ReadTriaxialText(std::string_view file_text, const std::string& source,
+                                        double to_si) {
+  static constexpr const char* kFieldNames[4] = {"t", "x", "y", "z"};
+  TriaxialSeries series;
+  series.source = source;
+  text::LineCursor lines(file_text);
+  std::string_view line;
+  while (lines.Next(&line)) {
+    const char* const begin = line.data();
+    const char* const end = begin + line.size();
+    const char* p = begin;
+    while (p != end && text::IsBlank(*p)) ++p;
+    if (p == end || *p == '#' || (end - p >= 2 && p[0] == '/' && p[1] == '/')) continue;
+    double values[4];
+    for (int i = 0; i < 4; ++i) {
+      while (p != end && text::IsBlank(*p)) ++p;
+      if (p == end) {
+        return Status::InvalidInput(text::Where(source, lines.line_number()) + ": row has " +
+                                    std::to_string(i) +
+                                    " fields, expected 4 (t x y z; a truncated row?)");
+      }
+      const char* q = p;
+      while (q != end && !text::IsBlank(*q)) ++q;
+      const std::string_view field(p, q - p);
+      if (!text::ParseDouble(field, &values[i])) {
+        return Status::InvalidInput(text::Where(source, lines.line_number(), p - begin + 1) +
+                                    ": field " + kFieldNames[i] + ": " + text::Quote(field) +
+                                    " is not a finite number");
+      }
+      p = q;
+    }
+    while (p != end && text::IsBlank(*p)) ++p;
+    if (p != end) {
+      return Status::InvalidInput(text::Where(source, lines.line_number(), p - begin + 1) +
+                                  ": more than 4 fields (expected t x y z)");
+    }
+    series.time_s.push_back(values[0]);
+    for (int a = 0; a < 3; ++a) series.axes[a].push_back(values[a + 1] * to_si);
+  }
+  if (series.size() == 0) {
+    return Status::InvalidInput(source + ": no data rows (expected lines of t x y z)");
+  }
+  return series;
+}
+
+}  // namespace imucal

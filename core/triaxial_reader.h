@@ -1,0 +1,29 @@
+// Reader for one sensor's whitespace-separated "t x y z" file (the layout of imu_tk's data).
+#pragma once
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/status.h"
+
+namespace imucal {
+
+// One sensor's samples: time in seconds and three axes, each multiplied by the
+// factor given to the reader (1 for SI input or raw ADC counts).
+struct TriaxialSeries {
+  std::string source;
+  std::vector<double> time_s;
+  std::array<std::vector<double>, 3> axes;
+
+  std::size_t size() const { return time_s.size(); }
+};
+
+// Parses `text`: one sample per line, four numbers separated by blanks (time in
+// seconds, x, y, z); blank lines and lines starting with '#' or "//" are skipped.
+// Each x, y, z is multiplied by `to_si`. Errors name the source, line and column.
+Result<TriaxialSeries> ReadTriaxialText(std::string_view text, const std::string& source,
+                                        double to_si);
+
+}  // namespace imucal

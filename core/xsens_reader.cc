@@ -1,0 +1,254 @@
+// Parses Xsens MT Manager text exports and named-column CSV into a Recording.
+#include "core/xsens_reader.h"
+
+#include <algorithm>
+#include <cctype>
+#include <limits>
+#include <vector>
+
+#include "core/text_scan.h"
+
+namespace imucal {
+namespace {
+
+using text::Quote;
+using text::Where;
+
+// What a column holds. Channels first, in Recording::channels order.
+enum Role { kAccX, kAccY, kAccZ, kGyrX, kGyrY, kGyrZ, kTime, kTicks, kTemperature,
+            kRoleCount };
+
+struct RoleNames {
+  Role role;
+  std::initializer_list<std::string_view> names;  // lower case
+};
+
+const RoleNames kRoleNames[] = {
+    {kAccX, {"acc_x", "accel_x", "accx", "ax"}},
+    {kAccY, {"acc_y", "accel_y", "accy", "ay"}},
+    {kAccZ, {"acc_z", "accel_z", "accz", "az"}},
+    {kGyrX, {"gyr_x", "gyro_x", "gyrx", "gx"}},
+    {kGyrY, {"gyr_y", "gyro_y", "gyry", "gy"}},
+    {kGyrZ, {"gyr_z", "gyro_z", "gyrz", "gz"}},
+    {kTime, {"time", "time_s", "t", "timestamp"}},
+    {kTicks, {"sampletimefine"}},
+    {kTemperature, {"temperature", "temp"}},
+};
+
+std::string Lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+int RoleOf(std::string_view column_name) {
+  const std::string name = Lower(text::Trim(column_name));
+  for (const RoleNames& r : kRoleNames) {
+    if (std::find(r.names.begin(), r.names.end(), name) != r.names.end()) return r.role;
+  }
+  return -1;
+}
+
+// A space-delimited file separates fields by runs of blanks; the others by one
+// delimiter character each.
+char DetectDelimiter(std::string_view column_line) {
+  for (char d : {'\t', ',', ';'}) {
+    if (column_line.find(d) != std::string_view::npos) return d;
+  }
+  return ' ';
+}
+
+// Field boundaries of one line. Calls on_field(index, field, column) for each
+// field until it returns false or the line ends; returns the number of fields seen.
+template <typename OnField>
+int SplitFields(std::string_view line, char delimiter, OnField on_field) {
+  const char* const begin = line.data();
+  const char* const end = begin + line.size();
+  const char* p = begin;
+  int index = 0;
+  if (delimiter == ' ') {
+    while (true) {
+      while (p != end && text::IsBlank(*p)) ++p;
+      if (p == end) return index;
+      const char* q = p;
+      while (q != end && !text::IsBlank(*q)) ++q;
+      if (!on_field(index++, std::string_view(p, q - p), p - begin + 1)) return index;
+      p = q;
+    }
+  }
+  while (true) {
+    const char* q = static_cast<const char*>(std::memchr(p, delimiter, end - p));
+    if (q == nullptr) q = end;
+    if (!on_field(index++, std::string_view(p, q - p), p - begin + 1)) return index;
+    if (q == end) return index;
+    p = q + 1;
+  }
+}
+
+void ReadHeaderFact(std::string_view line, Recording* rec) {
+  line.remove_prefix(line[0] == '#' ? 1 : 2);
+  const std::size_t colon = line.find(':');
+  if (colon == std::string_view::npos) return;
+  const std::string key = Lower(text::Trim(line.substr(0, colon)));
+  const std::string_view value = text::Trim(line.substr(colon + 1));
+  if (key == "deviceid") {
+    rec->device_id = std::string(value);
+  } else if (key == "productcode") {
+    rec->product_code = std::string(value);
+  } else if (key == "update rate") {
+    // "100.0Hz": the number before the unit.
+    std::size_t n = 0;
+    while (n < value.size() && (std::isdigit(static_cast<unsigned char>(value[n])) ||
+                                value[n] == '.')) {
+      ++n;
+    }
+    double rate = 0;
+    if (text::ParseDouble(value.substr(0, n), &rate) && rate > 0) rec->update_rate_hz = rate;
+  }
+}
+
+bool IsHeaderLine(std::string_view line) {
+  return line.substr(0, 2) == "//" || line.substr(0, 1) == "#";
+}
+
+std::string Describe(Role role) {
+  for (const RoleNames& r : kRoleNames) {
+    if (r.role != role) continue;
+    std::string s;
+    for (std::string_view n : r.names) s += (s.empty() ? "" : ", ") + std::string(n);
+    return s;
+  }
+  return "";
+}
+
+// Xsens SampleTimeFine counts 10 kHz ticks in an unsigned 32-bit counter.
+void TicksToSeconds(std::vector<double>* ticks) {
+  constexpr double kWrap = 4294967296.0;
+  double offset = 0;
+  double previous = -1;
+  for (double& t : *ticks) {
+    if (std::isnan(t)) continue;
+    if (previous >= 0 && t + offset < previous - kWrap / 2) offset += kWrap;
+    t += offset;
+    previous = t;
+    t *= 1e-4;
+  }
+}
+
+}  // namespace
+
+Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,
+                                const InputUnits& units) {
+  Recording rec;
+  rec.source = source;
+  text::LineCursor lines(file_text);
+  std::string_view line;
+  bool have_columns = false;
+  while (lines.Next(&line)) {
+    if (text::Trim(line).empty()) continue;
+    if (!IsHeaderLine(line)) {
+      have_columns = true;
+      break;
+    }
+    ReadHeaderFact(line, &rec);
+  }
+  if (!have_columns) {
+    return Status::InvalidInput(source + ": no column-name line and no data (the file is " +
+                                (file_text.empty() ? "empty" : "only header lines") + ")");
+  }
+
+  const int column_line = lines.line_number();
+  const char delimiter = DetectDelimiter(line);
+  std::vector<int> role_of_field;
+  int field_of_role[kRoleCount];
+  std::fill(std::begin(field_of_role), std::end(field_of_role), -1);
+  Status header_error;
+  SplitFields(line, delimiter, [&](int index, std::string_view name, std::size_t column) {
+    const int role = RoleOf(name);
+    if (role >= 0 && field_of_role[role] >= 0) {
+      header_error = Status::InvalidInput(
+          Where(source, column_line, column) + ": column " + Quote(text::Trim(name)) +
+          " (field " + std::to_string(index + 1) + ") repeats field " +
+          std::to_string(field_of_role[role] + 1));
+      return false;
+    }
+    if (role >= 0) field_of_role[role] = index;
+    role_of_field.push_back(role);
+    return true;
+  });
+  if (!header_error.ok()) return header_error;
+  if (field_of_role[kTime] >= 0 && field_of_role[kTicks] >= 0) {
+    role_of_field[field_of_role[kTicks]] = -1;  // seconds win over ticks
+    field_of_role[kTicks] = -1;
+  }
+  for (int role = kAccX; role <= kGyrZ; ++role) {
+    if (field_of_role[role] < 0) {
+      return Status::InvalidInput(
+          Where(source, column_line) + ": no column for " + kChannelNames[role] +
+          " (looked for " + Describe(static_cast<Role>(role)) + ") in the column-name line " +
+          Quote(line));
+    }
+  }
+
+  std::vector<double>* target[kRoleCount] = {};
+  for (int c = 0; c < kChannelCount; ++c) target[c] = &rec.channels[c];
+  std::vector<double> ticks;
+  target[kTime] = &rec.time_s;
+  target[kTicks] = &ticks;
+  target[kTemperature] = &rec.temperature_c;
+  int last_needed = 0;
+  for (int f : field_of_role) last_needed = std::max(last_needed, f);
+  const std::size_t estimated_rows = file_text.size() / std::max<std::size_t>(line.size(), 16);
+  for (int role = 0; role < kRoleCount; ++role) {
+    if (field_of_role[role] >= 0) target[role]->reserve(estimated_rows + 16);
+  }
+
+  Status row_error;
+  while (lines.Next(&line)) {
+    if (line.empty() || IsHeaderLine(line) || text::Trim(line).empty()) continue;
+    const int fields = SplitFields(
+        line, delimiter, [&](int index, std::string_view field, std::size_t column) {
+          const int role = index < static_cast<int>(role_of_field.size()) ? role_of_field[index]
+                                                                          : -1;
+          if (role < 0) return index < last_needed;
+          if (delimiter != ' ') field = text::Trim(field);
+          double value = std::numeric_limits<double>::quiet_NaN();
+          if (!field.empty() && !text::ParseDouble(field, &value)) {
+            row_error = Status::InvalidInput(
+                Where(source, lines.line_number(), column) + ": column " +
+                Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) +
+                ": " + Quote(field) + " is not a finite number");
+            return false;
+          }
+          target[role]->push_back(value);
+          return index < last_needed;
+        });
+    if (!row_error.ok()) return row_error;
+    if (fields <= last_needed) {
+      return Status::InvalidInput(
+          Where(source, lines.line_number()) + ": row has " + std::to_string(fields) +
+          " fields but the columns need " + std::to_string(last_needed + 1) +
+          " (a truncated row?)");
+    }
+  }
+
+  if (rec.size() == 0) {
+    return Status::InvalidInput(Where(source, column_line) +
+                                ": no data rows after the column-name line");
+  }
+  if (field_of_role[kTicks] >= 0) {
+    TicksToSeconds(&ticks);
+    rec.time_s = std::move(ticks);
+  }
+  const double accel_si = ToSI(units.accel);
+  const double gyro_si = ToSI(units.gyro);
+  for (int c = 0; c < kChannelCount; ++c) {
+    const double k = c < 3 ? accel_si : gyro_si;
+    if (k != 1.0) {
+      for (double& v : rec.channels[c]) v *= k;
+    }
+  }
+  return rec;
+}
+
+}  // namespace imucal
