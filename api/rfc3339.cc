@@ -29,10 +29,11 @@ Result<double> ParseRfc3339(std::string_view s) {
                                 "; expected e.g. 2024-03-14T10:22:01Z)");
   };
   int year, month, day, hour, minute, second;
-  if (!Digits(s, 0, 4, &year) || s.size() < 19 || s[4] != '-' || !Digits(s, 5, 2, &month) ||
+  if (!Digits(s, 0, 4, &year) || s.size() < 10 || s[4] != '-' || !Digits(s, 5, 2, &month) ||
       s[7] != '-' || !Digits(s, 8, 2, &day)) {
     return bad("the date must be YYYY-MM-DD");
   }
+  if (s.size() < 19) return bad("the time must be hh:mm:ss");
   if (s[10] != 'T' && s[10] != 't' && s[10] != ' ') return bad("date and time need a 'T'");
   if (!Digits(s, 11, 2, &hour) || s[13] != ':' || !Digits(s, 14, 2, &minute) || s[16] != ':' ||
       !Digits(s, 17, 2, &second)) {

@@ -45,14 +45,19 @@ ParameterStats Stats(const std::vector<RunParameters>& runs, const Getter& get) 
 
 void Flag(const std::vector<RunParameters>& runs, const Getter& get, const char* parameter,
           double tolerance, std::vector<RunFlag>* flags) {
-  const std::size_t n = runs.size();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& r : runs) sum += get(r);
-  for (const auto& r : runs) {
-    const Eigen::Vector3d deviation = get(r) - (sum - get(r)) / (n - 1);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const Eigen::Vector3d value = get(runs[i]);
     for (int a = 0; a < 3; ++a) {
-      if (std::abs(deviation[a]) > tolerance) {
-        flags->push_back({r.run_id, parameter, a, deviation[a], tolerance});
+      std::vector<double> others;
+      for (std::size_t j = 0; j < runs.size(); ++j) {
+        if (j != i) others.push_back(get(runs[j])[a]);
+      }
+      std::sort(others.begin(), others.end());
+      const std::size_t m = others.size() / 2;
+      const double median = others.size() % 2 ? others[m] : (others[m - 1] + others[m]) / 2;
+      const double deviation = value[a] - median;
+      if (std::abs(deviation) > tolerance) {
+        flags->push_back({runs[i].run_id, parameter, a, deviation, tolerance});
       }
     }
   }

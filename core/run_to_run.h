@@ -22,8 +22,9 @@ struct RunParameters {
   std::optional<Eigen::Vector3d> gyro_scale_factor;              // when observable
 };
 
-// A run is flagged when a parameter is farther than its tolerance from the mean
-// of the device's other runs. Defaults suit a MEMS IMU.
+// A run is flagged when a parameter is farther than its tolerance from the median
+// of the device's other runs (robust to one bad run among them). Defaults suit a
+// MEMS IMU.
 struct DriftOptions {
   double accel_bias_tolerance_m_s2 = 0.02;   // about 2 mg
   double accel_scale_factor_tolerance = 0.002;  // 2000 ppm
@@ -48,7 +49,7 @@ struct RunFlag {
   std::string run_id;
   std::string parameter;  // "accelerometer.bias", ...
   int axis = 0;
-  double deviation = 0;   // from the mean of the other runs
+  double deviation = 0;   // from the median of the other runs
   double tolerance = 0;
 };
 

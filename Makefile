@@ -1,0 +1,46 @@
+# imucal: `make run` builds and runs, `make test` builds and runs every test.
+# Both install missing Debian packages first when run as root.
+BUILD_DIR ?= build
+JOBS ?= $(shell nproc)
+DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
+                libgtest-dev libbenchmark-dev
+BENCH_PACKAGES := python3 python3-pandas python3-scipy time
+
+.PHONY: deps bench-deps build test run bench clean
+
+define install_missing
+	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing Debian packages:" $$missing; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	  else \
+	    echo "missing Debian packages:" $$missing "(run as root or: sudo apt-get install" $$missing")"; \
+	    exit 1; \
+	  fi; \
+	fi
+endef
+
+deps:
+	$(call install_missing,$(DEB_PACKAGES))
+
+bench-deps:
+	$(call install_missing,$(BENCH_PACKAGES))
+
+build: deps
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD_DIR) --parallel $(JOBS)
+
+test: build
+	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
+
+# Until the service exists: simulate a six-position run and calibrate it.
+run: build
+	$(BUILD_DIR)/cli/imucal simulate --out var/demo --seed 1
+	$(BUILD_DIR)/cli/imucal calibrate var/demo/*.txt
+
+bench: build bench-deps
+	bench/run.sh $(BUILD_DIR)
+
+clean:
+	rm -rf $(BUILD_DIR)

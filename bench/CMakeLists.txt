@@ -1,0 +1,3 @@
+# Google Benchmark programs (run them with `make bench`, which also runs run.sh).
+add_executable(parse_bench parse_bench.cc)
+target_link_libraries(parse_bench PRIVATE imucal_core benchmark::benchmark)

@@ -1,0 +1,34 @@
+# Test suites, mirroring the source folders. Data paths come in as compile definitions.
+include(GoogleTest)
+
+set(IMUCAL_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder of the real recordings used by tests (shared/data)")
+
+add_executable(core_tests
+  core/earth_test.cc
+  core/outliers_test.cc
+  core/position_summary_test.cc
+  core/run_to_run_test.cc
+  core/seed_report_test.cc
+  core/six_position_test.cc
+  core/triaxial_reader_test.cc
+  core/xsens_reader_test.cc
+)
+target_link_libraries(core_tests PRIVATE imucal_core GTest::gtest_main)
+target_compile_definitions(core_tests PRIVATE
+  IMUCAL_SHARED_DATA_DIR="${IMUCAL_SHARED_DATA_DIR}"
+  IMUCAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(api_tests
+  api/calibration_json_test.cc
+  api/rfc3339_test.cc
+)
+target_link_libraries(api_tests PRIVATE imucal_api GTest::gtest_main)
+gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(cli_tests cli/cli_test.cc)
+target_link_libraries(cli_tests PRIVATE imucal_api GTest::gtest_main)
+target_compile_definitions(cli_tests PRIVATE IMUCAL_CLI="$<TARGET_FILE:imucal>")
+add_dependencies(cli_tests imucal)
+gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,205 @@
+// The imucal binary end to end: simulate, calibrate, drift, apply, and its errors.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/xsens_reader.h"
+
+namespace imucal {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Output {
+  int exit_code;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("imucal_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `imucal ARGS` with stdout and stderr captured in files.
+  Output Imucal(const std::string& args) {
+    const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
+    const std::string cmd = std::string(IMUCAL_CLI) + " " + args + " >" + out.string() + " 2>" +
+                            err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
+  }
+
+  // Simulates a run into dir_/NAME and returns its six file paths joined by spaces.
+  std::string SimulatedRun(const std::string& name, int seed) {
+    const Output o = Imucal("simulate --out " + (dir_ / name).string() + " --seed " +
+                            std::to_string(seed) + " --seconds 30");
+    EXPECT_EQ(o.exit_code, 0) << o.err;
+    std::string files;
+    for (const auto& entry : fs::directory_iterator(dir_ / name)) {
+      if (entry.path().extension() == ".txt") files += entry.path().string() + " ";
+    }
+    return files;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTest, CalibrateJsonRecoversTheSimulatedTruth) {
+  const std::string files = SimulatedRun("run", 2);
+  const Output o = Imucal("calibrate --json " + files);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const nlohmann::json cal = nlohmann::json::parse(o.out);
+  const nlohmann::json truth = nlohmann::json::parse(Slurp(dir_ / "run" / "truth.json"));
+  for (int k = 0; k < 3; ++k) {
+    // An end-to-end check of the plumbing; precision is the core tests' business.
+    EXPECT_NEAR(cal["accelerometer"]["bias"][k].get<double>(),
+                truth["accelerometer"]["bias"][k].get<double>(), 1e-3);
+    EXPECT_NEAR(cal["accelerometer"]["scale_factor"][k].get<double>(),
+                truth["accelerometer"]["scale_factor"][k].get<double>(), 1e-4);
+    EXPECT_NEAR(cal["gyroscope"]["bias"][k].get<double>(),
+                truth["gyroscope"]["bias"][k].get<double>(), 2e-4);
+  }
+  // Every pose's file is the one the simulation wrote for that orientation.
+  for (const nlohmann::json& p : cal["positions"]) {
+    EXPECT_EQ(fs::path(p["file"].get<std::string>()).filename().string(),
+              truth["files"][p["orientation"].get<std::string>()].get<std::string>());
+  }
+}
+
+TEST_F(CliTest, CalibrateReportShowsPosesParametersAndVerdicts) {
+  const Output o = Imucal("calibrate " + SimulatedRun("run", 3));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  for (const char* expected : {"mode standard", "gravity 9.812684 m/s2 (wgs84", "+x ", "-z ",
+                               "scale factor ppm", "misalignment M", "not observable",
+                               "x = C (raw - b)"}) {
+    EXPECT_NE(o.out.find(expected), std::string::npos) << expected << "\n" << o.out;
+  }
+}
+
+TEST_F(CliTest, DriftOverThreeRunsDiffersTheSavedResults) {
+  std::vector<nlohmann::json> results;
+  std::string paths;
+  const char* times[3] = {"2024-01-01T00:00:00Z", "2024-01-02T00:00:00Z", "2024-01-04T00:00:00Z"};
+  for (int i = 0; i < 3; ++i) {
+    const Output o = Imucal("calibrate --json --recorded-at " + std::string(times[i]) + " " +
+                            SimulatedRun("run" + std::to_string(i), 10 + i));
+    ASSERT_EQ(o.exit_code, 0) << o.err;
+    const fs::path path = dir_ / ("result" + std::to_string(i) + ".json");
+    std::ofstream(path) << o.out;
+    results.push_back(nlohmann::json::parse(o.out));
+    paths.insert(0, path.string() + " ");  // given newest first: drift sorts by time
+  }
+  const Output o = Imucal("drift --json " + paths);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const nlohmann::json drift = nlohmann::json::parse(o.out);
+  ASSERT_EQ(drift["differences"].size(), 2u);
+  for (int d = 0; d < 2; ++d) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_DOUBLE_EQ(drift["differences"][d]["accelerometer"]["bias"][k].get<double>(),
+                       results[d + 1]["accelerometer"]["bias"][k].get<double>() -
+                           results[d]["accelerometer"]["bias"][k].get<double>());
+    }
+  }
+  EXPECT_FALSE(drift["repeatability"]["accelerometer"]["bias_drift_per_day"].is_null());
+  EXPECT_TRUE(drift["repeatability"]["accelerometer"]["bias_std"].is_array());
+}
+
+TEST_F(CliTest, ApplyCorrectsARecordingToGravity) {
+  SimulatedRun("run", 4);
+  const nlohmann::json truth = nlohmann::json::parse(Slurp(dir_ / "run" / "truth.json"));
+  std::string files;
+  for (const auto& e : fs::directory_iterator(dir_ / "run")) {
+    if (e.path().extension() == ".txt") files += e.path().string() + " ";
+  }
+  const Output cal = Imucal("calibrate --json " + files);
+  ASSERT_EQ(cal.exit_code, 0) << cal.err;
+  std::ofstream(dir_ / "cal.json") << cal.out;
+  const fs::path minus_y = dir_ / "run" / truth["files"]["-y"].get<std::string>();
+  const Output o = Imucal("apply --calibration " + (dir_ / "cal.json").string() + " --out " +
+                          (dir_ / "fixed.txt").string() + " " + minus_y.string());
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  Result<Recording> fixed = ReadXsensText(Slurp(dir_ / "fixed.txt"), "fixed.txt", {});
+  ASSERT_TRUE(fixed.ok()) << fixed.status().message();
+  double mean[3] = {0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    for (double v : fixed->channels[a]) mean[a] += v / fixed->size();
+  }
+  const double g = cal.out.empty() ? 0 : nlohmann::json::parse(cal.out)["gravity_m_s2"].get<double>();
+  EXPECT_NEAR(mean[0], 0, 2e-3);
+  EXPECT_NEAR(mean[1], -g, 2e-3);
+  EXPECT_NEAR(mean[2], 0, 2e-3);
+}
+
+TEST_F(CliTest, ErrorsGoToStderrWithNonZeroExit) {
+  const std::string files = SimulatedRun("run", 5);
+  const std::string five = files.substr(0, files.rfind(' ', files.size() - 2));
+  const std::string bad_result = (dir_ / "bad.json").string();
+  std::ofstream(bad_result) << R"({"accelerometer": {"bias": [1, 2]}})";
+  const struct {
+    std::string args;
+    int exit_code;
+    std::string expected;
+  } cases[] = {
+      {"calibrate /nonexistent.txt", 1, "/nonexistent.txt: cannot open: No such file"},
+      {"calibrate --latitude 5 " + files, 2, "unknown flag --latitude"},
+      {"calibrate --latitude-deg north " + files, 2, "flag --latitude-deg: 'north' is not a number"},
+      {"calibrate " + five, 1, "a six-position test needs six recordings"},
+      {"calibrate --accel-unit g " + files, 1, "the readings look like m/s2: set accel_unit=m/s2"},
+      {"calibrate --mode seed --gravity-m-s2 9.81 " + files, 1, "cannot be used with mode=seed"},
+      {"calibrate --mode fast " + files, 2, "mode 'fast' is not one of standard, seed"},
+      {"calibrate up=" + (dir_ / "run" / "truth.json").string(), 2,
+       "the label before '=' must be one of +x -x +y -y +z -z"},
+      {"calibrate " + (dir_ / "run" / "truth.json").string(), 1, "truth.json:1: no column for Acc_X"},
+      {"drift " + bad_result + " " + bad_result, 1,
+       "bad.json: field accelerometer.bias must be an array of 3 numbers"},
+      {"drift " + (dir_ / "run" / "truth.json").string(), 1,
+       "run-to-run statistics need at least two runs; got 1"},
+      {"apply " + files, 2, "needs --calibration and one FILE"},
+      {"frobnicate", 2, "unknown command 'frobnicate'"},
+  };
+  for (const auto& c : cases) {
+    const Output o = Imucal(c.args);
+    EXPECT_EQ(o.exit_code, c.exit_code) << c.args << "\n" << o.err;
+    EXPECT_NE(o.err.find(c.expected), std::string::npos) << c.args << "\nstderr: " << o.err;
+    EXPECT_TRUE(o.out.empty() || c.args == "frobnicate") << o.out;
+  }
+}
+
+TEST_F(CliTest, LabelsAreCheckedAgainstTheData) {
+  SimulatedRun("run", 6);
+  const nlohmann::json truth = nlohmann::json::parse(Slurp(dir_ / "run" / "truth.json"));
+  std::string right, wrong;
+  for (const char* o : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
+    const std::string path = (dir_ / "run" / truth["files"][o].get<std::string>()).string();
+    right += std::string(o) + "=" + path + " ";
+    wrong += std::string(std::string(o) == "+x" ? "-x" : std::string(o) == "-x" ? "+x" : o) + "=" +
+             path + " ";
+  }
+  EXPECT_EQ(Imucal("calibrate " + right).exit_code, 0);
+  const Output o = Imucal("calibrate " + wrong);
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find("labelled -x but the data shows +x up"), std::string::npos) << o.err;
+}
+
+}  // namespace
+}  // namespace imucal

@@ -1,0 +1,308 @@
+// Six-position calibration: round trips on simulated runs with known errors, and
+// inputs that must be refused.
+#include "core/six_position.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/earth.h"
+#include "core/simulator.h"
+#include "core/xsens_reader.h"
+#include "core/xsens_writer.h"
+#include "tests/eigen_matchers.h"
+
+namespace imucal {
+namespace {
+
+using imucal::testing::IsNear;
+
+struct SimulatedRun {
+  ImuErrorModel imu;
+  SixPositionSimulation sim;
+  std::vector<PositionSummary> poses;  // shuffled, read back from Xsens text
+};
+
+// Simulates, writes each pose as Xsens text, reads and summarizes it, and shuffles
+// the poses so that nothing but the data tells their orientation.
+SimulatedRun Simulate(const ImuErrorModel& imu, SixPositionSimulation sim, XsensFormat format) {
+  SimulatedRun run{imu, sim, {}};
+  const std::vector<SimulatedPose> poses = SimulateSixPosition(imu, sim);
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const std::string name = "MT_" + std::to_string(sim.seed) + "_" + std::to_string(i) + ".txt";
+    Result<Recording> rec = ReadXsensText(WriteXsensText(poses[i].table, format), name, {});
+    EXPECT_TRUE(rec.ok()) << rec.status().message();
+    Result<PositionSummary> summary = SummarizePosition(*rec, {});
+    EXPECT_TRUE(summary.ok()) << summary.status().message();
+    run.poses.push_back(*summary);
+  }
+  std::shuffle(run.poses.begin(), run.poses.end(), std::mt19937_64(sim.seed + 99));
+  return run;
+}
+
+SimulatedRun SimulateGrade(ImuGrade grade, std::uint64_t seed, XsensFormat format = {}) {
+  SixPositionSimulation sim;
+  sim.seed = seed;
+  return Simulate(RandomErrorModel(grade, seed), sim, format);
+}
+
+// Standard deviation of one pose's channel mean: white noise σ/√n, plus the mean
+// of a bias random walk over the pose, q √(T/3).
+double PoseMeanSd(double noise_density, double bias_walk, const SixPositionSimulation& sim) {
+  const double sigma = noise_density * std::sqrt(sim.rate_hz);
+  const double n = sim.seconds * sim.rate_hz;
+  return std::sqrt(sigma * sigma / n + bias_walk * bias_walk * sim.seconds / 3);
+}
+
+Eigen::Matrix3d OffDiagonal(Eigen::Matrix3d m) {
+  m.diagonal().setZero();
+  return m;
+}
+
+Result<SixPositionCalibration> Calibrate(const SimulatedRun& run, SixPositionOptions options = {}) {
+  options.latitude_deg = run.sim.latitude_deg;
+  options.height_m = run.sim.height_m;
+  return CalibrateSixPosition(run.poses, options);
+}
+
+TEST(SixPositionTest, RecoversBiasScaleAndMisalignmentFromSimulatedMemsRuns) {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const XsensFormat format{seed % 2 ? '\t' : ' ', seed <= 2};
+    const SimulatedRun run = SimulateGrade(ImuGrade::kMems, seed, format);
+    Result<SixPositionCalibration> cal = Calibrate(run);
+    ASSERT_TRUE(cal.ok()) << cal.status().message();
+    const double g = NormalGravity(run.sim.latitude_deg, 0);
+    EXPECT_NEAR(cal->gravity_m_s2, g, 1e-12);
+
+    const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, run.sim);
+    const AccelCalibration& a = cal->accelerometer;
+    EXPECT_EQ(a.method, AccelMethod::kLeastSquares);
+    // b is the mean over six poses; column k of M is (u(+k) − u(−k)) / 2g.
+    EXPECT_TRUE(IsNear(a.bias, run.imu.accel_bias_m_s2, 5 * acc_sd / std::sqrt(6.0)));
+    EXPECT_TRUE(IsNear(a.scale_factor, run.imu.accel_m.diagonal(),
+                       5 * std::sqrt(2.0) * acc_sd / (2 * g)));
+    EXPECT_TRUE(IsNear(a.misalignment, OffDiagonal(run.imu.accel_m),
+                       5 * std::sqrt(2.0) * acc_sd / (2 * g)));
+    // The seed's two-position formulas see the same truth, less precisely for b.
+    EXPECT_TRUE(IsNear(a.two_position.bias, run.imu.accel_bias_m_s2, 5 * acc_sd));
+    EXPECT_TRUE(IsNear(a.two_position.scale_factor, run.imu.accel_m.diagonal(),
+                       5 * std::sqrt(2.0) * acc_sd / (2 * g)));
+
+    const double gyro_sd = PoseMeanSd(run.imu.gyro_noise_density, run.imu.gyro_bias_walk, run.sim);
+    // Horizontal Earth rate leaks into the axis through cross-axis terms.
+    const double leak = 2 * OffDiagonal(run.imu.gyro_m).cwiseAbs().maxCoeff() * kEarthRate_rad_s;
+    const GyroCalibration& w = cal->gyroscope;
+    EXPECT_TRUE(IsNear(w.bias, run.imu.gyro_bias_rad_s, 5 * gyro_sd / std::sqrt(2.0) + leak));
+    EXPECT_FALSE(w.scale_factor_observable);
+    EXPECT_FALSE(w.scale_factor.has_value());
+    EXPECT_NE(w.scale_factor_note.find("not observable"), std::string::npos);
+    EXPECT_NE(w.scale_factor_note.find("rate table"), std::string::npos);
+    EXPECT_TRUE(w.correction.matrix.isIdentity());
+
+    for (int p = 0; p < 6; ++p) {
+      EXPECT_EQ(cal->positions[p].orientation.index(), p);
+      // File i of the simulation holds pose i.
+      EXPECT_EQ(cal->positions[p].summary.file,
+                "MT_" + std::to_string(seed) + "_" + std::to_string(p) + ".txt");
+    }
+  }
+}
+
+TEST(SixPositionTest, ReportedStdErrorsMatchTheSimulatedNoise) {
+  const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 11);
+  Result<SixPositionCalibration> cal = Calibrate(run);
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, run.sim);
+  ASSERT_TRUE(cal->accelerometer.bias_std_error.has_value());
+  for (int k = 0; k < 3; ++k) {
+    // Batch means carry ±16 % (1σ) of their own; the filter trims about 7 % of σ.
+    EXPECT_GT((*cal->accelerometer.bias_std_error)[k], 0.5 * acc_sd / std::sqrt(6.0));
+    EXPECT_LT((*cal->accelerometer.bias_std_error)[k], 1.5 * acc_sd / std::sqrt(6.0));
+  }
+}
+
+TEST(SixPositionTest, CorrectionMapsEveryPoseToGravityAlongItsAxis) {
+  const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 5);
+  Result<SixPositionCalibration> cal = Calibrate(run);
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, run.sim);
+  for (const CalibratedPosition& p : cal->positions) {
+    Eigen::Vector3d expected = Eigen::Vector3d::Zero();
+    expected[p.orientation.axis] = p.orientation.sign * cal->gravity_m_s2;
+    EXPECT_TRUE(IsNear(Apply(cal->accelerometer.correction, p.summary.accel_mean()), expected,
+                       5 * acc_sd))
+        << Name(p.orientation);
+    // The fit leaves residuals of the order of the pose means' noise.
+    EXPECT_LT(p.accel_residual_m_s2->norm(), 5 * acc_sd);
+  }
+}
+
+TEST(SixPositionTest, RecoversTacticalGyroScaleFactorFromEarthRate) {
+  ImuErrorModel imu = RandomErrorModel(ImuGrade::kTactical, 21);
+  // A large trim error so the estimate is tested well above its noise: with 600 s
+  // per pose the scale factor's standard error is about 0.8 %.
+  imu.gyro_m.diagonal() << 0.05, -0.04, 0.06;
+  SixPositionSimulation sim;
+  sim.seed = 21;
+  sim.seconds = 600;
+  const SimulatedRun run = Simulate(imu, sim, {});
+  Result<SixPositionCalibration> cal = Calibrate(run);
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  const GyroCalibration& w = cal->gyroscope;
+  ASSERT_TRUE(w.scale_factor_observable) << w.scale_factor_note;
+  ASSERT_TRUE(w.scale_factor.has_value());
+  const double omega_up = kEarthRate_rad_s * std::sin(sim.latitude_deg * 3.14159265358979 / 180);
+  const double diff_sd = std::sqrt(2.0) * PoseMeanSd(imu.gyro_noise_density, imu.gyro_bias_walk, sim);
+  const double leak = 2 * OffDiagonal(imu.gyro_m).cwiseAbs().maxCoeff() * kEarthRate_rad_s;
+  const double scale_sd = (diff_sd + leak) / (2 * omega_up);
+  EXPECT_TRUE(IsNear(*w.scale_factor, imu.gyro_m.diagonal(), 5 * scale_sd));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT((*w.scale_factor_std_error)[k], 0.5 * diff_sd / (2 * omega_up));
+    EXPECT_LT((*w.scale_factor_std_error)[k], 1.5 * diff_sd / (2 * omega_up));
+  }
+  EXPECT_TRUE(IsNear(w.correction.matrix.diagonal(),
+                     (Eigen::Vector3d::Ones() + *w.scale_factor).cwiseInverse(), 1e-12));
+}
+
+TEST(SixPositionTest, LocalGravityRemovesTheScaleErrorThatStandardGravityAdds) {
+  // At the equator g = 9.7803 m/s², 0.27 % below standard g. Seed mode (standard g)
+  // puts that into every scale factor; standard mode does not.
+  SixPositionSimulation sim;
+  sim.seed = 8;
+  sim.latitude_deg = 0;
+  const SimulatedRun run = Simulate(RandomErrorModel(ImuGrade::kMems, 8), sim, {});
+  SixPositionOptions seed;
+  seed.mode = Mode::kSeed;
+  Result<SixPositionCalibration> standard_cal = Calibrate(run);
+  Result<SixPositionCalibration> seed_cal = Calibrate(run, seed);
+  ASSERT_TRUE(standard_cal.ok() && seed_cal.ok());
+  const double g = NormalGravity(0, 0);
+  const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, sim);
+  const double tol = 5 * std::sqrt(2.0) * acc_sd / (2 * g);
+  const Eigen::Vector3d truth = run.imu.accel_m.diagonal();
+  EXPECT_TRUE(IsNear(standard_cal->accelerometer.scale_factor, truth, tol));
+  // (1 + S_true) g / 9.80665 − 1
+  const Eigen::Vector3d seed_expected =
+      ((Eigen::Vector3d::Ones() + truth) * g / 9.80665).array() - 1;
+  EXPECT_TRUE(IsNear(seed_cal->accelerometer.scale_factor, seed_expected, tol));
+  EXPECT_EQ(seed_cal->gravity_source, GravitySource::kSeed);
+  EXPECT_EQ(seed_cal->accelerometer.method, AccelMethod::kTwoPosition);
+  EXPECT_TRUE(seed_cal->accelerometer.misalignment.isZero());
+}
+
+TEST(SixPositionTest, GivenGravityReplacesNormalGravity) {
+  SixPositionSimulation sim;
+  sim.seed = 9;
+  sim.gravity_m_s2 = 9.8123;
+  const SimulatedRun run = Simulate(RandomErrorModel(ImuGrade::kMems, 9), sim, {});
+  SixPositionOptions options;
+  options.gravity_m_s2 = 9.8123;
+  Result<SixPositionCalibration> cal = Calibrate(run, options);
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  EXPECT_EQ(cal->gravity_source, GravitySource::kGiven);
+  const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, sim);
+  EXPECT_TRUE(IsNear(cal->accelerometer.scale_factor, run.imu.accel_m.diagonal(),
+                     5 * std::sqrt(2.0) * acc_sd / (2 * 9.8123)));
+}
+
+// Poses of a clean run, for the refusal cases below to spoil one at a time.
+const SimulatedRun& CleanRun() {
+  static const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 31);
+  return run;
+}
+
+void ExpectRefused(std::vector<PositionSummary> poses, const SixPositionOptions& options,
+                   const std::string& expected) {
+  Result<SixPositionCalibration> cal = CalibrateSixPosition(std::move(poses), options);
+  ASSERT_FALSE(cal.ok()) << "expected: " << expected;
+  EXPECT_EQ(cal.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(cal.status().message().find(expected), std::string::npos)
+      << "message: " << cal.status().message();
+}
+
+int IndexOf(const std::vector<PositionSummary>& poses, int axis, int sign) {
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const Eigen::Vector3d f = poses[i].accel_mean();
+    if (std::abs(f[axis]) > 9 && f[axis] * sign > 0) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+TEST(SixPositionTest, RefusesFiveRecordings) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  poses.pop_back();
+  ExpectRefused(poses, {}, "a six-position test needs six recordings, one per axis up and one "
+                           "per axis down; got 5");
+}
+
+TEST(SixPositionTest, RefusesARepeatedPoseAndNamesTheMissingOne) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  const int plus_z = IndexOf(poses, 2, 1), minus_z = IndexOf(poses, 2, -1);
+  poses[minus_z] = poses[plus_z];
+  poses[minus_z].file = "copy.txt";
+  ExpectRefused(poses, {}, "+z is up in both '");
+  ExpectRefused(poses, {}, "'; missing: -z");
+}
+
+TEST(SixPositionTest, RefusesALabelTheDataContradicts) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  const int plus_x = IndexOf(poses, 0, 1);
+  poses[plus_x].label = Orientation{1, -1};
+  ExpectRefused(poses, {}, "labelled -y but the data shows +x up");
+}
+
+TEST(SixPositionTest, RefusesAccelerometerInGDeclaredAsMetresPerSecondSquared) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  for (PositionSummary& p : poses) {
+    for (int c = 0; c < 3; ++c) p.channels[c].mean /= 9.80665;
+  }
+  ExpectRefused(poses, {}, "the readings look like g: set accel_unit=g");
+}
+
+TEST(SixPositionTest, RefusesAPoseTiltedFarFromVertical) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  const int plus_y = IndexOf(poses, 1, 1);
+  const double g = poses[plus_y].channels[1].mean;
+  poses[plus_y].channels[1].mean = g * std::cos(0.3);  // 17 degrees
+  poses[plus_y].channels[2].mean = g * std::sin(0.3);
+  ExpectRefused(poses, {}, "m/s2 is 17.2 deg from the nearest axis +y; a six-position pose needs "
+                           "one axis within 5.0 deg of vertical");
+}
+
+TEST(SixPositionTest, RefusesRecordingsFromTwoDevices) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  for (PositionSummary& p : poses) p.device_id = "037003F3";
+  poses[3].device_id = "037003F4";
+  ExpectRefused(poses, {}, "must come from one IMU");
+}
+
+TEST(SixPositionTest, RefusesOptionsOutOfRange) {
+  SixPositionOptions latitude;
+  latitude.latitude_deg = 95;
+  ExpectRefused(CleanRun().poses, latitude, "latitude_deg 95 is outside -90..90");
+  SixPositionOptions gravity;
+  gravity.gravity_m_s2 = 1.0;
+  ExpectRefused(CleanRun().poses, gravity, "gravity_m_s2 1 is not a gravity on the Earth's surface");
+  SixPositionOptions seed_gravity;
+  seed_gravity.mode = Mode::kSeed;
+  seed_gravity.gravity_m_s2 = 9.81;
+  ExpectRefused(CleanRun().poses, seed_gravity, "gravity_m_s2 cannot be used with mode=seed");
+}
+
+TEST(SixPositionTest, SummariesWithoutStdErrorsCalibrateButCannotJudgeTheGyroScale) {
+  std::vector<PositionSummary> poses = CleanRun().poses;
+  for (PositionSummary& p : poses) {
+    for (ChannelSummary& c : p.channels) c = ChannelSummary{c.mean, {}, {}, 0, {}};
+  }
+  Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, {});
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  EXPECT_FALSE(cal->accelerometer.bias_std_error.has_value());
+  EXPECT_FALSE(cal->gyroscope.scale_factor_observable);
+  EXPECT_NE(cal->gyroscope.scale_factor_note.find("no standard errors"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace imucal

@@ -1,0 +1,154 @@
+// Xsens MT Manager text and named-column CSV: layouts that must parse, and malformed
+// files whose errors must say what is wrong and where.
+#include "core/xsens_reader.h"
+
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace imucal {
+namespace {
+
+constexpr const char* kLongHeader =
+    "// General information:\n"
+    "//  MT Manager version: 2019.0.0\n"
+    "//  XDA version: 2019.0.0 build 926 rev 86925\n"
+    "// Device information:\n"
+    "//  DeviceId: 037003F3\n"
+    "//  ProductCode: MTi-300-2A8G4\n"
+    "//  Firmware revision: 1.6.0\n"
+    "// Device settings:\n"
+    "//  Update Rate: 400.0Hz\n"
+    "//  Filter Profile: general(39.0)\n"
+    "//  Option Flags: AHS Disabled\n"
+    "// Device settings end\n";
+
+Recording MustRead(const std::string& text, InputUnits units = {}) {
+  Result<Recording> r = ReadXsensText(text, "f.txt", units);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return r.ok() ? std::move(r.value()) : Recording{};
+}
+
+TEST(XsensReaderTest, ReadsLongHeaderTabDelimitedExport) {
+  const Recording r = MustRead(std::string(kLongHeader) +
+                               "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n"
+                               "1\t1000\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03\n"
+                               "2\t1025\t0.2\t0.3\t9.7\t-0.01\t-0.02\t-0.03\n");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r.device_id, "037003F3");
+  EXPECT_EQ(r.product_code, "MTi-300-2A8G4");
+  ASSERT_TRUE(r.update_rate_hz.has_value());
+  EXPECT_DOUBLE_EQ(*r.update_rate_hz, 400.0);
+  EXPECT_DOUBLE_EQ(r.channels[2][0], 9.8);
+  EXPECT_DOUBLE_EQ(r.channels[5][1], -0.03);
+  ASSERT_EQ(r.time_s.size(), 2u);
+  EXPECT_NEAR(r.time_s[1] - r.time_s[0], 0.0025, 1e-12);
+}
+
+TEST(XsensReaderTest, ReadsShortHeaderSpaceDelimitedWithColumnsInAnyOrder) {
+  const Recording r = MustRead(
+      "// Start Time: Unknown\n// Update Rate: 100.0Hz\n"
+      "Gyr_Z Gyr_Y Gyr_X PacketCounter Acc_Z Acc_Y Acc_X\n"
+      "0.3  0.2 0.1 7 9.81 0.02 0.01\n");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.channels[0][0], 0.01);
+  EXPECT_DOUBLE_EQ(r.channels[2][0], 9.81);
+  EXPECT_DOUBLE_EQ(r.channels[3][0], 0.1);
+  EXPECT_DOUBLE_EQ(r.channels[5][0], 0.3);
+  EXPECT_DOUBLE_EQ(*r.update_rate_hz, 100.0);
+  EXPECT_TRUE(r.time_s.empty());
+}
+
+TEST(XsensReaderTest, DelimitersBomCrlfAndEmptyFields) {
+  struct Case {
+    const char* name;
+    std::string text;
+  };
+  const Case cases[] = {
+      {"comma", "time,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z\n0,1,2,3,4,5,6\n"},
+      {"semicolon", "time;ax;ay;az;gx;gy;gz\n0;1;2;3;4;5;6\n"},
+      {"crlf", "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\r\n1\t2\t3\t4\t5\t6\r\n"},
+      {"bom", "\xEF\xBB\xBF" "Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n1,2,3,4,5,6\n"},
+      {"plus sign and exponent", "ax ay az gx gy gz\n+1 2e0 3.0 0.4e1 5 6\n"},
+      {"no final newline", "ax,ay,az,gx,gy,gz\n1,2,3,4,5,6"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const Recording r = MustRead(c.text);
+    ASSERT_EQ(r.size(), 1u);
+    for (int ch = 0; ch < kChannelCount; ++ch) EXPECT_DOUBLE_EQ(r.channels[ch][0], ch + 1);
+  }
+}
+
+TEST(XsensReaderTest, EmptyFieldBetweenTabsIsAMissingValue) {
+  const Recording r = MustRead(
+      "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\n"
+      "1\t\t0.2\t9.8\t0.01\t0.02\t0.03\t\n"
+      "2\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03\t0.5\n");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_TRUE(std::isnan(r.channels[0][0]));
+  EXPECT_DOUBLE_EQ(r.channels[0][1], 0.1);
+}
+
+TEST(XsensReaderTest, ConvertsGAndDegreesPerSecondToSI) {
+  const Recording r = MustRead("ax ay az gx gy gz\n0 0 1 180 0 -90\n",
+                               {AccelUnit::kG, GyroUnit::kDegPerSecond});
+  EXPECT_DOUBLE_EQ(r.channels[2][0], 9.80665);
+  EXPECT_NEAR(r.channels[3][0], 3.14159265358979, 1e-12);
+  EXPECT_NEAR(r.channels[5][0], -1.5707963267949, 1e-12);
+}
+
+TEST(XsensReaderTest, UnwrapsSampleTimeFineCounter) {
+  const Recording r = MustRead(
+      "SampleTimeFine ax ay az gx gy gz\n"
+      "4294967200 0 0 1 0 0 0\n"
+      "4 0 0 1 0 0 0\n");
+  ASSERT_EQ(r.time_s.size(), 2u);
+  EXPECT_NEAR(r.time_s[1] - r.time_s[0], 100e-4, 1e-9);
+}
+
+struct Malformed {
+  const char* name;
+  std::string text;
+  std::string expected;  // substring the message must hold
+};
+
+TEST(XsensReaderTest, MalformedFilesNameWhatAndWhere) {
+  const Malformed cases[] = {
+      {"empty file", "", "f.txt: no column-name line and no data (the file is empty)"},
+      {"header only", std::string(kLongHeader), "(the file is only header lines)"},
+      {"missing column",
+       "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\n1\t2\t3\t4\t5\n",
+       "f.txt:1: no column for Gyr_Z (looked for gyr_z, gyro_z, gyrz, gz)"},
+      {"missing column after long header",
+       std::string(kLongHeader) + "PacketCounter\tAcc_X\tAcc_Y\tGyr_X\tGyr_Y\tGyr_Z\n",
+       "f.txt:13: no column for Acc_Z"},
+      {"text in a number field",
+       "ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n1,2,abc,4,5,6\n",
+       "f.txt:3:5: column 'Acc_Z': 'abc' is not a finite number"},
+      {"nan spelled out", "ax ay az gx gy gz\n1 2 3 nan 5 6\n",
+       "f.txt:2:7: column 'Gyr_X': 'nan' is not a finite number"},
+      {"decimal comma", "ax;ay;az;gx;gy;gz\n1;2;9,81;4;5;6\n",
+       "f.txt:2:5: column 'Acc_Z': '9,81' is not a finite number"},
+      {"truncated row",
+       "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n1\t2\t3\t4\t5\t6\n1\t2\t3\t4\n",
+       "f.txt:3: row has 4 fields but the columns need 6 (a truncated row?)"},
+      {"no data rows", "ax ay az gx gy gz\n\n", "f.txt:1: no data rows after the column-name line"},
+      {"repeated column", "ax ay az Acc_X gx gy gz\n1 2 3 4 5 6 7\n",
+       "f.txt:1:10: column 'Acc_X' (field 4) repeats field 1"},
+      {"headerless numbers", "0.01 1 2 3\n0.02 1 2 3\n",
+       "f.txt:1: no column for Acc_X"},
+  };
+  for (const Malformed& c : cases) {
+    SCOPED_TRACE(c.name);
+    Result<Recording> r = ReadXsensText(c.text, "f.txt", {});
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidInput);
+    EXPECT_NE(r.status().message().find(c.expected), std::string::npos)
+        << "message: " << r.status().message();
+  }
+}
+
+}  // namespace
+}  // namespace imucal
