@@ -1,5 +1,6 @@
 // imucal calibrate: six-position calibration of recordings on disk.
 #include <cstdio>
+#include <future>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -72,26 +73,43 @@ int Calibrate(int argc, char** argv) {
     if (!t.ok()) return Fail("calibrate", "--recorded-at: " + t.status().message(), 2);
   }
 
-  std::vector<PositionSummary> positions;
+  // Labels first, so that a usage error costs no parsing.
+  std::vector<std::pair<std::string, std::optional<Orientation>>> inputs;
   for (const std::string& arg : args->positional()) {
-    std::string path = arg;
-    std::optional<Orientation> label;
-    if (const std::size_t eq = arg.find('='); eq != std::string::npos) {
-      label = ParseOrientation(arg.substr(0, eq));
-      if (!label) {
-        return Fail("calibrate", "'" + arg + "': the label before '=' must be one of +x -x +y -y +z -z", 2);
-      }
-      path = arg.substr(eq + 1);
+    const std::size_t eq = arg.find('=');
+    if (eq == std::string::npos) {
+      inputs.emplace_back(arg, std::nullopt);
+      continue;
     }
-    Result<std::string> content = ReadFile(path);
-    if (!content.ok()) return Fail("calibrate", content.status().message());
-    Result<Recording> recording = ReadXsensText(*content, path, units);
-    if (!recording.ok()) return Fail("calibrate", recording.status().message());
-    Result<PositionSummary> summary = SummarizePosition(*recording, summary_options);
-    if (!summary.ok()) return Fail("calibrate", summary.status().message());
-    summary->label = label;
-    positions.push_back(std::move(summary.value()));
+    const std::optional<Orientation> label = ParseOrientation(arg.substr(0, eq));
+    if (!label) {
+      return Fail("calibrate",
+                  "'" + arg + "': the label before '=' must be one of +x -x +y -y +z -z", 2);
+    }
+    inputs.emplace_back(arg.substr(eq + 1), label);
   }
+  // Each file is read, parsed and summarized on its own thread.
+  std::vector<std::future<Result<PositionSummary>>> tasks;
+  for (const auto& [path, label] : inputs) {
+    tasks.push_back(std::async(std::launch::async, [&, path = path, label = label]()
+                                                       -> Result<PositionSummary> {
+      Result<MappedFile> file = MappedFile::Open(path);
+      if (!file.ok()) return file.status();
+      Result<Recording> recording = ReadXsensText(file->text(), path, units);
+      if (!recording.ok()) return recording.status();
+      Result<PositionSummary> summary = SummarizePosition(*recording, summary_options);
+      if (summary.ok()) summary->label = label;
+      return summary;
+    }));
+  }
+  std::vector<PositionSummary> positions;
+  std::optional<Status> first_error;
+  for (auto& task : tasks) {
+    Result<PositionSummary> summary = task.get();
+    if (!summary.ok() && !first_error) first_error = summary.status();
+    if (summary.ok()) positions.push_back(std::move(summary.value()));
+  }
+  if (first_error) return Fail("calibrate", first_error->message());
   Result<SixPositionCalibration> calibration = CalibrateSixPosition(std::move(positions), options);
   if (!calibration.ok()) return Fail("calibrate", calibration.status().message());
 

@@ -203,27 +203,53 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
     if (field_of_role[role] >= 0) target[role]->reserve(estimated_rows + 16);
   }
 
-  Status row_error;
+  // Rows: each field is scanned once; a needed one is parsed where it stands.
+  const bool blanks = delimiter == ' ';
+  const auto is_separator = [&](char c) { return blanks ? text::IsBlank(c) : c == delimiter; };
+  const auto is_padding = [&](char c) { return text::IsBlank(c) && c != delimiter; };
   while (lines.Next(&line)) {
     if (line.empty() || IsHeaderLine(line) || text::Trim(line).empty()) continue;
-    const int fields = SplitFields(
-        line, delimiter, [&](int index, std::string_view field, std::size_t column) {
-          const int role = index < static_cast<int>(role_of_field.size()) ? role_of_field[index]
-                                                                          : -1;
-          if (role < 0) return index < last_needed;
-          if (delimiter != ' ') field = text::Trim(field);
-          double value = std::numeric_limits<double>::quiet_NaN();
-          if (!field.empty() && !text::ParseDouble(field, &value)) {
-            row_error = Status::InvalidInput(
-                Where(source, lines.line_number(), column) + ": column " +
-                Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) +
-                ": " + Quote(field) + " is not a finite number");
-            return false;
-          }
-          target[role]->push_back(value);
-          return index < last_needed;
-        });
-    if (!row_error.ok()) return row_error;
+    const char* const begin = line.data();
+    const char* const end = begin + line.size();
+    const char* p = begin;
+    int fields = 0;
+    while (fields <= last_needed) {
+      if (blanks) {
+        while (p != end && text::IsBlank(*p)) ++p;
+        if (p == end) break;
+      }
+      const char* const field_begin = p;
+      if (const int role = role_of_field[fields]; role >= 0) {
+        while (p != end && is_padding(*p)) ++p;
+        double value = std::numeric_limits<double>::quiet_NaN();
+        const char* after = p;
+        if (p != end && !is_separator(*p)) after = text::ParseNumberPrefix(p, end, &value);
+        if (after != nullptr && !blanks) {
+          while (after != end && is_padding(*after)) ++after;
+        }
+        if (after == nullptr || (after != end && !is_separator(*after))) {
+          const char* field_end = field_begin;
+          while (field_end != end && !is_separator(*field_end)) ++field_end;
+          return Status::InvalidInput(
+              Where(source, lines.line_number(), field_begin - begin + 1) + ": column " +
+              Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) + ": " +
+              Quote(text::Trim(std::string_view(field_begin, field_end - field_begin))) +
+              " is not a finite number");
+        }
+        target[role]->push_back(value);
+        p = after;
+      } else if (blanks) {
+        while (p != end && !text::IsBlank(*p)) ++p;
+      } else {
+        const void* next = std::memchr(p, delimiter, end - p);
+        p = next ? static_cast<const char*>(next) : end;
+      }
+      ++fields;
+      if (!blanks) {
+        if (p == end) break;
+        ++p;  // the delimiter
+      }
+    }
     if (fields <= last_needed) {
       return Status::InvalidInput(
           Where(source, lines.line_number()) + ": row has " + std::to_string(fields) +

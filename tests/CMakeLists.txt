@@ -11,6 +11,7 @@ add_executable(core_tests
   core/run_to_run_test.cc
   core/seed_report_test.cc
   core/six_position_test.cc
+  core/text_scan_test.cc
   core/triaxial_reader_test.cc
   core/xsens_reader_test.cc
 )

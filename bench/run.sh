@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Benchmarks of issue 2, on this machine, in one run:
+#  1. parse_bench (Google Benchmark): Xsens export parsing, target >= 400 MB/s on one core;
+#  2. `imucal calibrate` on five simulated 60 s, 100 Hz six-position runs, whole
+#     process, against the pandas port of the seed's Appendix C script on the same
+#     files: target >= 30 times faster; peak memory of imucal, target < 64 MB.
+# Usage: bench/run.sh [BUILD_DIR]   (needs python3-pandas, python3-scipy, time)
+set -euo pipefail
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+imucal="$build/cli/imucal"
+python=/usr/bin/python3   # Debian's, which has python3-pandas
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+echo "== parse_bench"
+"$build/bench/parse_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+  | grep -E "median|Benchmark"
+
+echo "== five simulated runs (60 s, 100 Hz, space-delimited, 12-line header)"
+for r in 1 2 3 4 5; do
+  "$imucal" simulate --out "$work/runs" --seed "$r" --seconds 60 --rate-hz 100 \
+    --delimiter space --names seed --prefix "run${r}_" >/dev/null
+done
+mv "$work"/runs/*truth.json "$work"/
+du -sh "$work/runs" | awk '{print "data: " $1 " in 30 files"}'
+
+now_us() { echo $(( $(date +%s%N) / 1000 )); }
+median() { sort -n | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+
+imucal_once() {
+  for r in 1 2 3 4 5; do "$imucal" calibrate "$work"/runs/run${r}_*.txt >/dev/null; done
+}
+python_once() { "$python" "$here/seed_appendix_c.py" "$work/runs" >/dev/null; }
+
+imucal_once; python_once   # warm the page cache and the interpreter's files
+for i in $(seq 21); do s=$(now_us); imucal_once; echo $(( $(now_us) - s )); done | median >"$work/imucal_us"
+for i in $(seq 5); do s=$(now_us); python_once; echo $(( $(now_us) - s )); done | median >"$work/python_us"
+imucal_us=$(cat "$work/imucal_us")
+python_us=$(cat "$work/python_us")
+peak_kb=0
+for r in 1 2 3 4 5; do
+  kb=$(/usr/bin/time -f %M "$imucal" calibrate "$work"/runs/run${r}_*.txt 2>&1 >/dev/null | tail -1)
+  (( kb > peak_kb )) && peak_kb=$kb
+done
+
+echo "== whole process, five runs (median of 21 for imucal, of 5 for python)"
+awk -v i="$imucal_us" -v p="$python_us" -v kb="$peak_kb" 'BEGIN {
+  printf "imucal calibrate x5:      %8.1f ms\n", i / 1000
+  printf "seed script (pandas):     %8.1f ms\n", p / 1000
+  printf "speed-up:                 %8.1f x   (target >= 30)\n", p / i
+  printf "imucal peak RSS:          %8.1f MB  (target < 64)\n", kb / 1024
+}'
