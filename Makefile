@@ -4,7 +4,7 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libgtest-dev libbenchmark-dev
-BENCH_PACKAGES := python3 python3-pandas python3-scipy time
+BENCH_PACKAGES := python3 python3-pandas python3-scipy time hyperfine
 
 .PHONY: deps bench-deps build test run bench clean
 

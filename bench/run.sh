@@ -25,29 +25,24 @@ done
 mv "$work"/runs/*truth.json "$work"/
 du -sh "$work/runs" | awk '{print "data: " $1 " in 30 files"}'
 
-now_us() { echo $(( $(date +%s%N) / 1000 )); }
-median() { sort -n | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-
-imucal_once() {
-  for r in 1 2 3 4 5; do "$imucal" calibrate "$work"/runs/run${r}_*.txt >/dev/null; done
-}
-python_once() { "$python" "$here/seed_appendix_c.py" "$work/runs" >/dev/null; }
-
-imucal_once; python_once   # warm the page cache and the interpreter's files
-for i in $(seq 21); do s=$(now_us); imucal_once; echo $(( $(now_us) - s )); done | median >"$work/imucal_us"
-for i in $(seq 5); do s=$(now_us); python_once; echo $(( $(now_us) - s )); done | median >"$work/python_us"
-imucal_us=$(cat "$work/imucal_us")
-python_us=$(cat "$work/python_us")
+files() { ls "$work"/runs/run"$1"_*.txt | tr '\n' ' '; }
+imucal_cmd="for r in 1 2 3 4 5; do $imucal calibrate $work/runs/run\${r}_*.txt >/dev/null; done"
+python_cmd="$python $here/seed_appendix_c.py $work/runs"
+hyperfine --style basic --warmup 2 --runs 20 --export-json "$work/imucal.json" "$imucal_cmd" >/dev/null
+hyperfine --style basic --warmup 1 --runs 5 --export-json "$work/python.json" "$python_cmd" >/dev/null
+mean_s() { "$python" -c 'import json,sys; print(json.load(open(sys.argv[1]))["results"][0]["median"])' "$1"; }
+imucal_s=$(mean_s "$work/imucal.json")
+python_s=$(mean_s "$work/python.json")
 peak_kb=0
 for r in 1 2 3 4 5; do
-  kb=$(/usr/bin/time -f %M "$imucal" calibrate "$work"/runs/run${r}_*.txt 2>&1 >/dev/null | tail -1)
+  kb=$(/usr/bin/time -f %M "$imucal" calibrate $(files $r) 2>&1 >/dev/null | tail -1)
   (( kb > peak_kb )) && peak_kb=$kb
 done
 
-echo "== whole process, five runs (median of 21 for imucal, of 5 for python)"
-awk -v i="$imucal_us" -v p="$python_us" -v kb="$peak_kb" 'BEGIN {
-  printf "imucal calibrate x5:      %8.1f ms\n", i / 1000
-  printf "seed script (pandas):     %8.1f ms\n", p / 1000
+echo "== whole process, five runs (hyperfine medians: 20 runs of imucal x5, 5 of python)"
+awk -v i="$imucal_s" -v p="$python_s" -v kb="$peak_kb" 'BEGIN {
+  printf "imucal calibrate x5:      %8.1f ms\n", i * 1000
+  printf "seed script (pandas):     %8.1f ms\n", p * 1000
   printf "speed-up:                 %8.1f x   (target >= 30)\n", p / i
   printf "imucal peak RSS:          %8.1f MB  (target < 64)\n", kb / 1024
 }'

@@ -10,3 +10,8 @@ add_executable(imucal
   simulate.cc
 )
 target_link_libraries(imucal PRIVATE imucal_api)
+# A calibrate call lives a few milliseconds; resolving libstdc++ at start-up cost
+# 15 % of it (bench/run.sh), so the C++ runtime is linked in.
+if(NOT IMUCAL_SANITIZE)
+  target_link_options(imucal PRIVATE -static-libstdc++ -static-libgcc)
+endif()

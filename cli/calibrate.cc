@@ -1,6 +1,8 @@
 // imucal calibrate: six-position calibration of recordings on disk.
 #include <cstdio>
-#include <future>
+#include <algorithm>
+#include <atomic>
+#include <thread>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -88,28 +90,36 @@ int Calibrate(int argc, char** argv) {
     }
     inputs.emplace_back(arg.substr(eq + 1), label);
   }
-  // Each file is read, parsed and summarized on its own thread.
-  std::vector<std::future<Result<PositionSummary>>> tasks;
-  for (const auto& [path, label] : inputs) {
-    tasks.push_back(std::async(std::launch::async, [&, path = path, label = label]()
-                                                       -> Result<PositionSummary> {
+  // Files are read, parsed and summarized by one worker per core.
+  std::vector<std::optional<Result<PositionSummary>>> results(inputs.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i; (i = next++) < inputs.size();) {
+      const auto& [path, label] = inputs[i];
       Result<MappedFile> file = MappedFile::Open(path);
-      if (!file.ok()) return file.status();
+      if (!file.ok()) {
+        results[i] = file.status();
+        continue;
+      }
       Result<Recording> recording = ReadXsensText(file->text(), path, units);
-      if (!recording.ok()) return recording.status();
-      Result<PositionSummary> summary = SummarizePosition(*recording, summary_options);
-      if (summary.ok()) summary->label = label;
-      return summary;
-    }));
-  }
+      if (!recording.ok()) {
+        results[i] = recording.status();
+        continue;
+      }
+      results[i] = SummarizePosition(*recording, summary_options);
+      if (results[i]->ok()) (*results[i])->label = label;
+    }
+  };
+  std::vector<std::thread> workers;
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+  for (std::size_t w = 1; w < std::min(cores, inputs.size()); ++w) workers.emplace_back(work);
+  work();
+  for (std::thread& t : workers) t.join();
   std::vector<PositionSummary> positions;
-  std::optional<Status> first_error;
-  for (auto& task : tasks) {
-    Result<PositionSummary> summary = task.get();
-    if (!summary.ok() && !first_error) first_error = summary.status();
-    if (summary.ok()) positions.push_back(std::move(summary.value()));
+  for (auto& r : results) {
+    if (!r->ok()) return Fail("calibrate", r->status().message());
+    positions.push_back(std::move(r->value()));
   }
-  if (first_error) return Fail("calibrate", first_error->message());
   Result<SixPositionCalibration> calibration = CalibrateSixPosition(std::move(positions), options);
   if (!calibration.ok()) return Fail("calibrate", calibration.status().message());
 

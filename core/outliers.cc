@@ -6,7 +6,7 @@
 namespace imucal {
 
 std::size_t ZScoreFilter(const std::vector<double>& x, double threshold,
-                         std::vector<std::uint8_t>* kept) {
+                         std::vector<std::uint8_t>* kept, double* mean_out) {
   kept->assign(x.size(), 0);
   double sum = 0;
   std::size_t n = 0;
@@ -18,6 +18,7 @@ std::size_t ZScoreFilter(const std::vector<double>& x, double threshold,
   }
   if (n == 0) return 0;
   const double mean = sum / n;
+  if (mean_out != nullptr) *mean_out = mean;
   double ss = 0;
   for (double v : x) {
     if (!std::isnan(v)) ss += (v - mean) * (v - mean);

@@ -11,8 +11,8 @@ namespace imucal {
 // sample is dropped when |x − μ| / σ > threshold, with μ and the population σ taken
 // once over the channel's finite samples (the seed's one-pass filter). NaN samples
 // are never kept. threshold <= 0 keeps every finite sample; σ = 0 drops nothing.
-// Returns how many finite samples were dropped.
+// Returns how many finite samples were dropped; *mean (when given) receives μ.
 std::size_t ZScoreFilter(const std::vector<double>& x, double threshold,
-                         std::vector<std::uint8_t>* kept);
+                         std::vector<std::uint8_t>* kept, double* mean = nullptr);
 
 }  // namespace imucal

@@ -32,22 +32,66 @@ std::string Span(const Recording& rec, std::size_t begin, std::size_t end) {
   return Format("samples %.0f-%.0f", double(begin + 1), double(end));
 }
 
-// Mean of x over kept samples in [begin, end); NaN when none is kept.
-double KeptMean(const std::vector<double>& x, const std::vector<std::uint8_t>& kept,
-                std::size_t begin, std::size_t end) {
-  double sum = 0;
-  std::size_t n = 0;
-  for (std::size_t i = begin; i < end; ++i) {
-    if (kept[i]) {
-      sum += x[i];
-      ++n;
+// What one pass over a filtered channel gathers: the kept samples' count and
+// moments (shifted by a value near their mean, for precision) over each of
+// kBatches consecutive batches. Motion windows are pairs of batches.
+struct ChannelPass {
+  double shift = 0;
+  std::array<std::size_t, kBatches> n{};
+  std::array<double, kBatches> s1{}, s2{};
+
+  ChannelPass(const std::vector<double>& x, const std::vector<std::uint8_t>& kept, double shift_)
+      : shift(shift_) {
+    for (std::size_t b = 0; b < kBatches; ++b) {
+      for (std::size_t i = x.size() * b / kBatches; i < x.size() * (b + 1) / kBatches; ++i) {
+        const double d = kept[i] ? x[i] - shift : 0;
+        n[b] += kept[i];
+        s1[b] += d;
+        s2[b] += d * d;
+      }
     }
   }
-  return n ? sum / n : std::nan("");
-}
+  std::size_t count() const { return Sum(n); }
+  double mean() const { return shift + Sum(s1) / count(); }
+  // Mean of batches [first, last); NaN when none of their samples was kept.
+  double BatchMean(std::size_t first, std::size_t last) const {
+    std::size_t k = 0;
+    double sum = 0;
+    for (std::size_t b = first; b < last; ++b) {
+      k += n[b];
+      sum += s1[b];
+    }
+    return k ? shift + sum / k : std::nan("");
+  }
+  template <typename T>
+  static T Sum(const std::array<T, kBatches>& a) {
+    T total = 0;
+    for (T v : a) total += v;
+    return total;
+  }
+};
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) / kRadPerDeg;
+}
+
+// Standard error of the mean by non-overlapping batch means, which stays honest
+// when slow bias drift makes samples correlated; σ/√n when fewer than 200 samples
+// are kept (too few for 20 batches of 10).
+double StdError(const ChannelPass& pass, double sample_std) {
+  const std::size_t n = pass.count();
+  if (n < kBatches * 10) return sample_std / std::sqrt(double(n));
+  double sum = 0, ss = 0;
+  std::size_t batches = 0;
+  for (std::size_t b = 0; b < kBatches; ++b) {
+    if (pass.n[b] == 0) continue;
+    const double m = pass.s1[b] / pass.n[b];
+    sum += m;
+    ss += m * m;
+    ++batches;
+  }
+  const double bm = sum / batches;
+  return std::sqrt(std::max(0.0, (ss - batches * bm * bm) / (batches - 1)) / batches);
 }
 
 }  // namespace
@@ -60,38 +104,6 @@ Eigen::Vector3d PositionSummary::gyro_mean() const {
   return {channels[3].mean, channels[4].mean, channels[5].mean};
 }
 
-double BatchMeansStdError(const std::vector<double>& x, const std::vector<std::uint8_t>& kept) {
-  std::size_t n = 0;
-  double sum = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (kept[i]) {
-      sum += x[i];
-      ++n;
-    }
-  }
-  if (n < 2) return std::nan("");
-  const double mean = sum / n;
-  if (n < kBatches * 10) {
-    double ss = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (kept[i]) ss += (x[i] - mean) * (x[i] - mean);
-    }
-    return std::sqrt(ss / (n - 1) / n);
-  }
-  double batch_sum = 0, batch_ss = 0;
-  std::size_t batches = 0;
-  for (std::size_t b = 0; b < kBatches; ++b) {
-    const double m = KeptMean(x, kept, x.size() * b / kBatches, x.size() * (b + 1) / kBatches);
-    if (std::isnan(m)) continue;
-    batch_sum += m;
-    batch_ss += m * m;
-    ++batches;
-  }
-  const double bm = batch_sum / batches;
-  const double var = std::max(0.0, (batch_ss - batches * bm * bm) / (batches - 1));
-  return std::sqrt(var / batches);
-}
-
 Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOptions& options) {
   if (!(options.outlier_threshold >= 0)) {
     return Status::InvalidInput("outlier_threshold " + std::to_string(options.outlier_threshold) +
@@ -102,43 +114,39 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
   summary.device_id = rec.device_id;
   summary.rows = rec.size();
   std::array<std::vector<std::uint8_t>, kChannelCount> kept;
+  std::vector<ChannelPass> passes;
+  passes.reserve(kChannelCount);
   for (int c = 0; c < kChannelCount; ++c) {
     const std::vector<double>& x = rec.channels[c];
     ChannelSummary& s = summary.channels[c];
-    s.outliers_removed = ZScoreFilter(x, options.outlier_threshold, &kept[c]);
-    std::size_t n = 0;
-    double sum = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (kept[c][i]) {
-        sum += x[i];
-        ++n;
-      }
-    }
+    double shift = 0;
+    s.outliers_removed = ZScoreFilter(x, options.outlier_threshold, &kept[c], &shift);
+    const ChannelPass& pass = passes.emplace_back(x, kept[c], shift);
+    const std::size_t n = pass.count();
     if (n < std::max<std::size_t>(options.min_samples, 2)) {
       return Status::InvalidInput(rec.source + ": column " + kChannelNames[c] + " has " +
                                   std::to_string(n) + " usable samples, at least " +
                                   std::to_string(options.min_samples) + " are needed");
     }
-    s.mean = sum / n;
-    double ss = 0;
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (kept[c][i]) ss += (x[i] - s.mean) * (x[i] - s.mean);
-    }
-    s.std = std::sqrt(ss / (n - 1));
+    s.mean = pass.mean();
+    const double d = s.mean - shift;
+    s.std = std::sqrt(std::max(0.0, ChannelPass::Sum(pass.s2) - n * d * d) / (n - 1));
     s.samples = n;
-    s.std_error = BatchMeansStdError(x, kept[c]);
+    s.std_error = StdError(pass, *s.std);
   }
 
   // Static-pose checks, window by window.
   const Eigen::Vector3d f_mean = summary.accel_mean();
   const std::size_t rows = rec.size();
-  const std::size_t windows = std::min(kMotionWindows, rows / 10);
-  for (std::size_t w = 0; w < windows; ++w) {
-    const std::size_t begin = rows * w / windows, end = rows * (w + 1) / windows;
+  for (std::size_t w = 0; w < kMotionWindows; ++w) {
+    const std::size_t first = w * kBatches / kMotionWindows;
+    const std::size_t last = (w + 1) * kBatches / kMotionWindows;
+    const std::size_t begin = rows * first / kBatches, end = rows * last / kBatches;
+    if (begin == end) continue;
     Eigen::Vector3d f, omega;
     for (int a = 0; a < 3; ++a) {
-      f[a] = KeptMean(rec.channels[a], kept[a], begin, end);
-      omega[a] = KeptMean(rec.channels[3 + a], kept[3 + a], begin, end);
+      f[a] = passes[a].BatchMean(first, last);
+      omega[a] = passes[3 + a].BatchMean(first, last);
     }
     if (f.allFinite()) {
       const double angle = AngleDeg(f, f_mean);

@@ -43,14 +43,12 @@ struct SummaryOptions {
   double max_accel_norm_std_m_s2 = 0.5; // largest spread of |f| (shaking)
 };
 
-// Standard error of the mean of x over the samples with kept[i] set, by
-// non-overlapping batch means (20 batches in sample order), which stays honest
-// when slow bias drift makes samples correlated; σ/√n when fewer than 200 are kept.
-double BatchMeansStdError(const std::vector<double>& x, const std::vector<std::uint8_t>& kept);
-
 // Filters each channel (ZScoreFilter), averages it, and rejects a recording that
 // is not one static pose: the direction of the specific force or the rate moved
-// between windows of the recording, or |f| spread too much.
+// between windows of the recording, or |f| spread too much. The standard error of
+// each mean is by non-overlapping batch means (20 batches in sample order), which
+// stays honest when slow bias drift makes samples correlated; σ/√n when fewer
+// than 200 samples are kept.
 Result<PositionSummary> SummarizePosition(const Recording& recording,
                                           const SummaryOptions& options);
 
