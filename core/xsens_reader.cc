@@ -135,6 +135,74 @@ void TicksToSeconds(std::vector<double>* ticks) {
   }
 }
 
+// Reads the rows after the column-name line: field i goes to *target[role_of_field[i]]
+// for the fields up to last_needed. Each field is scanned once; a needed one is
+// parsed where it stands. kDelimiter ' ' stands for runs of blanks.
+template <char kDelimiter>
+Status ReadRows(text::LineCursor* lines, const std::string& source,
+                const std::vector<int>& role_of_field, int last_needed,
+                std::vector<double>* const* target) {
+  constexpr bool kBlanks = kDelimiter == ' ';
+  const auto is_separator = [](char c) { return kBlanks ? text::IsBlank(c) : c == kDelimiter; };
+  const auto is_padding = [](char c) { return text::IsBlank(c) && c != kDelimiter; };
+  std::string_view line;
+  while (lines->Next(&line)) {
+    if (line.empty() || IsHeaderLine(line) || text::Trim(line).empty()) continue;
+    const char* const begin = line.data();
+    const char* const end = begin + line.size();
+    const char* p = begin;
+    int fields = 0;
+    while (fields <= last_needed) {
+      if constexpr (kBlanks) {
+        while (p != end && text::IsBlank(*p)) ++p;
+        if (p == end) break;
+      }
+      const char* const field_begin = p;
+      if (const int role = role_of_field[fields]; role >= 0) {
+        if constexpr (!kBlanks) {
+          while (p != end && is_padding(*p)) ++p;
+        }
+        double value = std::numeric_limits<double>::quiet_NaN();
+        const char* after = p;
+        if (p != end && !is_separator(*p)) after = text::ParseNumberPrefix(p, end, &value);
+        if constexpr (!kBlanks) {
+          if (after != nullptr) {
+            while (after != end && is_padding(*after)) ++after;
+          }
+        }
+        if (after == nullptr || (after != end && !is_separator(*after))) {
+          const char* field_end = field_begin;
+          while (field_end != end && !is_separator(*field_end)) ++field_end;
+          return Status::InvalidInput(
+              Where(source, lines->line_number(), field_begin - begin + 1) + ": column " +
+              Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) + ": " +
+              Quote(text::Trim(std::string_view(field_begin, field_end - field_begin))) +
+              " is not a finite number");
+        }
+        target[role]->push_back(value);
+        p = after;
+      } else if constexpr (kBlanks) {
+        while (p != end && !text::IsBlank(*p)) ++p;
+      } else {
+        const void* next = std::memchr(p, kDelimiter, end - p);
+        p = next ? static_cast<const char*>(next) : end;
+      }
+      ++fields;
+      if constexpr (!kBlanks) {
+        if (p == end) break;
+        ++p;  // the delimiter
+      }
+    }
+    if (fields <= last_needed) {
+      return Status::InvalidInput(
+          Where(source, lines->line_number()) + ": row has " + std::to_string(fields) +
+          " fields but the columns need " + std::to_string(last_needed + 1) +
+          " (a truncated row?)");
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,
@@ -203,60 +271,14 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
     if (field_of_role[role] >= 0) target[role]->reserve(estimated_rows + 16);
   }
 
-  // Rows: each field is scanned once; a needed one is parsed where it stands.
-  const bool blanks = delimiter == ' ';
-  const auto is_separator = [&](char c) { return blanks ? text::IsBlank(c) : c == delimiter; };
-  const auto is_padding = [&](char c) { return text::IsBlank(c) && c != delimiter; };
-  while (lines.Next(&line)) {
-    if (line.empty() || IsHeaderLine(line) || text::Trim(line).empty()) continue;
-    const char* const begin = line.data();
-    const char* const end = begin + line.size();
-    const char* p = begin;
-    int fields = 0;
-    while (fields <= last_needed) {
-      if (blanks) {
-        while (p != end && text::IsBlank(*p)) ++p;
-        if (p == end) break;
-      }
-      const char* const field_begin = p;
-      if (const int role = role_of_field[fields]; role >= 0) {
-        while (p != end && is_padding(*p)) ++p;
-        double value = std::numeric_limits<double>::quiet_NaN();
-        const char* after = p;
-        if (p != end && !is_separator(*p)) after = text::ParseNumberPrefix(p, end, &value);
-        if (after != nullptr && !blanks) {
-          while (after != end && is_padding(*after)) ++after;
-        }
-        if (after == nullptr || (after != end && !is_separator(*after))) {
-          const char* field_end = field_begin;
-          while (field_end != end && !is_separator(*field_end)) ++field_end;
-          return Status::InvalidInput(
-              Where(source, lines.line_number(), field_begin - begin + 1) + ": column " +
-              Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) + ": " +
-              Quote(text::Trim(std::string_view(field_begin, field_end - field_begin))) +
-              " is not a finite number");
-        }
-        target[role]->push_back(value);
-        p = after;
-      } else if (blanks) {
-        while (p != end && !text::IsBlank(*p)) ++p;
-      } else {
-        const void* next = std::memchr(p, delimiter, end - p);
-        p = next ? static_cast<const char*>(next) : end;
-      }
-      ++fields;
-      if (!blanks) {
-        if (p == end) break;
-        ++p;  // the delimiter
-      }
-    }
-    if (fields <= last_needed) {
-      return Status::InvalidInput(
-          Where(source, lines.line_number()) + ": row has " + std::to_string(fields) +
-          " fields but the columns need " + std::to_string(last_needed + 1) +
-          " (a truncated row?)");
-    }
+  Status rows;
+  switch (delimiter) {
+    case '\t': rows = ReadRows<'\t'>(&lines, source, role_of_field, last_needed, target); break;
+    case ',': rows = ReadRows<','>(&lines, source, role_of_field, last_needed, target); break;
+    case ';': rows = ReadRows<';'>(&lines, source, role_of_field, last_needed, target); break;
+    default: rows = ReadRows<' '>(&lines, source, role_of_field, last_needed, target); break;
   }
+  if (!rows.ok()) return rows;
 
   if (rec.size() == 0) {
     return Status::InvalidInput(Where(source, column_line) +
