@@ -2,9 +2,11 @@
 # Both install missing Debian packages first when run as root.
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
+# python3-pandas and python3-scipy run the seed's own script, which a test and the
+# benchmark compare imucal with.
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
-                libgtest-dev libbenchmark-dev
-BENCH_PACKAGES := python3 python3-pandas python3-scipy time hyperfine
+                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
+BENCH_PACKAGES := time hyperfine
 
 .PHONY: deps bench-deps build test run bench clean
 

@@ -10,7 +10,10 @@ Changed, because they need a person or a display: the matplotlib figures and the
 input() prompt (the run to report is argv[2], default 2); the Windows Desktop path
 (the folder is argv[1]); and os.listdir is sorted, since an unsorted listing is the
 very flaw the seed suffers from and would pair the wrong files.
+Added: with argv[3], the per-run results are also written there as JSON, for
+tests/cli/seed_script_test.cc to compare with `imucal calibrate --mode seed`.
 """
+import json
 import os
 import sys
 import warnings
@@ -110,3 +113,11 @@ print(bias_error_list_gyro[x - 1])
 print(scale_error_list_gyro[x - 1])
 print(bias_error_list_acc[1])
 print(scale_error_list_acc[1])
+
+if len(sys.argv) > 3:
+    with open(sys.argv[3], "w") as f:
+        json.dump([{"accelerometer": {"bias": list(bias_error_list_acc[r]),
+                                      "scale_factor": list(scale_error_list_acc[r])},
+                    "gyroscope": {"bias": list(bias_error_list_gyro[r]),
+                                  "scale_factor": list(scale_error_list_gyro[r])}}
+                   for r in range(n)], f)
