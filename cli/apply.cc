@@ -27,17 +27,9 @@ int Apply(int argc, char** argv) {
   if (!calibration_path || args->positional().size() != 1) {
     return Fail("apply", std::string("needs --calibration and one FILE\n") + kUsage, 2);
   }
-  InputUnits units;
-  if (auto u = args->Get("accel-unit")) {
-    Result<AccelUnit> a = ParseAccelUnit(*u);
-    if (!a.ok()) return Fail("apply", a.status().message(), 2);
-    units.accel = *a;
-  }
-  if (auto u = args->Get("gyro-unit")) {
-    Result<GyroUnit> g = ParseGyroUnit(*u);
-    if (!g.ok()) return Fail("apply", g.status().message(), 2);
-    units.gyro = *g;
-  }
+  Result<InputUnits> parsed_units = args->Units();
+  if (!parsed_units.ok()) return Fail("apply", parsed_units.status().message(), 2);
+  const InputUnits units = *parsed_units;
   Result<std::string> calibration_text = ReadFile(*calibration_path);
   if (!calibration_text.ok()) return Fail("apply", calibration_text.status().message());
   const nlohmann::json doc = nlohmann::json::parse(*calibration_text, nullptr, false);

@@ -60,4 +60,19 @@ Result<double> Args::Number(std::string_view name, double fallback) const {
   return v->value_or(fallback);
 }
 
+Result<InputUnits> Args::Units() const {
+  InputUnits units;
+  if (const auto name = Get("accel-unit")) {
+    Result<AccelUnit> a = ParseAccelUnit(*name);
+    if (!a.ok()) return a.status();
+    units.accel = *a;
+  }
+  if (const auto name = Get("gyro-unit")) {
+    Result<GyroUnit> g = ParseGyroUnit(*name);
+    if (!g.ok()) return g.status();
+    units.gyro = *g;
+  }
+  return units;
+}
+
 }  // namespace imucal::cli

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "core/units.h"
 
 namespace imucal::cli {
 
@@ -27,6 +28,8 @@ class Args {
   // The flag's value as a finite number, `fallback` when absent.
   Result<double> Number(std::string_view name, double fallback) const;
   Result<std::optional<double>> OptionalNumber(std::string_view name) const;
+  // --accel-unit m/s2|g and --gyro-unit rad/s|deg/s, defaults where absent.
+  Result<InputUnits> Units() const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:

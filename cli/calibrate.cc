@@ -42,22 +42,14 @@ int Calibrate(int argc, char** argv) {
 
   SixPositionOptions options;
   SummaryOptions summary_options;
-  InputUnits units;
   if (auto mode = args->Get("mode")) {
     Result<Mode> m = ParseMode(*mode);
     if (!m.ok()) return Fail("calibrate", m.status().message(), 2);
     options.mode = *m;
   }
-  if (auto u = args->Get("accel-unit")) {
-    Result<AccelUnit> a = ParseAccelUnit(*u);
-    if (!a.ok()) return Fail("calibrate", a.status().message(), 2);
-    units.accel = *a;
-  }
-  if (auto u = args->Get("gyro-unit")) {
-    Result<GyroUnit> g = ParseGyroUnit(*u);
-    if (!g.ok()) return Fail("calibrate", g.status().message(), 2);
-    units.gyro = *g;
-  }
+  Result<InputUnits> parsed_units = args->Units();
+  if (!parsed_units.ok()) return Fail("calibrate", parsed_units.status().message(), 2);
+  const InputUnits units = *parsed_units;
   Result<double> latitude = args->Number("latitude-deg", options.latitude_deg);
   Result<double> height = args->Number("height-m", options.height_m);
   Result<std::optional<double>> gravity = args->OptionalNumber("gravity-m-s2");

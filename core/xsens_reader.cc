@@ -58,30 +58,26 @@ char DetectDelimiter(std::string_view column_line) {
   return ' ';
 }
 
-// Field boundaries of one line. Calls on_field(index, field, column) for each
-// field until it returns false or the line ends; returns the number of fields seen.
-template <typename OnField>
-int SplitFields(std::string_view line, char delimiter, OnField on_field) {
+struct ColumnName {
+  std::string_view name;
+  std::size_t column;  // 1-based character position, for messages
+};
+
+std::vector<ColumnName> SplitColumnNames(std::string_view line, char delimiter) {
+  std::vector<ColumnName> names;
   const char* const begin = line.data();
   const char* const end = begin + line.size();
   const char* p = begin;
-  int index = 0;
-  if (delimiter == ' ') {
-    while (true) {
-      while (p != end && text::IsBlank(*p)) ++p;
-      if (p == end) return index;
-      const char* q = p;
-      while (q != end && !text::IsBlank(*q)) ++q;
-      if (!on_field(index++, std::string_view(p, q - p), p - begin + 1)) return index;
-      p = q;
-    }
-  }
   while (true) {
-    const char* q = static_cast<const char*>(std::memchr(p, delimiter, end - p));
-    if (q == nullptr) q = end;
-    if (!on_field(index++, std::string_view(p, q - p), p - begin + 1)) return index;
-    if (q == end) return index;
-    p = q + 1;
+    if (delimiter == ' ') {
+      while (p != end && text::IsBlank(*p)) ++p;
+      if (p == end) return names;
+    }
+    const char* q = p;
+    while (q != end && (delimiter == ' ' ? !text::IsBlank(*q) : *q != delimiter)) ++q;
+    names.push_back({std::string_view(p, q - p), static_cast<std::size_t>(p - begin + 1)});
+    if (q == end) return names;
+    p = delimiter == ' ' ? q : q + 1;
   }
 }
 
@@ -230,21 +226,18 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
   std::vector<int> role_of_field;
   int field_of_role[kRoleCount];
   std::fill(std::begin(field_of_role), std::end(field_of_role), -1);
-  Status header_error;
-  SplitFields(line, delimiter, [&](int index, std::string_view name, std::size_t column) {
-    const int role = RoleOf(name);
+  const std::vector<ColumnName> names = SplitColumnNames(line, delimiter);
+  for (std::size_t index = 0; index < names.size(); ++index) {
+    const int role = RoleOf(names[index].name);
     if (role >= 0 && field_of_role[role] >= 0) {
-      header_error = Status::InvalidInput(
-          Where(source, column_line, column) + ": column " + Quote(text::Trim(name)) +
-          " (field " + std::to_string(index + 1) + ") repeats field " +
-          std::to_string(field_of_role[role] + 1));
-      return false;
+      return Status::InvalidInput(
+          Where(source, column_line, names[index].column) + ": column " +
+          Quote(text::Trim(names[index].name)) + " (field " + std::to_string(index + 1) +
+          ") repeats field " + std::to_string(field_of_role[role] + 1));
     }
-    if (role >= 0) field_of_role[role] = index;
+    if (role >= 0) field_of_role[role] = static_cast<int>(index);
     role_of_field.push_back(role);
-    return true;
-  });
-  if (!header_error.ok()) return header_error;
+  }
   if (field_of_role[kTime] >= 0 && field_of_role[kTicks] >= 0) {
     role_of_field[field_of_role[kTicks]] = -1;  // seconds win over ticks
     field_of_role[kTicks] = -1;

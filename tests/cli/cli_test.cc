@@ -12,8 +12,12 @@
 
 #include "core/xsens_reader.h"
 
+#include "tests/file_helpers.h"
+
 namespace imucal {
 namespace {
+
+using imucal::testing::Slurp;
 
 namespace fs = std::filesystem;
 
@@ -21,13 +25,6 @@ struct Output {
   int exit_code;
   std::string out, err;
 };
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 class CliTest : public ::testing::Test {
  protected:

@@ -12,17 +12,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/file_helpers.h"
+
 namespace imucal {
 namespace {
 
-namespace fs = std::filesystem;
+using imucal::testing::Slurp;
 
-std::string Slurp(const fs::path& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+namespace fs = std::filesystem;
 
 int Shell(const std::string& command) {
   const int status = std::system(command.c_str());

@@ -7,15 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/file_helpers.h"
+
 namespace imucal {
 namespace {
 
-std::string Slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using imucal::testing::Slurp;
 
 TEST(TriaxialReaderTest, ReadsRealImuTkAccelerometerRecording) {
   const std::string path = std::string(IMUCAL_SHARED_DATA_DIR) + "/imu_tk/xsens_acc.mat";
