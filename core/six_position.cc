@@ -44,9 +44,14 @@ Status CheckOptions(const SixPositionOptions& o) {
   return Status::Ok();
 }
 
+struct DetectedPose {
+  Orientation orientation;
+  double tilt_deg;
+};
+
 // Which axis is up, from the mean specific force; errors when no axis is near vertical
 // or |f| is far from g.
-Result<Orientation> DetectOrientation(const PositionSummary& p, double g,
+Result<DetectedPose> DetectOrientation(const PositionSummary& p, double g,
                                       const SixPositionOptions& o) {
   const Eigen::Vector3d f = p.accel_mean();
   const double norm = f.norm();
@@ -79,7 +84,7 @@ Result<Orientation> DetectOrientation(const PositionSummary& p, double g,
                                 Name(orientation) + " up (mean specific force " + VectorText(f) +
                                 " m/s2)");
   }
-  return orientation;
+  return DetectedPose{orientation, tilt_deg};
 }
 
 // Orders the poses +x, -x, +y, -y, +z, -z; errors on a missing or repeated pose.
@@ -101,19 +106,17 @@ Result<std::vector<CalibratedPosition>> OrderPositions(std::vector<PositionSumma
   std::array<std::optional<CalibratedPosition>, 6> slots;
   std::string repeated;
   for (PositionSummary& p : positions) {
-    Result<Orientation> orientation = DetectOrientation(p, g, o);
-    if (!orientation.ok()) return orientation.status();
-    auto& slot = slots[orientation->index()];
+    Result<DetectedPose> pose = DetectOrientation(p, g, o);
+    if (!pose.ok()) return pose.status();
+    auto& slot = slots[pose->orientation.index()];
     if (slot) {
-      repeated += (repeated.empty() ? "" : "; ") + Name(*orientation) + " is up in both '" +
+      repeated += (repeated.empty() ? "" : "; ") + Name(pose->orientation) + " is up in both '" +
                   slot->summary.file + "' and '" + p.file + "'";
       continue;
     }
-    const Eigen::Vector3d f = p.accel_mean();
-    const double up = std::abs(f[orientation->axis]);
     CalibratedPosition c;
-    c.orientation = *orientation;
-    c.tilt_deg = std::atan2(std::sqrt(std::max(0.0, f.squaredNorm() - up * up)), up) / kRadPerDeg;
+    c.orientation = pose->orientation;
+    c.tilt_deg = pose->tilt_deg;
     c.summary = std::move(p);
     slot = std::move(c);
   }
