@@ -24,6 +24,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(api)
+add_subdirectory(server)
 add_subdirectory(cli)
 
 if(IMUCAL_BUILD_TESTS)

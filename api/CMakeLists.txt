@@ -1,6 +1,17 @@
-# libimucal_api: JSON mapping of core results (HTTP routes come with the service).
+# libimucal_api: HTTP routes, JSON mapping, problem documents, keys, request parsing.
+# It talks to storage only through store.h.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(OpenSSL REQUIRED)
+
 add_library(imucal_api
   calibration_json.cc
+  calibration_request.cc
+  http_api.cc
+  keys.cc
+  problem.cc
   rfc3339.cc
 )
-target_link_libraries(imucal_api PUBLIC imucal_core nlohmann_json::nlohmann_json)
+target_link_libraries(imucal_api
+  PUBLIC imucal_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+  PRIVATE OpenSSL::Crypto)

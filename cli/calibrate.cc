@@ -1,8 +1,5 @@
 // imucal calibrate: six-position calibration of recordings on disk.
 #include <cstdio>
-#include <algorithm>
-#include <atomic>
-#include <thread>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -14,7 +11,7 @@
 #include "cli/file_io.h"
 #include "cli/report.h"
 #include "core/six_position.h"
-#include "core/xsens_reader.h"
+#include "core/position_summary.h"
 
 namespace imucal::cli {
 namespace {
@@ -67,12 +64,12 @@ int Calibrate(int argc, char** argv) {
     if (!t.ok()) return Fail("calibrate", "--recorded-at: " + t.status().message(), 2);
   }
 
-  // Labels first, so that a usage error costs no parsing.
-  std::vector<std::pair<std::string, std::optional<Orientation>>> inputs;
+  // Labels first, so that a usage error costs no reading.
+  std::vector<std::pair<std::string, std::optional<Orientation>>> paths;
   for (const std::string& arg : args->positional()) {
     const std::size_t eq = arg.find('=');
     if (eq == std::string::npos) {
-      inputs.emplace_back(arg, std::nullopt);
+      paths.emplace_back(arg, std::nullopt);
       continue;
     }
     const std::optional<Orientation> label = ParseOrientation(arg.substr(0, eq));
@@ -80,39 +77,20 @@ int Calibrate(int argc, char** argv) {
       return Fail("calibrate",
                   "'" + arg + "': the label before '=' must be one of +x -x +y -y +z -z", 2);
     }
-    inputs.emplace_back(arg.substr(eq + 1), label);
+    paths.emplace_back(arg.substr(eq + 1), label);
   }
-  // Files are read, parsed and summarized by one worker per core.
-  std::vector<std::optional<Result<PositionSummary>>> results(inputs.size());
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t i; (i = next++) < inputs.size();) {
-      const auto& [path, label] = inputs[i];
-      Result<MappedFile> file = MappedFile::Open(path);
-      if (!file.ok()) {
-        results[i] = file.status();
-        continue;
-      }
-      Result<Recording> recording = ReadXsensText(file->text(), path, units);
-      if (!recording.ok()) {
-        results[i] = recording.status();
-        continue;
-      }
-      results[i] = SummarizePosition(*recording, summary_options);
-      if (results[i]->ok()) (*results[i])->label = label;
-    }
-  };
-  std::vector<std::thread> workers;
-  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
-  for (std::size_t w = 1; w < std::min(cores, inputs.size()); ++w) workers.emplace_back(work);
-  work();
-  for (std::thread& t : workers) t.join();
-  std::vector<PositionSummary> positions;
-  for (auto& r : results) {
-    if (!r->ok()) return Fail("calibrate", r->status().message());
-    positions.push_back(std::move(r->value()));
+  std::vector<MappedFile> files;
+  std::vector<RecordingText> inputs;
+  for (const auto& [path, label] : paths) {
+    Result<MappedFile> file = MappedFile::Open(path);
+    if (!file.ok()) return Fail("calibrate", file.status().message());
+    files.push_back(std::move(file.value()));
+    inputs.push_back({path, files.back().text(), label});
   }
-  Result<SixPositionCalibration> calibration = CalibrateSixPosition(std::move(positions), options);
+  Result<std::vector<PositionSummary>> positions =
+      SummarizeRecordings(inputs, units, summary_options);
+  if (!positions.ok()) return Fail("calibrate", positions.status().message());
+  Result<SixPositionCalibration> calibration = CalibrateSixPosition(std::move(positions.value()), options);
   if (!calibration.ok()) return Fail("calibrate", calibration.status().message());
 
   if (args->Has("json")) {

@@ -13,4 +13,5 @@ add_library(imucal_core
   xsens_writer.cc
 )
 target_include_directories(imucal_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(imucal_core PUBLIC Eigen3::Eigen)
+find_package(Threads REQUIRED)
+target_link_libraries(imucal_core PUBLIC Eigen3::Eigen PRIVATE Threads::Threads)

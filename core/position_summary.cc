@@ -2,12 +2,15 @@
 #include "core/position_summary.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 
 #include <Eigen/Geometry>
 
 #include "core/outliers.h"
+#include "core/xsens_reader.h"
 #include "core/units.h"
 
 namespace imucal {
@@ -187,6 +190,35 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
     }
   }
   return summary;
+}
+
+Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,
+                                                         const InputUnits& units,
+                                                         const SummaryOptions& options) {
+  std::vector<std::optional<Result<PositionSummary>>> results(inputs.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i; (i = next++) < inputs.size();) {
+      Result<Recording> recording = ReadXsensText(inputs[i].text, inputs[i].name, units);
+      if (!recording.ok()) {
+        results[i] = recording.status();
+        continue;
+      }
+      results[i] = SummarizePosition(*recording, options);
+      if (results[i]->ok()) (*results[i])->label = inputs[i].label;
+    }
+  };
+  std::vector<std::thread> workers;
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+  for (std::size_t w = 1; w < std::min(cores, inputs.size()); ++w) workers.emplace_back(work);
+  work();
+  for (std::thread& t : workers) t.join();
+  std::vector<PositionSummary> summaries;
+  for (auto& r : results) {
+    if (!r->ok()) return r->status();
+    summaries.push_back(std::move(r->value()));
+  }
+  return summaries;
 }
 
 }  // namespace imucal

@@ -5,12 +5,15 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "core/orientation.h"
 #include "core/recording.h"
 #include "core/status.h"
+#include "core/units.h"
 
 namespace imucal {
 
@@ -51,5 +54,19 @@ struct SummaryOptions {
 // than 200 samples are kept.
 Result<PositionSummary> SummarizePosition(const Recording& recording,
                                           const SummaryOptions& options);
+
+// One recording's text as handed to core, with the pose a client says it is.
+struct RecordingText {
+  std::string name;                  // for messages, and kept as PositionSummary::file
+  std::string_view text;             // must outlive the call
+  std::optional<Orientation> label;  // checked against the data by the calibration
+};
+
+// Reads (ReadXsensText) and summarizes every recording, one worker thread per
+// core; summaries come back in the input order. The first failing recording's
+// error is returned.
+Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,
+                                                         const InputUnits& units,
+                                                         const SummaryOptions& options);
 
 }  // namespace imucal

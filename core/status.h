@@ -9,8 +9,10 @@
 namespace imucal {
 
 // Why an operation failed. kInvalidInput: the data or options handed in are
-// wrong and the message says where; kNotFound: a named thing does not exist.
-enum class StatusCode { kOk, kInvalidInput, kNotFound };
+// wrong and the message says where; kNotFound: a named thing does not exist;
+// kConflict: the request contradicts the stored state; kInternal: a fault of
+// ours or of the environment (storage), with a message for the operator's log.
+enum class StatusCode { kOk, kInvalidInput, kNotFound, kConflict, kInternal };
 
 class [[nodiscard]] Status {
  public:
@@ -21,6 +23,12 @@ class [[nodiscard]] Status {
   }
   static Status NotFound(std::string message) {
     return Status(StatusCode::kNotFound, std::move(message));
+  }
+  static Status Conflict(std::string message) {
+    return Status(StatusCode::kConflict, std::move(message));
+  }
+  static Status Internal(std::string message) {
+    return Status(StatusCode::kInternal, std::move(message));
   }
 
   bool ok() const { return code_ == StatusCode::kOk; }

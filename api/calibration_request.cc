@@ -1,0 +1,282 @@
+// Request parsing and the calibration pipeline behind POST /v1/calibrate and uploads.
+#include "api/calibration_request.h"
+
+#include <algorithm>
+#include <functional>
+
+#include "api/calibration_json.h"
+#include "api/keys.h"
+#include "api/rfc3339.h"
+#include "core/text_scan.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFields[] = {"kind",        "mode",       "latitude_deg",     "height_m",
+                                   "gravity_m_s2", "gyro_unit",  "accel_unit",      "outlier_threshold",
+                                   "recorded_at", "operator",   "rig",              "notes"};
+
+std::string KnownFields() {
+  std::string s;
+  for (const char* f : kFields) s += (s.empty() ? "" : ", ") + std::string(f);
+  return s;
+}
+
+// Reads the option fields from a source that yields each field's text (multipart)
+// or JSON value.
+using NumberField = std::function<Result<std::optional<double>>(const char*)>;
+using TextField = std::function<Result<std::optional<std::string>>(const char*)>;
+
+Status ReadOptions(const TextField& text, const NumberField& number, CalibrationRequest* r) {
+  struct Target {
+    const char* field;
+    double* value;
+  };
+  for (const Target& t : {Target{"latitude_deg", &r->calibration.latitude_deg},
+                          Target{"height_m", &r->calibration.height_m},
+                          Target{"outlier_threshold", &r->summary.outlier_threshold}}) {
+    Result<std::optional<double>> v = number(t.field);
+    if (!v.ok()) return v.status();
+    if (*v) *t.value = **v;
+  }
+  Result<std::optional<double>> g = number("gravity_m_s2");
+  if (!g.ok()) return g.status();
+  r->calibration.gravity_m_s2 = *g;
+
+  Result<std::optional<std::string>> kind = text("kind");
+  if (!kind.ok()) return kind.status();
+  if (*kind) r->kind = **kind;
+  if (r->kind != "six_position") {
+    return Status::InvalidInput("field kind: '" + r->kind +
+                                "' is not supported (supported: six_position)");
+  }
+  const auto parse = [&](const char* field, auto parser, auto* target) -> Status {
+    Result<std::optional<std::string>> v = text(field);
+    if (!v.ok()) return v.status();
+    if (!*v) return Status::Ok();
+    auto parsed = parser(**v);
+    if (!parsed.ok()) return parsed.status().WithContext(std::string("field ") + field);
+    *target = *parsed;
+    return Status::Ok();
+  };
+  if (Status s = parse("mode", ParseMode, &r->calibration.mode); !s.ok()) return s;
+  if (Status s = parse("gyro_unit", ParseGyroUnit, &r->units.gyro); !s.ok()) return s;
+  if (Status s = parse("accel_unit", ParseAccelUnit, &r->units.accel); !s.ok()) return s;
+  Result<std::optional<std::string>> recorded_at = text("recorded_at");
+  if (!recorded_at.ok()) return recorded_at.status();
+  if (*recorded_at) {
+    Result<double> t = ParseRfc3339(**recorded_at);
+    if (!t.ok()) return t.status().WithContext("field recorded_at");
+    r->recorded_at_unix_s = *t;
+  }
+  for (auto [field, target] : {std::pair{"operator", &r->operator_name},
+                               std::pair{"rig", &r->rig}, std::pair{"notes", &r->notes}}) {
+    Result<std::optional<std::string>> v = text(field);
+    if (!v.ok()) return v.status();
+    if (*v) *target = **v;
+  }
+  return Status::Ok();
+}
+
+bool IsKnownField(const std::string& name) {
+  return std::find_if(std::begin(kFields), std::end(kFields),
+                      [&](const char* f) { return name == f; }) != std::end(kFields);
+}
+
+Result<Eigen::Vector3d> JsonVector(const json& pose, const char* field, std::size_t index) {
+  const std::string where = "positions[" + std::to_string(index) + "]." + field;
+  if (!pose.contains(field)) return Status::InvalidInput("field " + where + " is missing");
+  const json& v = pose[field];
+  if (!v.is_array() || v.size() != 3 ||
+      !std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); })) {
+    return Status::InvalidInput("field " + where + " must be an array of 3 numbers");
+  }
+  return Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+}
+
+Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
+  const std::string where = "positions[" + std::to_string(index) + "]";
+  if (!pose.is_object()) return Status::InvalidInput("field " + where + " must be an object");
+  PositionSummary p;
+  p.file = pose.contains("file") && pose["file"].is_string() ? pose["file"].get<std::string>()
+                                                             : where;
+  if (pose.contains("orientation")) {
+    const json& o = pose["orientation"];
+    p.label = o.is_string() ? ParseOrientation(o.get<std::string>()) : std::nullopt;
+    if (!p.label) {
+      return Status::InvalidInput("field " + where + ".orientation must be one of +x -x +y -y +z -z");
+    }
+  }
+  std::optional<std::size_t> samples;
+  if (pose.contains("samples")) {
+    if (!pose["samples"].is_number_integer() || pose["samples"].get<long long>() < 2) {
+      return Status::InvalidInput("field " + where + ".samples must be a whole number >= 2");
+    }
+    samples = pose["samples"].get<std::size_t>();
+    p.rows = *samples;
+  }
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    Result<Eigen::Vector3d> mean = JsonVector(pose, sensor ? "gyro_mean" : "accel_mean", index);
+    if (!mean.ok()) return mean.status();
+    std::optional<Eigen::Vector3d> std_dev;
+    const char* std_field = sensor ? "gyro_std" : "accel_std";
+    if (pose.contains(std_field)) {
+      Result<Eigen::Vector3d> s = JsonVector(pose, std_field, index);
+      if (!s.ok()) return s.status();
+      std_dev = *s;
+    }
+    for (int a = 0; a < 3; ++a) {
+      ChannelSummary& c = p.channels[3 * sensor + a];
+      c.mean = (*mean)[a];
+      if (std_dev) c.std = (*std_dev)[a];
+      c.samples = samples;
+      if (std_dev && samples) c.std_error = (*std_dev)[a] / std::sqrt(double(*samples));
+    }
+  }
+  return p;
+}
+
+// The options that determine the result, in a canonical form: hashed for
+// idempotency and stored with the run.
+json OptionsJson(const CalibrationRequest& r) {
+  return {{"kind", r.kind},
+          {"mode", Name(r.calibration.mode)},
+          {"latitude_deg", r.calibration.latitude_deg},
+          {"height_m", r.calibration.height_m},
+          {"gravity_m_s2", r.calibration.gravity_m_s2 ? json(*r.calibration.gravity_m_s2)
+                                                       : json(nullptr)},
+          {"gyro_unit", Name(r.units.gyro)},
+          {"accel_unit", Name(r.units.accel)},
+          {"outlier_threshold", r.summary.outlier_threshold}};
+}
+
+}  // namespace
+
+Result<CalibrationRequest> ParseMultipartRequest(const httplib::MultipartFormDataMap& parts) {
+  CalibrationRequest r;
+  std::map<std::string, std::string> fields;
+  for (const auto& [part, data] : parts) {
+    if (!data.filename.empty()) {
+      r.files.push_back({data.filename, data.content, Sha256Hex(data.content)});
+      continue;
+    }
+    if (!IsKnownField(part)) {
+      return Status::InvalidInput("part '" + part + "' is neither a recording (a part with a " +
+                                  "filename, as curl -F 'name=@file.txt' sends) nor a known " +
+                                  "field (" + KnownFields() + ")");
+    }
+    if (fields.count(part)) return Status::InvalidInput("field " + part + " is given twice");
+    fields[part] = data.content;
+  }
+  const TextField text = [&](const char* f) -> Result<std::optional<std::string>> {
+    auto it = fields.find(f);
+    if (it == fields.end()) return std::optional<std::string>();
+    return std::optional<std::string>(it->second);
+  };
+  const NumberField number = [&](const char* f) -> Result<std::optional<double>> {
+    auto it = fields.find(f);
+    if (it == fields.end()) return std::optional<double>();
+    double v;
+    if (!text::ParseDouble(text::Trim(it->second), &v)) {
+      return Status::InvalidInput("field " + std::string(f) + ": " + text::Quote(it->second) +
+                                  " is not a number");
+    }
+    return std::optional<double>(v);
+  };
+  if (Status s = ReadOptions(text, number, &r); !s.ok()) return s;
+  if (r.files.empty()) {
+    return Status::InvalidInput("no recordings: send one part with a filename per recording "
+                                "(curl -F 'a=@pose1.txt' ...)");
+  }
+  return r;
+}
+
+Result<CalibrationRequest> ParseJsonRequest(const std::string& body) {
+  json doc = json::parse(body, nullptr, false);
+  if (doc.is_discarded()) {
+    return Status::InvalidInput("the body is not valid JSON");
+  }
+  if (!doc.is_object()) return Status::InvalidInput("the body must be a JSON object");
+  for (const auto& [key, value] : doc.items()) {
+    if (key != "positions" && !IsKnownField(key)) {
+      return Status::InvalidInput("unknown field '" + key + "' (known: positions, " +
+                                  KnownFields() + ")");
+    }
+  }
+  CalibrationRequest r;
+  const TextField text = [&](const char* f) -> Result<std::optional<std::string>> {
+    if (!doc.contains(f) || doc[f].is_null()) return std::optional<std::string>();
+    if (!doc[f].is_string()) return Status::InvalidInput("field " + std::string(f) + " must be a string");
+    return std::optional<std::string>(doc[f].get<std::string>());
+  };
+  const NumberField number = [&](const char* f) -> Result<std::optional<double>> {
+    if (!doc.contains(f) || doc[f].is_null()) return std::optional<double>();
+    if (!doc[f].is_number()) return Status::InvalidInput("field " + std::string(f) + " must be a number");
+    return std::optional<double>(doc[f].get<double>());
+  };
+  if (Status s = ReadOptions(text, number, &r); !s.ok()) return s;
+  if (!doc.contains("positions") || !doc["positions"].is_array() || doc["positions"].empty()) {
+    return Status::InvalidInput("field positions must be a non-empty array of pose summaries "
+                                "({accel_mean, gyro_mean, accel_std?, gyro_std?, samples?})");
+  }
+  for (std::size_t i = 0; i < doc["positions"].size(); ++i) {
+    Result<PositionSummary> p = ReadPose(doc["positions"][i], i);
+    if (!p.ok()) return p.status();
+    r.summaries.push_back(std::move(p.value()));
+  }
+  return r;
+}
+
+Result<ComputedCalibration> Compute(const CalibrationRequest& request) {
+  ComputedCalibration out;
+  json options = OptionsJson(request);
+  std::vector<PositionSummary> summaries = request.summaries;
+  json identity = {{"options", options}};
+  if (!request.files.empty()) {
+    std::vector<RecordingText> texts;
+    json files = json::array();
+    std::vector<std::string> hashes;
+    for (const RawFile& f : request.files) {
+      texts.push_back({f.name, f.content, std::nullopt});
+      files.push_back({{"name", f.name}, {"size", f.content.size()}, {"sha256", f.sha256}});
+      hashes.push_back(f.sha256);
+    }
+    Result<std::vector<PositionSummary>> s =
+        SummarizeRecordings(texts, request.units, request.summary);
+    if (!s.ok()) return s.status();
+    summaries = std::move(s.value());
+    std::sort(hashes.begin(), hashes.end());  // the same files in any order are one run
+    identity["files"] = hashes;
+    out.inputs = {{"options", options}, {"files", files}};
+  } else {
+    json poses = json::array();
+    for (const PositionSummary& p : summaries) {
+      poses.push_back({{"accel_mean", {p.channels[0].mean, p.channels[1].mean, p.channels[2].mean}},
+                       {"gyro_mean", {p.channels[3].mean, p.channels[4].mean, p.channels[5].mean}},
+                       {"accel_std_error", {p.channels[0].std_error.value_or(-1),
+                                            p.channels[1].std_error.value_or(-1),
+                                            p.channels[2].std_error.value_or(-1)}},
+                       {"gyro_std_error", {p.channels[3].std_error.value_or(-1),
+                                           p.channels[4].std_error.value_or(-1),
+                                           p.channels[5].std_error.value_or(-1)}}});
+    }
+    identity["positions"] = poses;
+    out.inputs = {{"options", options}, {"positions", poses.size()}};
+  }
+  for (const PositionSummary& p : summaries) {
+    if (!p.device_id.empty()) {
+      out.device_id = p.device_id;
+      break;
+    }
+  }
+  Result<SixPositionCalibration> cal = CalibrateSixPosition(std::move(summaries), request.calibration);
+  if (!cal.ok()) return cal.status();
+  out.calibration = std::move(cal.value());
+  out.document = ToJson(out.calibration);
+  out.content_sha256 = Sha256Hex(identity.dump());
+  return out;
+}
+
+}  // namespace imucal

@@ -1,0 +1,530 @@
+// Routes of the imucal HTTP API.
+#include "api/http_api.h"
+
+#include <chrono>
+#include <cstdio>
+#include <regex>
+
+#include <nlohmann/json.hpp>
+
+#include "api/calibration_json.h"
+#include "api/calibration_request.h"
+#include "api/keys.h"
+#include "api/problem.h"
+#include "api/rfc3339.h"
+#include "core/run_to_run.h"
+#include "core/text_scan.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kRealm = "Bearer realm=\"imucal\"";
+
+void SendJson(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+bool ValidSerial(const std::string& s) {
+  static const std::regex kSerial("[A-Za-z0-9._-]{1,64}");
+  return std::regex_match(s, kSerial);
+}
+
+// The serial in the path, or nullopt after a 400.
+std::optional<std::string> Serial(const httplib::Request& req, httplib::Response& res) {
+  const std::string serial = req.matches[1];
+  if (!ValidSerial(serial)) {
+    SetProblem(res, 400, "device serial " + text::Quote(serial) +
+                             " is not valid: use 1 to 64 letters, digits, '.', '_' or '-'");
+    return std::nullopt;
+  }
+  return serial;
+}
+
+std::optional<std::int64_t> RunId(const std::string& text) {
+  double v;
+  if (text.empty() || text.size() > 18 || text.find_first_not_of("0123456789") != std::string::npos ||
+      !text::ParseDouble(text, &v)) {
+    return std::nullopt;
+  }
+  return static_cast<std::int64_t>(v);
+}
+
+json RunJson(const StoredRun& run, bool with_positions) {
+  json j = json::parse(run.calibration_json);
+  if (!with_positions) j.erase("positions");
+  j["run_id"] = std::to_string(run.run_id);
+  j["device"] = run.device;
+  j["kind"] = run.kind;
+  j["recorded_at"] = FormatRfc3339(run.recorded_at_unix_s);
+  j["uploaded_at"] = FormatRfc3339(run.uploaded_at_unix_s);
+  j["status"] = run.accepted ? "accepted" : "rejected";
+  j["reject_reason"] = run.reject_reason ? json(*run.reject_reason) : json(nullptr);
+  j["released"] = run.released;
+  j["content_sha256"] = run.content_sha256;
+  j["operator"] = run.operator_name;
+  j["rig"] = run.rig;
+  j["notes"] = run.notes;
+  j["inputs"] = json::parse(run.inputs_json);
+  return j;
+}
+
+std::string RunPath(const StoredRun& run) {
+  return "/v1/devices/" + run.device + "/runs/" + std::to_string(run.run_id);
+}
+
+std::string EncodeCursor(const StoredRun& run) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%lld:%.17g", static_cast<long long>(run.run_id),
+                run.recorded_at_unix_s);
+  return buf;
+}
+
+// `limit` and `cursor` query parameters; nullopt after a 400.
+struct PageRequest {
+  int limit = 20;
+  std::optional<std::string> cursor;
+};
+std::optional<PageRequest> Page(const httplib::Request& req, httplib::Response& res,
+                                int max_limit) {
+  PageRequest page;
+  if (req.has_param("limit")) {
+    const std::string v = req.get_param_value("limit");
+    double limit;
+    if (!text::ParseDouble(v, &limit) || limit != std::floor(limit) || limit < 1 ||
+        limit > max_limit) {
+      SetProblem(res, 400, "query parameter limit: " + text::Quote(v) +
+                               " must be a whole number from 1 to " + std::to_string(max_limit));
+      return std::nullopt;
+    }
+    page.limit = static_cast<int>(limit);
+  }
+  if (req.has_param("cursor")) page.cursor = req.get_param_value("cursor");
+  return page;
+}
+
+std::optional<RunCursor> DecodeRunCursor(const std::string& text) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos) return std::nullopt;
+  const std::optional<std::int64_t> id = RunId(text.substr(0, colon));
+  double t;
+  if (!id || !text::ParseDouble(text.substr(colon + 1), &t)) return std::nullopt;
+  return RunCursor{t, *id};
+}
+
+bool ContentTypeIs(const httplib::Request& req, const char* type) {
+  const std::string value = req.get_header_value("Content-Type");
+  return value.compare(0, std::strlen(type), type) == 0 &&
+         (value.size() == std::strlen(type) || value[std::strlen(type)] == ';' ||
+          value[std::strlen(type)] == ' ');
+}
+
+// The request's calibration inputs, or nullopt after a 415 or 400.
+std::optional<CalibrationRequest> ParseCalibrationRequest(const httplib::Request& req,
+                                                          httplib::Response& res) {
+  Result<CalibrationRequest> parsed = Status::InvalidInput("unreachable");
+  if (ContentTypeIs(req, "multipart/form-data")) {
+    parsed = ParseMultipartRequest(req.files);
+  } else if (ContentTypeIs(req, "application/json")) {
+    parsed = ParseJsonRequest(req.body);
+  } else {
+    SetProblem(res, 415, "Content-Type " + text::Quote(req.get_header_value("Content-Type")) +
+                             " is not accepted: send the recordings as multipart/form-data, or "
+                             "pose summaries as application/json");
+    return std::nullopt;
+  }
+  if (!parsed.ok()) {
+    SetProblem(res, 400, parsed.status().message());
+    return std::nullopt;
+  }
+  return std::move(parsed.value());
+}
+
+// Whether an If-None-Match header matches `etag` (weak comparison, RFC 9110 §13.1.2).
+bool NoneMatch(const std::string& header, const std::string& etag) {
+  if (header.empty()) return false;
+  std::size_t pos = 0;
+  while (pos < header.size()) {
+    std::size_t end = header.find(',', pos);
+    if (end == std::string::npos) end = header.size();
+    std::string tag(text::Trim(std::string_view(header).substr(pos, end - pos)));
+    if (tag == "*") return true;
+    if (tag.compare(0, 2, "W/") == 0) tag.erase(0, 2);
+    if (tag == etag) return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+}  // namespace
+
+HttpApi::HttpApi(Store& store, ApiOptions options) : store_(store), options_(std::move(options)) {}
+
+double HttpApi::Now() const {
+  if (options_.now_unix_s) return options_.now_unix_s();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+const std::vector<HttpApi::Route>& HttpApi::RouteTable() {
+  static const std::vector<Route> routes = {
+      {"get", "/livez", &HttpApi::Livez},
+      {"get", "/readyz", &HttpApi::Readyz},
+      {"get", "/openapi.json", &HttpApi::OpenApi},
+      {"post", "/v1/calibrate", &HttpApi::Calibrate},
+      {"get", "/v1/devices", &HttpApi::ListDevices},
+      {"get", "/v1/devices/{serial}", &HttpApi::GetDevice},
+      {"post", "/v1/devices/{serial}/runs", &HttpApi::Upload},
+      {"get", "/v1/devices/{serial}/runs", &HttpApi::ListRuns},
+      {"get", "/v1/devices/{serial}/runs/{run_id}", &HttpApi::GetRun},
+      {"get", "/v1/devices/{serial}/calibration", &HttpApi::CurrentCalibration},
+      {"post", "/v1/devices/{serial}/runs/{run_id}/release", &HttpApi::Release},
+      {"post", "/v1/devices/{serial}/runs/{run_id}/reject", &HttpApi::Reject},
+      {"get", "/v1/devices/{serial}/drift", &HttpApi::Drift},
+  };
+  return routes;
+}
+
+std::vector<RouteSpec> HttpApi::Routes() {
+  std::vector<RouteSpec> specs;
+  for (const Route& r : RouteTable()) specs.push_back({r.method, r.path});
+  return specs;
+}
+
+void HttpApi::Install(httplib::Server* server) {
+  for (const Route& route : RouteTable()) {
+    // "{name}" becomes one path segment; the handlers validate what it holds.
+    const std::string pattern = std::regex_replace(route.path, std::regex("\\{[a-z_]+\\}"),
+                                                   "([^/]+)");
+    const Handler handler = route.handler;
+    auto call = [this, handler](const httplib::Request& req, httplib::Response& res) {
+      (this->*handler)(req, res);
+    };
+    if (std::string(route.method) == "get") {
+      server->Get(pattern, call);
+    } else {
+      server->Post(pattern, call);
+    }
+  }
+  server->set_payload_max_length(options_.max_upload_bytes);
+  const std::size_t limit_mb = options_.max_upload_bytes >> 20;
+  server->set_error_handler([limit_mb](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 404) {
+      SetProblem(res, 404, "no such resource: " + req.method + " " + req.path +
+                               " (the API is described at /openapi.json)");
+    } else if (res.status == 413) {
+      SetProblem(res, 413, "the request body is larger than the limit of " +
+                               std::to_string(limit_mb) + " MB (imucald --max-upload-mb)");
+    } else {
+      SetProblem(res, res.status, std::string(StatusTitle(res.status)) + ": the request could "
+                                  "not be read");
+    }
+  });
+  server->set_exception_handler(
+      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+        std::string what = "unknown exception";
+        try {
+          std::rethrow_exception(ep);
+        } catch (const std::exception& e) {
+          what = e.what();
+        } catch (...) {
+        }
+        SetProblem(res, Status::Internal("exception in a handler: " + what));
+      });
+}
+
+std::optional<std::string> HttpApi::Authorize(const httplib::Request& req, httplib::Response& res,
+                                              Scope needed) {
+  const std::string header = req.get_header_value("Authorization");
+  if (header.empty()) {
+    if (needed == Scope::kRead && options_.anonymous_read) return "anonymous";
+    res.set_header("WWW-Authenticate", kRealm);
+    SetProblem(res, 401, "this request needs an API key with scope " + std::string(Name(needed)) +
+                             ": send Authorization: Bearer <key>");
+    return std::nullopt;
+  }
+  const auto invalid = [&](const std::string& why) {
+    res.set_header("WWW-Authenticate", std::string(kRealm) + ", error=\"invalid_token\"");
+    SetProblem(res, 401, why);
+    return std::nullopt;
+  };
+  if (header.compare(0, 7, "Bearer ") != 0) {
+    return invalid("the Authorization header must be 'Bearer <key>'");
+  }
+  const std::optional<KeyToken> token = ParseKeyToken(text::Trim(header.substr(7)));
+  if (!token) return invalid("the API key is malformed (keys look like imk_<id>_<secret>)");
+  Result<std::optional<ApiKey>> key = store_.FindKey(token->key_id);
+  if (!key.ok()) {
+    SetProblem(res, key.status());
+    return std::nullopt;
+  }
+  if (!*key || (*key)->revoked_at_unix_s || !SecretMatches(**key, token->secret)) {
+    return invalid("the API key is not valid: unknown, revoked, or mistyped");
+  }
+  if (static_cast<int>((*key)->scope) < static_cast<int>(needed)) {
+    SetProblem(res, 403, "key " + (*key)->key_id + " has scope " +
+                             std::string(Name((*key)->scope)) + "; this request needs " +
+                             std::string(Name(needed)));
+    return std::nullopt;
+  }
+  return (*key)->key_id;
+}
+
+void HttpApi::Livez(const httplib::Request&, httplib::Response& res) {
+  SendJson(res, 200, {{"status", "alive"}});
+}
+
+void HttpApi::Readyz(const httplib::Request&, httplib::Response& res) {
+  const Status ready = store_.CheckReady();
+  if (!ready.ok()) {
+    SetProblem(res, 503, "not ready: the database is not usable (the server's log has why)");
+    std::fprintf(stderr, "imucald: not ready: %s\n", ready.message().c_str());
+    return;
+  }
+  SendJson(res, 200, {{"status", "ready"}});
+}
+
+void HttpApi::OpenApi(const httplib::Request&, httplib::Response& res) {
+  res.set_content(options_.openapi_json, "application/json");
+}
+
+void HttpApi::Calibrate(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
+  if (!request) return;
+  Result<ComputedCalibration> computed = Compute(*request);
+  if (!computed.ok()) return SetProblem(res, computed.status());
+  json body = computed->document;
+  body["content_sha256"] = computed->content_sha256;
+  body["inputs"] = computed->inputs;
+  SendJson(res, 200, body);
+}
+
+void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
+  const std::optional<std::string> actor = Authorize(req, res, Scope::kWrite);
+  if (!actor) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
+  if (!request) return;
+  Result<ComputedCalibration> computed = Compute(*request);
+  if (!computed.ok()) return SetProblem(res, computed.status());
+  if (!computed->device_id.empty() && computed->device_id != *serial) {
+    return SetProblem(res, 422, "the recordings' DeviceId " + computed->device_id +
+                                    " is not the device in the path, " + *serial +
+                                    ": upload them to /v1/devices/" + computed->device_id +
+                                    "/runs, or check the files");
+  }
+  const double now = Now();
+  NewRun run;
+  run.device = *serial;
+  run.kind = request->kind;
+  run.mode = std::string(Name(request->calibration.mode));
+  run.content_sha256 = computed->content_sha256;
+  run.recorded_at_unix_s = request->recorded_at_unix_s.value_or(now);
+  run.uploaded_at_unix_s = now;
+  run.operator_name = request->operator_name;
+  run.rig = request->rig;
+  run.notes = request->notes;
+  run.inputs_json = computed->inputs.dump();
+  run.calibration_json = computed->document.dump();
+  for (std::size_t i = 0; i < computed->calibration.positions.size(); ++i) {
+    const json& p = computed->document["positions"][i];
+    run.positions.push_back({static_cast<int>(i), p["file"], p["orientation"],
+                             p["samples"].get<std::int64_t>(), p.dump()});
+  }
+  run.raw_files = std::move(request->files);
+  run.actor = *actor;
+  Result<Store::Inserted> inserted = store_.InsertRun(run);
+  if (!inserted.ok()) return SetProblem(res, inserted.status());
+  res.set_header("Location", RunPath(inserted->run));
+  SendJson(res, inserted->created ? 201 : 200, RunJson(inserted->run, true));
+}
+
+void HttpApi::ListDevices(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<PageRequest> page = Page(req, res, options_.max_page_size);
+  if (!page) return;
+  Result<std::vector<DeviceRecord>> devices = store_.ListDevices(page->limit, page->cursor);
+  if (!devices.ok()) return SetProblem(res, devices.status());
+  json list = json::array();
+  for (const DeviceRecord& d : *devices) {
+    list.push_back({{"serial", d.serial},
+                    {"created_at", FormatRfc3339(d.created_at_unix_s)},
+                    {"runs", d.runs},
+                    {"released_run_id", d.released_run_id ? json(std::to_string(*d.released_run_id))
+                                                          : json(nullptr)},
+                    {"latest_run", d.latest ? RunJson(*d.latest, false) : json(nullptr)}});
+  }
+  const bool full = static_cast<int>(devices->size()) == page->limit;
+  SendJson(res, 200, {{"devices", list},
+                      {"next_cursor", full ? json(devices->back().serial) : json(nullptr)}});
+}
+
+void HttpApi::GetDevice(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  Result<std::optional<DeviceRecord>> d = store_.GetDevice(*serial);
+  if (!d.ok()) return SetProblem(res, d.status());
+  if (!*d) return SetProblem(res, 404, "no device " + *serial + " (it has no uploaded run)");
+  SendJson(res, 200,
+           {{"serial", (*d)->serial},
+            {"created_at", FormatRfc3339((*d)->created_at_unix_s)},
+            {"runs", (*d)->runs},
+            {"released_run_id", (*d)->released_run_id
+                                    ? json(std::to_string(*(*d)->released_run_id))
+                                    : json(nullptr)},
+            {"latest_run", (*d)->latest ? RunJson(*(*d)->latest, false) : json(nullptr)}});
+}
+
+void HttpApi::ListRuns(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  const std::optional<PageRequest> page = Page(req, res, options_.max_page_size);
+  if (!page) return;
+  std::optional<RunCursor> cursor;
+  if (page->cursor) {
+    cursor = DecodeRunCursor(*page->cursor);
+    if (!cursor) {
+      return SetProblem(res, 400, "query parameter cursor: " + text::Quote(*page->cursor) +
+                                      " is not a cursor this server returned");
+    }
+  }
+  Result<std::vector<StoredRun>> runs = store_.ListRuns(*serial, page->limit, cursor);
+  if (!runs.ok()) return SetProblem(res, runs.status());
+  json list = json::array();
+  for (const StoredRun& r : *runs) list.push_back(RunJson(r, false));
+  const bool full = static_cast<int>(runs->size()) == page->limit;
+  SendJson(res, 200, {{"device", *serial},
+                      {"runs", list},
+                      {"next_cursor", full ? json(EncodeCursor(runs->back())) : json(nullptr)}});
+}
+
+void HttpApi::GetRun(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  const std::string id_text = req.matches[2];
+  const std::optional<std::int64_t> id = RunId(id_text);
+  Result<std::optional<StoredRun>> run =
+      id ? store_.GetRun(*serial, *id) : Result<std::optional<StoredRun>>(std::nullopt);
+  if (!run.ok()) return SetProblem(res, run.status());
+  if (!*run) {
+    return SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
+  }
+  SendJson(res, 200, RunJson(**run, true));
+}
+
+void HttpApi::CurrentCalibration(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  Result<std::optional<StoredRun>> run = store_.CurrentRun(*serial);
+  if (!run.ok()) return SetProblem(res, run.status());
+  if (!*run) {
+    return SetProblem(res, 404, "device " + *serial + " has no accepted run to serve");
+  }
+  const json doc = json::parse((*run)->calibration_json);
+  const json& a = doc["accelerometer"];
+  const json& g = doc["gyroscope"];
+  const json body = {
+      {"device", *serial},
+      {"run_id", std::to_string((*run)->run_id)},
+      {"source", (*run)->released ? "released" : "latest_accepted"},
+      {"recorded_at", FormatRfc3339((*run)->recorded_at_unix_s)},
+      {"mode", doc["mode"]},
+      {"gravity_m_s2", doc["gravity_m_s2"]},
+      {"accelerometer",
+       {{"unit", "m/s2"}, {"bias", a["bias"]}, {"scale_factor", a["scale_factor"]},
+        {"misalignment", a["misalignment"]}, {"correction", a["correction"]}}},
+      {"gyroscope",
+       {{"unit", "rad/s"}, {"bias", g["bias"]}, {"scale_factor", g["scale_factor"]},
+        {"scale_factor_observable", g["scale_factor_observable"]},
+        {"correction", g["correction"]}}},
+  };
+  const std::string text = body.dump();
+  const std::string etag = "\"" + Sha256Hex(text).substr(0, 32) + "\"";
+  res.set_header("ETag", etag);
+  res.set_header("Cache-Control", "no-cache");
+  if (NoneMatch(req.get_header_value("If-None-Match"), etag)) {
+    res.status = 304;
+    return;
+  }
+  res.status = 200;
+  res.set_content(text, "application/json");
+}
+
+void HttpApi::Release(const httplib::Request& req, httplib::Response& res) {
+  const std::optional<std::string> actor = Authorize(req, res, Scope::kAdmin);
+  if (!actor) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  const std::string id_text = req.matches[2];
+  const std::optional<std::int64_t> id = RunId(id_text);
+  if (!id) return SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
+  if (Status s = store_.Release(*serial, *id, *actor); !s.ok()) return SetProblem(res, s);
+  Result<std::optional<StoredRun>> run = store_.GetRun(*serial, *id);
+  if (!run.ok() || !*run) return SetProblem(res, run.ok() ? Status::Internal("released run vanished") : run.status());
+  SendJson(res, 200, RunJson(**run, false));
+}
+
+void HttpApi::Reject(const httplib::Request& req, httplib::Response& res) {
+  const std::optional<std::string> actor = Authorize(req, res, Scope::kAdmin);
+  if (!actor) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  const std::string id_text = req.matches[2];
+  const std::optional<std::int64_t> id = RunId(id_text);
+  if (!id) return SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
+  const json body = json::parse(req.body, nullptr, false);
+  if (body.is_discarded() || !body.is_object() || !body.contains("reason") ||
+      !body["reason"].is_string() || text::Trim(body["reason"].get<std::string>()).empty()) {
+    return SetProblem(res, 400, "a reject needs a JSON body {\"reason\": \"...\"} saying why");
+  }
+  if (Status s = store_.Reject(*serial, *id, body["reason"], *actor); !s.ok()) {
+    return SetProblem(res, s);
+  }
+  Result<std::optional<StoredRun>> run = store_.GetRun(*serial, *id);
+  if (!run.ok() || !*run) return SetProblem(res, run.ok() ? Status::Internal("rejected run vanished") : run.status());
+  SendJson(res, 200, RunJson(**run, false));
+}
+
+void HttpApi::Drift(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  const std::optional<std::string> serial = Serial(req, res);
+  if (!serial) return;
+  Result<std::vector<StoredRun>> runs = store_.AcceptedRuns(*serial, "six_position");
+  if (!runs.ok()) return SetProblem(res, runs.status());
+  if (runs->empty()) return SetProblem(res, 404, "device " + *serial + " has no accepted run");
+  std::vector<RunParameters> parameters;
+  json ids = json::array();
+  for (const StoredRun& r : *runs) {
+    Result<RunParameters> p =
+        RunParametersFromJson(json::parse(r.calibration_json), "run " + std::to_string(r.run_id));
+    if (!p.ok()) return SetProblem(res, Status::Internal(p.status().message()));
+    p->run_id = std::to_string(r.run_id);
+    p->recorded_at_unix_s = r.recorded_at_unix_s;
+    parameters.push_back(std::move(p.value()));
+    ids.push_back(std::to_string(r.run_id));
+  }
+  if (parameters.size() < 2) {
+    return SendJson(res, 200, {{"device", *serial},
+                               {"runs", ids},
+                               {"differences", json::array()},
+                               {"repeatability", nullptr},
+                               {"flags", json::array()},
+                               {"note", "run-to-run statistics need at least two accepted runs"}});
+  }
+  Result<RunToRun> drift = ComputeRunToRun(std::move(parameters), {});
+  if (!drift.ok()) return SetProblem(res, Status::Internal(drift.status().message()));
+  json body = ToJson(*drift);
+  body["device"] = *serial;
+  SendJson(res, 200, body);
+}
+
+}  // namespace imucal

@@ -1,0 +1,73 @@
+// The HTTP API of DESIGN.md ("The service") over a Store: routes, auth, problem
+// documents, limits.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "api/http.h"
+
+#include "api/store.h"
+
+namespace imucal {
+
+struct ApiOptions {
+  bool anonymous_read = false;               // GETs without a key
+  std::size_t max_upload_bytes = 64u << 20;  // largest request body
+  int max_page_size = 100;                   // largest `limit` of a list
+  std::string openapi_json;                  // served at /openapi.json
+  std::function<double()> now_unix_s;        // the clock; system time when empty
+};
+
+// One route: method and path as the OpenAPI document writes them.
+struct RouteSpec {
+  std::string method;  // "get", "post"
+  std::string path;    // "/v1/devices/{serial}/runs"
+};
+
+class HttpApi {
+ public:
+  HttpApi(Store& store, ApiOptions options);
+
+  // Registers every route, the error and exception handlers and the body limit.
+  void Install(httplib::Server* server);
+
+  // The routes Install registers.
+  static std::vector<RouteSpec> Routes();
+
+ private:
+  using Handler = void (HttpApi::*)(const httplib::Request&, httplib::Response&);
+  struct Route {
+    const char* method;
+    const char* path;
+    Handler handler;
+  };
+  static const std::vector<Route>& RouteTable();
+
+  void Livez(const httplib::Request&, httplib::Response&);
+  void Readyz(const httplib::Request&, httplib::Response&);
+  void OpenApi(const httplib::Request&, httplib::Response&);
+  void Calibrate(const httplib::Request&, httplib::Response&);
+  void ListDevices(const httplib::Request&, httplib::Response&);
+  void GetDevice(const httplib::Request&, httplib::Response&);
+  void Upload(const httplib::Request&, httplib::Response&);
+  void ListRuns(const httplib::Request&, httplib::Response&);
+  void GetRun(const httplib::Request&, httplib::Response&);
+  void CurrentCalibration(const httplib::Request&, httplib::Response&);
+  void Release(const httplib::Request&, httplib::Response&);
+  void Reject(const httplib::Request&, httplib::Response&);
+  void Drift(const httplib::Request&, httplib::Response&);
+
+  // The caller's key id ("anonymous" for allowed anonymous reads), or nullopt
+  // after filling res with 401 or 403.
+  std::optional<std::string> Authorize(const httplib::Request& req, httplib::Response& res,
+                                       Scope needed);
+  double Now() const;
+
+  Store& store_;
+  ApiOptions options_;
+};
+
+}  // namespace imucal

@@ -1,0 +1,128 @@
+// The storage the API needs, declared here and implemented in server/ (SQLite).
+// Narrow on purpose: a second backend (PostgreSQL) must fit behind it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/status.h"
+
+namespace imucal {
+
+// What a key may do; each scope includes the ones before it.
+enum class Scope { kRead = 1, kWrite = 2, kAdmin = 3 };
+std::string_view Name(Scope scope);  // "read", "write", "admin"
+Result<Scope> ParseScope(std::string_view name);
+
+struct ApiKey {
+  std::string key_id;         // public half of the key, shown in lists and the audit
+  std::string name;
+  Scope scope = Scope::kRead;
+  std::string secret_sha256;  // hex SHA-256 of the secret half; the secret is never stored
+  double created_at_unix_s = 0;
+  std::optional<double> revoked_at_unix_s;
+};
+
+struct PositionRecord {  // one pose of a six-position run
+  int position = 0;      // 0..5 in the order +x, -x, +y, -y, +z, -z
+  std::string file;
+  std::string orientation;
+  std::int64_t samples = 0;
+  std::string statistics_json;
+};
+
+struct RawFile {  // an uploaded recording, kept so a run can be recomputed
+  std::string name;
+  std::string content;
+  std::string sha256;  // hex, of content
+};
+
+struct NewRun {
+  std::string device;
+  std::string kind;            // "six_position"
+  std::string mode;            // "standard", "seed"
+  std::string content_sha256;  // of the inputs that determine the calibration
+  double recorded_at_unix_s = 0;
+  double uploaded_at_unix_s = 0;
+  std::string operator_name, rig, notes;
+  std::string inputs_json;       // the options and files the calibration used
+  std::string calibration_json;  // the calibration object (DESIGN.md)
+  std::vector<PositionRecord> positions;
+  std::vector<RawFile> raw_files;
+  std::string actor;  // key id, for the audit
+};
+
+struct StoredRun {
+  std::int64_t run_id = 0;
+  std::string device, kind, mode, content_sha256;
+  double recorded_at_unix_s = 0;
+  double uploaded_at_unix_s = 0;
+  bool accepted = true;
+  std::optional<std::string> reject_reason;
+  bool released = false;
+  std::string operator_name, rig, notes;
+  std::string inputs_json, calibration_json;
+};
+
+struct DeviceRecord {
+  std::string serial;
+  double created_at_unix_s = 0;
+  std::int64_t runs = 0;                     // all, rejected included
+  std::optional<std::int64_t> released_run_id;
+  std::optional<StoredRun> latest;           // latest accepted run by recorded_at
+};
+
+// Position in a device's history, newest first: (recorded_at, run_id) of the last
+// run a page returned.
+struct RunCursor {
+  double recorded_at_unix_s = 0;
+  std::int64_t run_id = 0;
+};
+
+class Store {
+ public:
+  virtual ~Store() = default;
+
+  // Stores the run, its calibration, positions, raw files and an audit row in one
+  // transaction, creating the device on first use. When the device already has a
+  // run with this content_sha256 nothing is written and that run is returned with
+  // created = false.
+  struct Inserted {
+    StoredRun run;
+    bool created = false;
+  };
+  virtual Result<Inserted> InsertRun(const NewRun& run) = 0;
+
+  virtual Result<std::optional<StoredRun>> GetRun(const std::string& device,
+                                                  std::int64_t run_id) = 0;
+  // Newest first (recorded_at, then run_id), at most `limit`, after `cursor`.
+  virtual Result<std::vector<StoredRun>> ListRuns(const std::string& device, int limit,
+                                                  const std::optional<RunCursor>& cursor) = 0;
+  // Accepted runs of a kind, oldest first: the input of run-to-run statistics.
+  virtual Result<std::vector<StoredRun>> AcceptedRuns(const std::string& device,
+                                                      const std::string& kind) = 0;
+  // The released run when there is one, else the latest accepted run.
+  virtual Result<std::optional<StoredRun>> CurrentRun(const std::string& device) = 0;
+
+  virtual Result<std::optional<DeviceRecord>> GetDevice(const std::string& serial) = 0;
+  // By serial, at most `limit`, after `after_serial`.
+  virtual Result<std::vector<DeviceRecord>> ListDevices(
+      int limit, const std::optional<std::string>& after_serial) = 0;
+
+  // kNotFound for an unknown run, kConflict for releasing a rejected run.
+  virtual Status Release(const std::string& device, std::int64_t run_id,
+                         const std::string& actor) = 0;
+  // Marks the run rejected (kept, never deleted); a released run stops being served.
+  virtual Status Reject(const std::string& device, std::int64_t run_id,
+                        const std::string& reason, const std::string& actor) = 0;
+
+  virtual Result<std::optional<ApiKey>> FindKey(const std::string& key_id) = 0;
+
+  // Ok when the database is open and its schema is current.
+  virtual Status CheckReady() = 0;
+};
+
+}  // namespace imucal

@@ -1,0 +1,34 @@
+// imucald's command line: `serve` flags with IMUCAL_* environment fallbacks, and
+// the `keys` subcommands' flags.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "server/service.h"
+
+namespace imucal {
+
+// Looks up an environment variable; nullptr when unset.
+using Environment = std::function<const char*(const char*)>;
+
+// `serve` flags: --db PATH, --listen HOST:PORT, --anonymous-read, --max-upload-mb N,
+// --threads N. Each may instead come from IMUCAL_DB, IMUCAL_LISTEN,
+// IMUCAL_ANONYMOUS_READ (1/true/yes or 0/false/no), IMUCAL_MAX_UPLOAD_MB,
+// IMUCAL_THREADS; a flag wins over its variable.
+Result<ServiceConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env);
+
+// Flags of the form --name VALUE or --name=VALUE (names in `with_value`), and
+// positional arguments. Unknown flags are errors.
+struct ParsedFlags {
+  std::map<std::string, std::string> values;
+  std::vector<std::string> positional;
+};
+Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
+                               const std::vector<std::string>& with_value,
+                               const std::vector<std::string>& switches);
+
+}  // namespace imucal

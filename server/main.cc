@@ -1,0 +1,137 @@
+// imucald: the imucal calibration service, and its key management.
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <thread>
+
+#include "api/keys.h"
+#include "api/rfc3339.h"
+#include "server/config.h"
+#include "server/service.h"
+
+namespace imucal {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: imucald serve [--db PATH] [--listen HOST:PORT] [--anonymous-read]\n"
+    "                     [--max-upload-mb N] [--threads N]\n"
+    "       imucald keys add --db PATH --scope read|write|admin [--name NAME]\n"
+    "       imucald keys list --db PATH\n"
+    "       imucald keys revoke --db PATH KEY_ID\n"
+    "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
+    "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080";
+
+int Fail(const std::string& message, int code = 1) {
+  std::cerr << "imucald: " << message << "\n";
+  return code;
+}
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+int Serve(const std::vector<std::string>& args) {
+  Result<ServiceConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
+  if (!config.ok()) return Fail(config.status().message() + "\n" + kUsage, 2);
+  // SIGTERM and SIGINT are taken by one thread with sigwait, which stops the
+  // server cleanly: the listener closes and in-flight requests finish.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Result<std::unique_ptr<Service>> service = Service::Create(*config);
+  if (!service.ok()) return Fail(service.status().message());
+  Result<int> port = (*service)->Bind();
+  if (!port.ok()) return Fail(port.status().message());
+  std::thread stopper([&] {
+    int signal = 0;
+    sigwait(&signals, &signal);
+    std::cerr << "imucald: stopping on signal " << signal << std::endl;
+    (*service)->Stop();
+  });
+  std::cerr << "imucald: serving " << config->db_path << " on http://" << config->host << ":"
+            << *port << std::endl;
+  (*service)->Run();
+  // Run returns after Stop; a Run that ended by itself needs the stopper woken.
+  pthread_kill(stopper.native_handle(), SIGTERM);
+  stopper.join();
+  return 0;
+}
+
+Result<std::unique_ptr<SqliteStore>> OpenForKeys(const ParsedFlags& flags) {
+  auto db = flags.values.find("db");
+  if (db == flags.values.end()) return Status::InvalidInput("--db PATH is required");
+  return SqliteStore::Open({db->second, 1, 5000});
+}
+
+int Keys(const std::vector<std::string>& args) {
+  if (args.empty()) return Fail(std::string("keys needs add, list or revoke\n") + kUsage, 2);
+  const std::string verb = args[0];
+  Result<ParsedFlags> flags =
+      ParseFlags({args.begin() + 1, args.end()}, {"db", "scope", "name"}, {});
+  if (!flags.ok()) return Fail(flags.status().message() + "\n" + kUsage, 2);
+  if (verb == "add") {
+    auto scope_flag = flags->values.find("scope");
+    if (scope_flag == flags->values.end()) return Fail("keys add needs --scope read|write|admin", 2);
+    Result<Scope> scope = ParseScope(scope_flag->second);
+    if (!scope.ok()) return Fail(scope.status().message(), 2);
+    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    if (!store.ok()) return Fail(store.status().message());
+    const std::string name = flags->values.count("name") ? flags->values["name"] : "";
+    Result<GeneratedKey> key = GenerateKey(*scope, name, Now());
+    if (!key.ok()) return Fail(key.status().message());
+    if (Status s = (*store)->AddKey(key->record); !s.ok()) return Fail(s.message());
+    std::cout << key->token << "\n";
+    std::cerr << "imucald: key " << key->record.key_id << " (scope " << Name(*scope)
+              << ") stored; the line above is its only copy\n";
+    return 0;
+  }
+  if (verb == "list") {
+    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    if (!store.ok()) return Fail(store.status().message());
+    Result<std::vector<ApiKey>> keys = (*store)->ListKeys();
+    if (!keys.ok()) return Fail(keys.status().message());
+    std::cout << "key_id        scope  created               revoked               name\n";
+    for (const ApiKey& k : *keys) {
+      std::printf("%-12s  %-5s  %s  %-20s  %s\n", k.key_id.c_str(),
+                  std::string(Name(k.scope)).c_str(), FormatRfc3339(k.created_at_unix_s).c_str(),
+                  k.revoked_at_unix_s ? FormatRfc3339(*k.revoked_at_unix_s).c_str() : "-",
+                  k.name.c_str());
+    }
+    return 0;
+  }
+  if (verb == "revoke") {
+    if (flags->positional.size() != 1) return Fail("keys revoke needs one KEY_ID", 2);
+    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    if (!store.ok()) return Fail(store.status().message());
+    if (Status s = (*store)->RevokeKey(flags->positional[0], Now()); !s.ok()) {
+      return Fail(s.message());
+    }
+    std::cerr << "imucald: key " << flags->positional[0] << " revoked\n";
+    return 0;
+  }
+  return Fail("unknown keys command '" + verb + "'\n" + kUsage, 2);
+}
+
+}  // namespace
+}  // namespace imucal
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) return imucal::Fail(imucal::kUsage, 2);
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  if (args[0] == "serve") return imucal::Serve(rest);
+  if (args[0] == "keys") return imucal::Keys(rest);
+  if (args[0] == "--help" || args[0] == "help") {
+    std::cout << imucal::kUsage << "\n";
+    return 0;
+  }
+  return imucal::Fail("unknown command '" + args[0] + "'\n" + imucal::kUsage, 2);
+}

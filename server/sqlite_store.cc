@@ -1,0 +1,539 @@
+// SQLite store: the only file that speaks to sqlite3.
+#include "server/sqlite_store.h"
+
+#include <sqlite3.h>
+#include <zlib.h>
+
+#include <chrono>
+#include <string>
+
+#include "server/embedded.h"
+
+namespace imucal {
+namespace {
+
+Status SqlError(sqlite3* db, const std::string& what) {
+  return Status::Internal("sqlite: " + what + ": " + sqlite3_errmsg(db));
+}
+
+// A prepared statement with positional binding (1-based) and column reads (0-based).
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    prepared_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) == SQLITE_OK;
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& Bind(int i, double v) { return Check(sqlite3_bind_double(stmt_, i, v)); }
+  Statement& Bind(int i, std::int64_t v) { return Check(sqlite3_bind_int64(stmt_, i, v)); }
+  Statement& Bind(int i, const std::string& v) {
+    return Check(sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()),
+                                   SQLITE_TRANSIENT));
+  }
+  Statement& Bind(int i, const std::optional<std::string>& v) {
+    return v ? Bind(i, *v) : Check(sqlite3_bind_null(stmt_, i));
+  }
+  Statement& BindBlob(int i, const std::string& v) {
+    return Check(sqlite3_bind_blob(stmt_, i, v.data(), static_cast<int>(v.size()),
+                                   SQLITE_TRANSIENT));
+  }
+
+  // SQLITE_ROW or SQLITE_DONE; anything else is an error, reported by status().
+  int Step() {
+    if (!prepared_ || !bound_) return SQLITE_ERROR;
+    return sqlite3_step(stmt_);
+  }
+  Status status(const std::string& what) const { return SqlError(db_, what); }
+
+  bool IsNull(int c) const { return sqlite3_column_type(stmt_, c) == SQLITE_NULL; }
+  double Double(int c) const { return sqlite3_column_double(stmt_, c); }
+  std::int64_t Int(int c) const { return sqlite3_column_int64(stmt_, c); }
+  std::string Text(int c) const {
+    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, c));
+    return p ? std::string(p, sqlite3_column_bytes(stmt_, c)) : std::string();
+  }
+
+ private:
+  Statement& Check(int rc) {
+    bound_ = bound_ && rc == SQLITE_OK;
+    return *this;
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+  bool prepared_ = false;
+  bool bound_ = true;
+};
+
+Status Exec(sqlite3* db, const char* sql) {
+  char* error = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    const std::string message = error ? error : sqlite3_errmsg(db);
+    sqlite3_free(error);
+    return Status::Internal(std::string("sqlite: ") + message);
+  }
+  return Status::Ok();
+}
+
+// BEGIN IMMEDIATE ... COMMIT, rolled back unless Commit() succeeds.
+class WriteTransaction {
+ public:
+  explicit WriteTransaction(sqlite3* db) : db_(db), begun_(Exec(db, "BEGIN IMMEDIATE")) {}
+  ~WriteTransaction() {
+    if (begun_.ok() && !committed_) (void)Exec(db_, "ROLLBACK");
+  }
+  const Status& begun() const { return begun_; }
+  Status Commit() {
+    Status s = Exec(db_, "COMMIT");
+    committed_ = s.ok();
+    return s;
+  }
+
+ private:
+  sqlite3* db_;
+  Status begun_;
+  bool committed_ = false;
+};
+
+Result<std::string> Compress(const std::string& data) {
+  uLongf size = compressBound(data.size());
+  std::string out(size, '\0');
+  if (compress2(reinterpret_cast<Bytef*>(out.data()), &size,
+                reinterpret_cast<const Bytef*>(data.data()), data.size(), 6) != Z_OK) {
+    return Status::Internal("zlib: compressing an uploaded file failed");
+  }
+  out.resize(size);
+  return out;
+}
+
+constexpr const char* kRunColumns =
+    "r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
+    "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
+    "d.released_run_id IS r.run_id ";
+constexpr const char* kRunJoins =
+    "FROM runs r JOIN calibrations c ON c.run_id = r.run_id JOIN devices d ON d.serial = r.device ";
+
+StoredRun ReadRun(const Statement& s) {
+  StoredRun r;
+  r.run_id = s.Int(0);
+  r.device = s.Text(1);
+  r.kind = s.Text(2);
+  r.mode = s.Text(3);
+  r.content_sha256 = s.Text(4);
+  r.recorded_at_unix_s = s.Double(5);
+  r.uploaded_at_unix_s = s.Double(6);
+  r.accepted = s.Text(7) == "accepted";
+  if (!s.IsNull(8)) r.reject_reason = s.Text(8);
+  r.operator_name = s.Text(9);
+  r.rig = s.Text(10);
+  r.notes = s.Text(11);
+  r.inputs_json = s.Text(12);
+  r.calibration_json = s.Text(13);
+  r.released = s.Int(14) != 0;
+  return r;
+}
+
+std::string RunQuery(const std::string& where_and_order) {
+  return std::string("SELECT ") + kRunColumns + kRunJoins + where_and_order;
+}
+
+Result<std::vector<StoredRun>> ReadRuns(Statement& s, const std::string& what) {
+  std::vector<StoredRun> runs;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) runs.push_back(ReadRun(s));
+  if (rc != SQLITE_DONE) return s.status(what);
+  return runs;
+}
+
+Result<std::optional<StoredRun>> ReadOptionalRun(Statement& s, const std::string& what) {
+  Result<std::vector<StoredRun>> runs = ReadRuns(s, what);
+  if (!runs.ok()) return runs.status();
+  if (runs->empty()) return std::optional<StoredRun>();
+  return std::optional<StoredRun>(std::move(runs->front()));
+}
+
+Status Audit(sqlite3* db, double at, const std::string& actor, const char* action,
+             const std::string& device, std::int64_t run_id, const std::string& detail) {
+  Statement s(db, "INSERT INTO audit (at, actor, action, device, run_id, detail) "
+                  "VALUES (?, ?, ?, ?, ?, ?)");
+  s.Bind(1, at).Bind(2, actor).Bind(3, std::string(action)).Bind(4, device).Bind(5, run_id)
+      .Bind(6, detail);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("writing the audit row");
+}
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// Applies the migrations a database lacks; PRAGMA user_version counts those applied.
+Status Migrate(sqlite3* db, const std::string& path) {
+  WriteTransaction tx(db);
+  if (!tx.begun().ok()) return tx.begun();
+  int current = 0;
+  {
+    Statement version(db, "PRAGMA user_version");
+    if (version.Step() != SQLITE_ROW) return version.status("reading the schema version");
+    current = static_cast<int>(version.Int(0));
+  }
+  const int known = static_cast<int>(kMigrations.size());
+  if (current > known) {
+    return Status::Internal(path + ": the database has schema version " +
+                            std::to_string(current) + ", newer than this imucald knows (" +
+                            std::to_string(known) +
+                            "); run a newer imucald, or restore a backup made by this one");
+  }
+  for (int i = current; i < known; ++i) {
+    const std::string sql(kMigrations[i].content);
+    if (Status s = Exec(db, sql.c_str()); !s.ok()) {
+      return s.WithContext(path + ": migration " + std::string(kMigrations[i].name));
+    }
+  }
+  if (Status s = Exec(db, ("PRAGMA user_version = " + std::to_string(known)).c_str()); !s.ok()) {
+    return s;
+  }
+  return tx.Commit();
+}
+
+}  // namespace
+
+class SqliteStore::Connection {
+ public:
+  Connection(SqliteStore* store, sqlite3* db) : store_(store), db_(db) {}
+  ~Connection() { store_->Return(db_); }
+  sqlite3* get() const { return db_; }
+
+ private:
+  SqliteStore* store_;
+  sqlite3* db_;
+};
+
+int SqliteStore::SchemaVersion() { return static_cast<int>(kMigrations.size()); }
+
+Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& options) {
+  std::vector<sqlite3*> connections;
+  const auto fail = [&](Status s) {
+    for (sqlite3* db : connections) sqlite3_close(db);
+    return s;
+  };
+  for (int i = 0; i < std::max(1, options.connections); ++i) {
+    sqlite3* db = nullptr;
+    const int rc = sqlite3_open_v2(options.path.c_str(), &db,
+                                   SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
+                                       SQLITE_OPEN_NOMUTEX,
+                                   nullptr);
+    if (rc != SQLITE_OK) {
+      const std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+      sqlite3_close(db);
+      return fail(Status::Internal(options.path + ": cannot open the database: " + message));
+    }
+    connections.push_back(db);
+    sqlite3_busy_timeout(db, options.busy_timeout_ms);
+    for (const char* pragma : {"PRAGMA foreign_keys = ON", "PRAGMA synchronous = NORMAL"}) {
+      if (Status s = Exec(db, pragma); !s.ok()) return fail(s.WithContext(options.path));
+    }
+    if (i == 0) {
+      {
+        Statement wal(db, "PRAGMA journal_mode = WAL");
+        if (wal.Step() != SQLITE_ROW || wal.Text(0) != "wal") {
+          return fail(Status::Internal(options.path + ": cannot switch the database to WAL mode"));
+        }
+      }
+      if (Status s = Migrate(db, options.path); !s.ok()) return fail(s);
+    }
+  }
+  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(connections)));
+}
+
+SqliteStore::SqliteStore(std::vector<sqlite3*> connections)
+    : idle_(connections), all_(std::move(connections)) {}
+
+SqliteStore::~SqliteStore() {
+  for (sqlite3* db : all_) sqlite3_close(db);
+}
+
+SqliteStore::Connection SqliteStore::Acquire() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  available_.wait(lock, [&] { return !idle_.empty(); });
+  sqlite3* db = idle_.back();
+  idle_.pop_back();
+  return Connection(this, db);
+}
+
+void SqliteStore::Return(sqlite3* db) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    idle_.push_back(db);
+  }
+  available_.notify_one();
+}
+
+Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
+  Connection c = Acquire();
+  sqlite3* db = c.get();
+  WriteTransaction tx(db);
+  if (!tx.begun().ok()) return tx.begun();
+  {
+    Statement existing(db, RunQuery("WHERE r.device = ? AND r.content_sha256 = ?").c_str());
+    existing.Bind(1, run.device).Bind(2, run.content_sha256);
+    Result<std::optional<StoredRun>> found = ReadOptionalRun(existing, "looking for the same upload");
+    if (!found.ok()) return found.status();
+    if (*found) return Inserted{std::move(**found), false};
+  }
+  Statement device(db, "INSERT OR IGNORE INTO devices (serial, created_at) VALUES (?, ?)");
+  device.Bind(1, run.device).Bind(2, run.uploaded_at_unix_s);
+  if (device.Step() != SQLITE_DONE) return device.status("creating the device");
+  Statement insert(db,
+                   "INSERT INTO runs (device, kind, mode, content_sha256, recorded_at, "
+                   "uploaded_at, status, operator, rig, notes, inputs) "
+                   "VALUES (?, ?, ?, ?, ?, ?, 'accepted', ?, ?, ?, ?)");
+  insert.Bind(1, run.device).Bind(2, run.kind).Bind(3, run.mode).Bind(4, run.content_sha256)
+      .Bind(5, run.recorded_at_unix_s).Bind(6, run.uploaded_at_unix_s).Bind(7, run.operator_name)
+      .Bind(8, run.rig).Bind(9, run.notes).Bind(10, run.inputs_json);
+  if (insert.Step() != SQLITE_DONE) return insert.status("storing the run");
+  const std::int64_t run_id = sqlite3_last_insert_rowid(db);
+  Statement calibration(db, "INSERT INTO calibrations (run_id, document) VALUES (?, ?)");
+  calibration.Bind(1, run_id).Bind(2, run.calibration_json);
+  if (calibration.Step() != SQLITE_DONE) return calibration.status("storing the calibration");
+  for (const PositionRecord& p : run.positions) {
+    Statement s(db, "INSERT INTO positions (run_id, position, file, orientation, samples, "
+                    "statistics) VALUES (?, ?, ?, ?, ?, ?)");
+    s.Bind(1, run_id).Bind(2, std::int64_t{p.position}).Bind(3, p.file).Bind(4, p.orientation)
+        .Bind(5, p.samples).Bind(6, p.statistics_json);
+    if (s.Step() != SQLITE_DONE) return s.status("storing a position");
+  }
+  for (const RawFile& f : run.raw_files) {
+    Result<std::string> zlib = Compress(f.content);
+    if (!zlib.ok()) return zlib.status();
+    Statement s(db, "INSERT INTO raw_files (run_id, name, size, sha256, zlib) "
+                    "VALUES (?, ?, ?, ?, ?)");
+    s.Bind(1, run_id).Bind(2, f.name).Bind(3, static_cast<std::int64_t>(f.content.size()))
+        .Bind(4, f.sha256);
+    s.BindBlob(5, *zlib);
+    if (s.Step() != SQLITE_DONE) return s.status("storing an uploaded file");
+  }
+  if (Status s = Audit(db, run.uploaded_at_unix_s, run.actor, "upload", run.device, run_id,
+                       run.content_sha256);
+      !s.ok()) {
+    return s;
+  }
+  Statement stored(db, RunQuery("WHERE r.run_id = ?").c_str());
+  stored.Bind(1, run_id);
+  Result<std::optional<StoredRun>> result = ReadOptionalRun(stored, "reading the stored run");
+  if (!result.ok()) return result.status();
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  return Inserted{std::move(**result), true};
+}
+
+Result<std::optional<StoredRun>> SqliteStore::GetRun(const std::string& device,
+                                                     std::int64_t run_id) {
+  Connection c = Acquire();
+  Statement s(c.get(), RunQuery("WHERE r.device = ? AND r.run_id = ?").c_str());
+  s.Bind(1, device).Bind(2, run_id);
+  return ReadOptionalRun(s, "reading a run");
+}
+
+Result<std::vector<StoredRun>> SqliteStore::ListRuns(const std::string& device, int limit,
+                                                     const std::optional<RunCursor>& cursor) {
+  Connection c = Acquire();
+  Statement s(c.get(),
+              RunQuery("WHERE r.device = ?1 AND (?2 IS NULL OR r.recorded_at < ?2 OR "
+                       "(r.recorded_at = ?2 AND r.run_id < ?3)) "
+                       "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT ?4")
+                  .c_str());
+  s.Bind(1, device).Bind(4, std::int64_t{limit});
+  if (cursor) s.Bind(2, cursor->recorded_at_unix_s).Bind(3, cursor->run_id);
+  return ReadRuns(s, "listing runs");
+}
+
+Result<std::vector<StoredRun>> SqliteStore::AcceptedRuns(const std::string& device,
+                                                         const std::string& kind) {
+  Connection c = Acquire();
+  Statement s(c.get(), RunQuery("WHERE r.device = ? AND r.kind = ? AND r.status = 'accepted' "
+                                "ORDER BY r.recorded_at, r.run_id")
+                           .c_str());
+  s.Bind(1, device).Bind(2, kind);
+  return ReadRuns(s, "listing accepted runs");
+}
+
+Result<std::optional<StoredRun>> SqliteStore::CurrentRun(const std::string& device) {
+  Connection c = Acquire();
+  Statement s(c.get(), RunQuery("WHERE r.device = ?1 AND r.status = 'accepted' "
+                                "ORDER BY d.released_run_id IS r.run_id DESC, "
+                                "r.recorded_at DESC, r.run_id DESC LIMIT 1")
+                           .c_str());
+  s.Bind(1, device);
+  return ReadOptionalRun(s, "finding the current run");
+}
+
+Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& serial) {
+  Connection c = Acquire();
+  Statement s(c.get(), "SELECT serial, created_at, released_run_id, "
+                       "(SELECT COUNT(*) FROM runs WHERE device = serial) "
+                       "FROM devices WHERE serial = ?");
+  s.Bind(1, serial);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<DeviceRecord>();
+  if (rc != SQLITE_ROW) return s.status("reading a device");
+  DeviceRecord d{s.Text(0), s.Double(1), s.Int(3), std::nullopt, std::nullopt};
+  if (!s.IsNull(2)) d.released_run_id = s.Int(2);
+  Statement latest(c.get(), RunQuery("WHERE r.device = ? AND r.status = 'accepted' "
+                                     "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1")
+                                .c_str());
+  latest.Bind(1, serial);
+  Result<std::optional<StoredRun>> run = ReadOptionalRun(latest, "reading a device's latest run");
+  if (!run.ok()) return run.status();
+  d.latest = std::move(run.value());
+  return std::optional<DeviceRecord>(std::move(d));
+}
+
+Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
+    int limit, const std::optional<std::string>& after_serial) {
+  std::vector<std::string> serials;
+  {
+    Connection c = Acquire();
+    Statement s(c.get(), "SELECT serial FROM devices WHERE ?1 IS NULL OR serial > ?1 "
+                         "ORDER BY serial LIMIT ?2");
+    s.Bind(1, after_serial).Bind(2, std::int64_t{limit});
+    int rc;
+    while ((rc = s.Step()) == SQLITE_ROW) serials.push_back(s.Text(0));
+    if (rc != SQLITE_DONE) return s.status("listing devices");
+  }
+  std::vector<DeviceRecord> devices;
+  for (const std::string& serial : serials) {
+    Result<std::optional<DeviceRecord>> d = GetDevice(serial);
+    if (!d.ok()) return d.status();
+    if (*d) devices.push_back(std::move(**d));
+  }
+  return devices;
+}
+
+Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
+                            const std::string& actor) {
+  Connection c = Acquire();
+  sqlite3* db = c.get();
+  WriteTransaction tx(db);
+  if (!tx.begun().ok()) return tx.begun();
+  {
+    Statement s(db, "SELECT status, reject_reason FROM runs WHERE device = ? AND run_id = ?");
+    s.Bind(1, device).Bind(2, run_id);
+    const int rc = s.Step();
+    if (rc == SQLITE_DONE) {
+      return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
+    }
+    if (rc != SQLITE_ROW) return s.status("reading the run to release");
+    if (s.Text(0) != "accepted") {
+      return Status::Conflict("run " + std::to_string(run_id) + " was rejected (" + s.Text(1) +
+                              "); a rejected run cannot be released");
+    }
+  }
+  Statement update(db, "UPDATE devices SET released_run_id = ? WHERE serial = ?");
+  update.Bind(1, run_id).Bind(2, device);
+  if (update.Step() != SQLITE_DONE) return update.status("releasing the run");
+  if (Status a = Audit(db, Now(), actor, "release", device, run_id, ""); !a.ok()) return a;
+  return tx.Commit();
+}
+
+Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
+                           const std::string& reason, const std::string& actor) {
+  Connection c = Acquire();
+  sqlite3* db = c.get();
+  WriteTransaction tx(db);
+  if (!tx.begun().ok()) return tx.begun();
+  {
+    Statement s(db, "SELECT status FROM runs WHERE device = ? AND run_id = ?");
+    s.Bind(1, device).Bind(2, run_id);
+    const int rc = s.Step();
+    if (rc == SQLITE_DONE) {
+      return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
+    }
+    if (rc != SQLITE_ROW) return s.status("reading the run to reject");
+    if (s.Text(0) == "rejected") {
+      return Status::Conflict("run " + std::to_string(run_id) + " is already rejected");
+    }
+  }
+  Statement update(db, "UPDATE runs SET status = 'rejected', reject_reason = ? WHERE run_id = ?");
+  update.Bind(1, reason).Bind(2, run_id);
+  if (update.Step() != SQLITE_DONE) return update.status("rejecting the run");
+  Statement unrelease(db, "UPDATE devices SET released_run_id = NULL "
+                          "WHERE serial = ? AND released_run_id = ?");
+  unrelease.Bind(1, device).Bind(2, run_id);
+  if (unrelease.Step() != SQLITE_DONE) return unrelease.status("withdrawing the release");
+  if (Status a = Audit(db, Now(), actor, "reject", device, run_id, reason); !a.ok()) return a;
+  return tx.Commit();
+}
+
+Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {
+  Connection c = Acquire();
+  Statement s(c.get(), "SELECT key_id, name, scope, secret_sha256, created_at, revoked_at "
+                       "FROM api_keys WHERE key_id = ?");
+  s.Bind(1, key_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<ApiKey>();
+  if (rc != SQLITE_ROW) return s.status("reading a key");
+  ApiKey k{s.Text(0), s.Text(1), ParseScope(s.Text(2)).value(), s.Text(3), s.Double(4),
+           std::nullopt};
+  if (!s.IsNull(5)) k.revoked_at_unix_s = s.Double(5);
+  return std::optional<ApiKey>(std::move(k));
+}
+
+Status SqliteStore::CheckReady() {
+  Connection c = Acquire();
+  Statement s(c.get(), "PRAGMA user_version");
+  if (s.Step() != SQLITE_ROW) return s.status("reading the schema version");
+  if (s.Int(0) != SchemaVersion()) {
+    return Status::Internal("schema version " + std::to_string(s.Int(0)) + ", expected " +
+                            std::to_string(SchemaVersion()));
+  }
+  return Status::Ok();
+}
+
+Status SqliteStore::AddKey(const ApiKey& key) {
+  Connection c = Acquire();
+  Statement s(c.get(), "INSERT INTO api_keys (key_id, name, scope, secret_sha256, created_at) "
+                       "VALUES (?, ?, ?, ?, ?)");
+  s.Bind(1, key.key_id).Bind(2, key.name).Bind(3, std::string(Name(key.scope)))
+      .Bind(4, key.secret_sha256).Bind(5, key.created_at_unix_s);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("storing the key");
+}
+
+Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
+  Connection c = Acquire();
+  Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
+  std::vector<std::string> ids;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) ids.push_back(s.Text(0));
+  if (rc != SQLITE_DONE) return s.status("listing keys");
+  std::vector<ApiKey> keys;
+  for (const std::string& id : ids) {
+    Result<std::optional<ApiKey>> k = FindKey(id);
+    if (!k.ok()) return k.status();
+    keys.push_back(**k);
+  }
+  return keys;
+}
+
+Status SqliteStore::RevokeKey(const std::string& key_id, double now_unix_s) {
+  Connection c = Acquire();
+  Statement s(c.get(), "UPDATE api_keys SET revoked_at = ? WHERE key_id = ? AND revoked_at IS NULL");
+  s.Bind(1, now_unix_s).Bind(2, key_id);
+  if (s.Step() != SQLITE_DONE) return s.status("revoking the key");
+  if (sqlite3_changes(c.get()) == 0) {
+    return Status::NotFound("no active key " + key_id);
+  }
+  return Status::Ok();
+}
+
+Result<TableCounts> SqliteStore::Counts() {
+  Connection c = Acquire();
+  Statement s(c.get(),
+              "SELECT (SELECT COUNT(*) FROM devices), (SELECT COUNT(*) FROM runs), "
+              "(SELECT COUNT(*) FROM calibrations), (SELECT COUNT(*) FROM positions), "
+              "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM audit), "
+              "(SELECT COUNT(*) FROM api_keys)");
+  if (s.Step() != SQLITE_ROW) return s.status("counting rows");
+  return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6)};
+}
+
+}  // namespace imucal

@@ -1,0 +1,74 @@
+// The SQLite implementation of the API's Store: one database file, WAL, a small
+// pool of connections, schema migrations applied at open.
+#pragma once
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "api/store.h"
+
+struct sqlite3;
+
+namespace imucal {
+
+struct SqliteOptions {
+  std::string path;            // the database file, created when missing
+  int connections = 4;         // pooled connections (readers run concurrently under WAL)
+  int busy_timeout_ms = 5000;  // how long a writer waits for another one
+};
+
+// Rows in the tables that make up runs, for operators and tests.
+struct TableCounts {
+  std::int64_t devices = 0, runs = 0, calibrations = 0, positions = 0, raw_files = 0,
+               audit = 0, api_keys = 0;
+};
+
+class SqliteStore : public Store {
+ public:
+  // Opens (or creates) the database and applies the migrations it lacks. Refuses a
+  // database whose schema is newer than this binary's.
+  static Result<std::unique_ptr<SqliteStore>> Open(const SqliteOptions& options);
+  ~SqliteStore() override;
+
+  // The schema version this binary creates (the number of migrations).
+  static int SchemaVersion();
+
+  Result<Inserted> InsertRun(const NewRun& run) override;
+  Result<std::optional<StoredRun>> GetRun(const std::string& device, std::int64_t run_id) override;
+  Result<std::vector<StoredRun>> ListRuns(const std::string& device, int limit,
+                                          const std::optional<RunCursor>& cursor) override;
+  Result<std::vector<StoredRun>> AcceptedRuns(const std::string& device,
+                                              const std::string& kind) override;
+  Result<std::optional<StoredRun>> CurrentRun(const std::string& device) override;
+  Result<std::optional<DeviceRecord>> GetDevice(const std::string& serial) override;
+  Result<std::vector<DeviceRecord>> ListDevices(
+      int limit, const std::optional<std::string>& after_serial) override;
+  Status Release(const std::string& device, std::int64_t run_id, const std::string& actor) override;
+  Status Reject(const std::string& device, std::int64_t run_id, const std::string& reason,
+                const std::string& actor) override;
+  Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
+  Status CheckReady() override;
+
+  // Key management, for `imucald keys`.
+  Status AddKey(const ApiKey& key);
+  Result<std::vector<ApiKey>> ListKeys();
+  Status RevokeKey(const std::string& key_id, double now_unix_s);
+
+  Result<TableCounts> Counts();
+
+ private:
+  class Connection;  // a pooled sqlite3*, returned to the pool when released
+  explicit SqliteStore(std::vector<sqlite3*> connections);
+  Connection Acquire();
+  void Return(sqlite3* db);
+
+  std::mutex mutex_;
+  std::condition_variable available_;
+  std::vector<sqlite3*> idle_;
+  std::vector<sqlite3*> all_;
+};
+
+}  // namespace imucal
