@@ -275,7 +275,7 @@ Result<ComputedCalibration> Compute(const CalibrationRequest& request) {
   if (!cal.ok()) return cal.status();
   out.calibration = std::move(cal.value());
   out.document = ToJson(out.calibration);
-  out.content_sha256 = Sha256Hex(identity.dump());
+  out.content_sha256 = Sha256Hex(identity.dump(-1, ' ', false, json::error_handler_t::replace));
   return out;
 }
 

@@ -22,9 +22,14 @@ using nlohmann::json;
 
 constexpr const char* kRealm = "Bearer realm=\"imucal\"";
 
+// Bodies can hold what clients sent (file names), which need not be UTF-8.
+std::string Dump(const json& body) {
+  return body.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
 void SendJson(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  res.set_content(Dump(body), "application/json");
 }
 
 bool ValidSerial(const std::string& s) {
@@ -329,12 +334,12 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
   run.operator_name = request->operator_name;
   run.rig = request->rig;
   run.notes = request->notes;
-  run.inputs_json = computed->inputs.dump();
-  run.calibration_json = computed->document.dump();
+  run.inputs_json = Dump(computed->inputs);
+  run.calibration_json = Dump(computed->document);
   for (std::size_t i = 0; i < computed->calibration.positions.size(); ++i) {
     const json& p = computed->document["positions"][i];
     run.positions.push_back({static_cast<int>(i), p["file"], p["orientation"],
-                             p["samples"].get<std::int64_t>(), p.dump()});
+                             p["samples"].get<std::int64_t>(), Dump(p)});
   }
   run.raw_files = std::move(request->files);
   run.actor = *actor;
@@ -447,7 +452,7 @@ void HttpApi::CurrentCalibration(const httplib::Request& req, httplib::Response&
         {"scale_factor_observable", g["scale_factor_observable"]},
         {"correction", g["correction"]}}},
   };
-  const std::string text = body.dump();
+  const std::string text = Dump(body);
   const std::string etag = "\"" + Sha256Hex(text).substr(0, 32) + "\"";
   res.set_header("ETag", etag);
   res.set_header("Cache-Control", "no-cache");

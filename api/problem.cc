@@ -42,7 +42,9 @@ void SetProblem(httplib::Response& res, int status, const std::string& detail) {
                                   {"title", StatusTitle(status)},
                                   {"status", status},
                                   {"detail", detail}};
-  res.set_content(problem.dump(), "application/problem+json");
+  // Details quote what clients sent, which need not be UTF-8.
+  res.set_content(problem.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                  "application/problem+json");
 }
 
 void SetProblem(httplib::Response& res, const Status& status) {

@@ -25,6 +25,7 @@ class LineCursor {
     const void* nl = std::memchr(begin, '\n', rest_.size());
     std::size_t length = nl ? static_cast<const char*>(nl) - begin : rest_.size();
     rest_.remove_prefix(nl ? length + 1 : length);
+    terminated_ = nl != nullptr;
     if (length > 0 && begin[length - 1] == '\r') --length;
     *line = std::string_view(begin, length);
     ++line_number_;
@@ -32,10 +33,14 @@ class LineCursor {
   }
 
   int line_number() const { return line_number_; }
+  // Whether the line Next gave last ended in a newline (only a file's last line
+  // may not: a writer that was stopped mid-line leaves it so).
+  bool terminated() const { return terminated_; }
 
  private:
   std::string_view rest_;
   int line_number_ = 0;
+  bool terminated_ = true;
 };
 
 inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }

@@ -58,25 +58,25 @@ char DetectDelimiter(std::string_view column_line) {
   return ' ';
 }
 
-struct ColumnName {
-  std::string_view name;
+struct Field {
+  std::string_view text;
   std::size_t column;  // 1-based character position, for messages
 };
 
-std::vector<ColumnName> SplitColumnNames(std::string_view line, char delimiter) {
-  std::vector<ColumnName> names;
+std::vector<Field> SplitFields(std::string_view line, char delimiter) {
+  std::vector<Field> fields;
   const char* const begin = line.data();
   const char* const end = begin + line.size();
   const char* p = begin;
   while (true) {
     if (delimiter == ' ') {
       while (p != end && text::IsBlank(*p)) ++p;
-      if (p == end) return names;
+      if (p == end) return fields;
     }
     const char* q = p;
     while (q != end && (delimiter == ' ' ? !text::IsBlank(*q) : *q != delimiter)) ++q;
-    names.push_back({std::string_view(p, q - p), static_cast<std::size_t>(p - begin + 1)});
-    if (q == end) return names;
+    fields.push_back({std::string_view(p, q - p), static_cast<std::size_t>(p - begin + 1)});
+    if (q == end) return fields;
     p = delimiter == ' ' ? q : q + 1;
   }
 }
@@ -138,6 +138,7 @@ template <char kDelimiter>
 Status ReadRows(text::LineCursor* lines, const std::string& source,
                 const std::vector<int>& role_of_field, int last_needed,
                 std::vector<double>* const* target) {
+  const std::size_t columns = role_of_field.size();
   constexpr bool kBlanks = kDelimiter == ' ';
   const auto is_separator = [](char c) { return kBlanks ? text::IsBlank(c) : c == kDelimiter; };
   const auto is_padding = [](char c) { return text::IsBlank(c) && c != kDelimiter; };
@@ -195,6 +196,16 @@ Status ReadRows(text::LineCursor* lines, const std::string& source,
           " fields but the columns need " + std::to_string(last_needed + 1) +
           " (a truncated row?)");
     }
+    // A last line without its newline may have been cut anywhere, even inside a
+    // number that did parse: it must have every column.
+    if (!lines->terminated()) {
+      const std::size_t all = SplitFields(line, kDelimiter).size();
+      if (all < columns) {
+        return Status::InvalidInput(Where(source, lines->line_number()) + ": the last row has " +
+                                    std::to_string(all) + " fields but the column-name line has " +
+                                    std::to_string(columns) + " (a truncated row?)");
+      }
+    }
   }
   return Status::Ok();
 }
@@ -226,13 +237,13 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
   std::vector<int> role_of_field;
   int field_of_role[kRoleCount];
   std::fill(std::begin(field_of_role), std::end(field_of_role), -1);
-  const std::vector<ColumnName> names = SplitColumnNames(line, delimiter);
+  const std::vector<Field> names = SplitFields(line, delimiter);
   for (std::size_t index = 0; index < names.size(); ++index) {
-    const int role = RoleOf(names[index].name);
+    const int role = RoleOf(names[index].text);
     if (role >= 0 && field_of_role[role] >= 0) {
       return Status::InvalidInput(
           Where(source, column_line, names[index].column) + ": column " +
-          Quote(text::Trim(names[index].name)) + " (field " + std::to_string(index + 1) +
+          Quote(text::Trim(names[index].text)) + " (field " + std::to_string(index + 1) +
           ") repeats field " + std::to_string(field_of_role[role] + 1));
     }
     if (role >= 0) field_of_role[role] = static_cast<int>(index);

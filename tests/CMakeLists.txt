@@ -35,3 +35,14 @@ target_compile_definitions(cli_tests PRIVATE
   IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests imucal)
 gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(server_tests
+  server/auth_test.cc
+  server/bad_request_test.cc
+  server/config_test.cc
+  server/migration_test.cc
+  server/service_test.cc
+)
+target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)
+target_compile_definitions(server_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

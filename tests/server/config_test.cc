@@ -1,0 +1,63 @@
+// imucald serve's flags and IMUCAL_* variables.
+#include "server/config.h"
+
+#include <map>
+
+#include <gtest/gtest.h>
+
+namespace imucal {
+namespace {
+
+Environment Env(std::map<std::string, std::string> vars) {
+  return [vars = std::move(vars)](const char* name) -> const char* {
+    auto it = vars.find(name);
+    return it == vars.end() ? nullptr : it->second.c_str();
+  };
+}
+
+TEST(ConfigTest, DefaultsAreALocalFileOnLoopback) {
+  Result<ServiceConfig> c = ParseServeConfig({}, Env({}));
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->db_path, "imucal.db");
+  EXPECT_EQ(c->host, "127.0.0.1");
+  EXPECT_EQ(c->port, 8080);
+  EXPECT_FALSE(c->anonymous_read);
+}
+
+TEST(ConfigTest, VariablesApplyAndFlagsWin) {
+  const Environment env = Env({{"IMUCAL_DB", "/data/a.db"},
+                               {"IMUCAL_LISTEN", "0.0.0.0:9000"},
+                               {"IMUCAL_ANONYMOUS_READ", "true"},
+                               {"IMUCAL_MAX_UPLOAD_MB", "16"}});
+  Result<ServiceConfig> c = ParseServeConfig({"--listen", "127.0.0.1:7000", "--threads=3"}, env);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->db_path, "/data/a.db");
+  EXPECT_EQ(c->host, "127.0.0.1");
+  EXPECT_EQ(c->port, 7000);
+  EXPECT_TRUE(c->anonymous_read);
+  EXPECT_EQ(c->max_upload_mb, 16u);
+  EXPECT_EQ(c->threads, 3);
+}
+
+TEST(ConfigTest, BadValuesNameTheirSource) {
+  const struct {
+    std::vector<std::string> args;
+    std::map<std::string, std::string> env;
+    const char* expected;
+  } cases[] = {
+      {{"--listen", "8080"}, {}, "--listen: '8080' must be HOST:PORT"},
+      {{}, {{"IMUCAL_LISTEN", "host:http"}}, "IMUCAL_LISTEN port: 'http' must be a whole number"},
+      {{"--max-upload-mb", "0"}, {}, "--max-upload-mb: '0' must be a whole number from 1"},
+      {{}, {{"IMUCAL_ANONYMOUS_READ", "maybe"}}, "IMUCAL_ANONYMOUS_READ: 'maybe' must be"},
+      {{"--port", "1"}, {}, "unknown flag --port"},
+      {{"--db"}, {}, "flag --db needs a value"},
+  };
+  for (const auto& c : cases) {
+    Result<ServiceConfig> r = ParseServeConfig(c.args, Env(c.env));
+    ASSERT_FALSE(r.ok()) << c.expected;
+    EXPECT_NE(r.status().message().find(c.expected), std::string::npos) << r.status().message();
+  }
+}
+
+}  // namespace
+}  // namespace imucal

@@ -1,0 +1,79 @@
+// Schema migrations: an old database is migrated forward with its data; a newer
+// one is refused. The old database is made with the sqlite3 shell, as a real
+// older imucald would have left it.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "server/sqlite_store.h"
+#include "tests/file_helpers.h"
+
+namespace imucal {
+namespace {
+
+namespace fs = std::filesystem;
+
+class MigrationTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("imucal_migration_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_ = (dir_ / "old.db").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  void Sqlite(const std::string& sql) {
+    const fs::path script = dir_ / "script.sql";
+    std::ofstream(script) << sql;
+    ASSERT_EQ(std::system(("sqlite3 " + db_ + " < " + script.string()).c_str()), 0) << sql;
+  }
+
+  fs::path dir_;
+  std::string db_;
+};
+
+TEST_F(MigrationTest, AVersionOneDatabaseIsMigratedForwardWithItsData) {
+  Sqlite(testing::Slurp(std::string(IMUCAL_SOURCE_DIR) + "/migrations/0001_runs.sql") +
+         "INSERT INTO devices (serial, created_at) VALUES ('OLD1', 1.7e9);\n"
+         "INSERT INTO runs (device, kind, mode, content_sha256, recorded_at, uploaded_at, status,"
+         " inputs) VALUES ('OLD1', 'six_position', 'standard', 'abc', 1.7e9, 1.7e9, 'accepted',"
+         " '{}');\n"
+         "INSERT INTO calibrations (run_id, document) VALUES (1, '{}');\n"
+         "PRAGMA user_version = 1;\n");
+  Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 1, 1000});
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  EXPECT_TRUE((*store)->CheckReady().ok());
+  Result<std::optional<StoredRun>> run = (*store)->GetRun("OLD1", 1);
+  ASSERT_TRUE(run.ok() && *run) << run.status().message();
+  EXPECT_EQ((*run)->content_sha256, "abc");
+  // The tables of migration 2 exist now.
+  Result<std::vector<ApiKey>> keys = (*store)->ListKeys();
+  ASSERT_TRUE(keys.ok()) << keys.status().message();
+  EXPECT_TRUE(keys->empty());
+  EXPECT_EQ(SqliteStore::SchemaVersion(), 2);
+}
+
+TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
+  Sqlite("CREATE TABLE future (x);\nPRAGMA user_version = 99;\n");
+  Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 1, 1000});
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.status().message().find("the database has schema version 99, newer than this "
+                                          "imucald knows (2)"),
+            std::string::npos)
+      << store.status().message();
+}
+
+TEST_F(MigrationTest, ANewDatabaseGetsTheWholeSchemaOnce) {
+  for (int i = 0; i < 2; ++i) {
+    Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 2, 1000});
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    EXPECT_TRUE((*store)->CheckReady().ok());
+  }
+}
+
+}  // namespace
+}  // namespace imucal

@@ -1,0 +1,143 @@
+// A real imucald service on a free loopback port with a real SQLite file, and
+// simulated six-position runs to send it.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "api/keys.h"
+#include "core/simulator.h"
+#include "core/xsens_writer.h"
+#include "server/service.h"
+
+namespace imucal::testing {
+
+// Six Xsens text exports of one simulated run.
+struct RunFiles {
+  std::vector<std::pair<std::string, std::string>> files;  // name, content
+};
+
+inline RunFiles SimulatedRunFiles(std::uint64_t seed, const std::string& device = "SIM00001",
+                                  double seconds = 20) {
+  SixPositionSimulation sim;
+  sim.seed = seed;
+  sim.seconds = seconds;
+  sim.device_id = device;
+  RunFiles run;
+  int i = 0;
+  for (const SimulatedPose& p : SimulateSixPosition(RandomErrorModel(ImuGrade::kMems, seed), sim)) {
+    run.files.push_back({"pose" + std::to_string(i++) + ".txt", WriteXsensText(p.table, {})});
+  }
+  return run;
+}
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("imucal_service_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    config_.db_path = (dir_ / "imucal.db").string();
+    config_.port = 0;
+    config_.threads = 4;
+    config_.max_upload_mb = 8;
+  }
+
+  void TearDown() override {
+    StopService();
+    std::filesystem::remove_all(dir_);
+  }
+
+  // Starts the service on the current config; keys are made on first start.
+  void StartService() {
+    Result<std::unique_ptr<Service>> service = Service::Create(config_);
+    ASSERT_TRUE(service.ok()) << service.status().message();
+    service_ = std::move(service.value());
+    Result<int> port = service_->Bind();
+    ASSERT_TRUE(port.ok()) << port.status().message();
+    port_ = *port;
+    thread_ = std::thread([this] { service_->Run(); });
+    for (int i = 0; i < 200 && !service_->running(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_TRUE(service_->running());
+    if (admin_.empty()) {
+      admin_ = AddKey(Scope::kAdmin);
+      writer_ = AddKey(Scope::kWrite);
+      reader_ = AddKey(Scope::kRead);
+    }
+  }
+
+  void StopService() {
+    if (!service_) return;
+    service_->Stop();
+    thread_.join();
+    service_.reset();
+  }
+
+  std::string AddKey(Scope scope) {
+    Result<GeneratedKey> key = GenerateKey(scope, "test", 1.7e9);
+    EXPECT_TRUE(key.ok());
+    EXPECT_TRUE(service_->store().AddKey(key->record).ok());
+    return key->token;
+  }
+
+  httplib::Client Client() {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_connection_timeout(5);
+    c.set_read_timeout(30);
+    return c;
+  }
+
+  static httplib::Headers Auth(const std::string& key) {
+    return key.empty() ? httplib::Headers{} : httplib::Headers{{"Authorization", "Bearer " + key}};
+  }
+
+  httplib::Result Upload(const std::string& serial, const RunFiles& run,
+                         const std::vector<std::pair<std::string, std::string>>& fields = {},
+                         const std::string& key = "") {
+    httplib::MultipartFormDataItems items;
+    for (const auto& [name, content] : run.files) {
+      items.push_back({"recording", content, name, "text/plain"});
+    }
+    for (const auto& [name, value] : fields) items.push_back({name, value, "", ""});
+    return Client().Post(("/v1/devices/" + serial + "/runs").c_str(),
+                         Auth(key.empty() ? writer_ : key), items);
+  }
+
+  httplib::Result Get(const std::string& path, const std::string& key) {
+    return Client().Get(path.c_str(), Auth(key));
+  }
+
+  httplib::Result PostJson(const std::string& path, const std::string& body,
+                           const std::string& key) {
+    return Client().Post(path.c_str(), Auth(key), body, "application/json");
+  }
+
+  std::int64_t StoredRuns() {
+    Result<TableCounts> counts = service_->store().Counts();
+    EXPECT_TRUE(counts.ok());
+    return counts->runs;
+  }
+
+  static nlohmann::json Json(const httplib::Result& r) {
+    return nlohmann::json::parse(r->body, nullptr, false);
+  }
+
+  std::filesystem::path dir_;
+  ServiceConfig config_;
+  std::unique_ptr<Service> service_;
+  std::thread thread_;
+  int port_ = 0;
+  std::string admin_, writer_, reader_;
+};
+
+}  // namespace imucal::testing
