@@ -1,9 +1,16 @@
 // Flag parsing.
 #include "cli/args.h"
 
+#include <iostream>
+
 #include "core/text_scan.h"
 
 namespace imucal::cli {
+
+int Fail(const char* command, const std::string& message, int code) {
+  std::cerr << "imucal " << command << ": " << message << "\n";
+  return code;
+}
 
 Result<Args> Args::Parse(int argc, char** argv, int first, std::initializer_list<FlagSpec> flags) {
   Args args;

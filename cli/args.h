@@ -1,4 +1,5 @@
-// Command-line flag parsing for the imucal commands: --flag VALUE, --flag=VALUE, --switch.
+// Command-line flags of the imucal commands (--flag VALUE, --flag=VALUE, --switch)
+// and their error reporting.
 #pragma once
 
 #include <initializer_list>
@@ -36,5 +37,9 @@ class Args {
   std::map<std::string, std::string> values_;
   std::vector<std::string> positional_;
 };
+
+// Prints `message` to stderr as "imucal <command>: message" and returns `code`
+// (1 for bad input or a failed calibration, 2 for a usage error).
+int Fail(const char* command, const std::string& message, int code = 1);
 
 }  // namespace imucal::cli

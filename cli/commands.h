@@ -10,8 +10,7 @@ int Calibrate(int argc, char** argv);
 int Drift(int argc, char** argv);
 int Apply(int argc, char** argv);
 int Simulate(int argc, char** argv);
-
-// Prints `message` to stderr as "imucal <command>: message" and returns `code`.
-int Fail(const char* command, const std::string& message, int code = 1);
+// Runs imucal-upload, installed beside imucal, with the same arguments.
+int Upload(int argc, char** argv);
 
 }  // namespace imucal::cli

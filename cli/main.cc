@@ -1,15 +1,27 @@
 // imucal: offline IMU calibration on the command line, over the same core as the service.
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
+#include <vector>
 #include <iostream>
 #include <string>
 
+#include "cli/args.h"
 #include "cli/commands.h"
 
 namespace imucal::cli {
 
-int Fail(const char* command, const std::string& message, int code) {
-  std::cerr << "imucal " << command << ": " << message << "\n";
-  return code;
+int Upload(int argc, char** argv) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string helper = (self.parent_path() / "imucal-upload").string();
+  std::vector<char*> args = {const_cast<char*>(helper.c_str())};
+  args.insert(args.end(), argv, argv + argc);
+  args.push_back(nullptr);
+  ::execv(helper.c_str(), args.data());
+  return Fail("upload", helper + ": cannot run: " + std::strerror(errno));
 }
 
 }  // namespace imucal::cli
@@ -22,6 +34,7 @@ constexpr const char* kUsage =
     "  drift      run-to-run statistics over saved calibrate --json results\n"
     "  apply      correct a recording with a saved calibration\n"
     "  simulate   write a simulated six-position run with known errors\n"
+    "  upload     send a run's recordings to an imucald service\n"
     "'imucal COMMAND --help' shows a command's flags.";
 
 }  // namespace
@@ -41,6 +54,7 @@ int main(int argc, char** argv) {
   if (command == "drift") return Drift(argc - 2, argv + 2);
   if (command == "apply") return Apply(argc - 2, argv + 2);
   if (command == "simulate") return Simulate(argc - 2, argv + 2);
+  if (command == "upload") return Upload(argc - 2, argv + 2);
   std::cerr << "imucal: unknown command '" << command << "'\n" << kUsage << "\n";
   return 2;
 }

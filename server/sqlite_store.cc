@@ -499,12 +499,14 @@ Status SqliteStore::AddKey(const ApiKey& key) {
 }
 
 Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
-  Connection c = Acquire();
-  Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
   std::vector<std::string> ids;
-  int rc;
-  while ((rc = s.Step()) == SQLITE_ROW) ids.push_back(s.Text(0));
-  if (rc != SQLITE_DONE) return s.status("listing keys");
+  {
+    Connection c = Acquire();
+    Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
+    int rc;
+    while ((rc = s.Step()) == SQLITE_ROW) ids.push_back(s.Text(0));
+    if (rc != SQLITE_DONE) return s.status("listing keys");
+  }
   std::vector<ApiKey> keys;
   for (const std::string& id : ids) {
     Result<std::optional<ApiKey>> k = FindKey(id);

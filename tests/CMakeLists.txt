@@ -40,9 +40,14 @@ add_executable(server_tests
   server/auth_test.cc
   server/bad_request_test.cc
   server/config_test.cc
+  server/imucald_process_test.cc
   server/migration_test.cc
   server/service_test.cc
 )
 target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)
-target_compile_definitions(server_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(server_tests PRIVATE
+  IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  IMUCALD="$<TARGET_FILE:imucald>"
+  IMUCAL="$<TARGET_FILE:imucal>")
+add_dependencies(server_tests imucald imucal imucal-upload)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

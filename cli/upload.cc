@@ -1,0 +1,109 @@
+// imucal-upload (run as `imucal upload`): sends a run's recordings to an imucald
+// service. A program of its own so that the offline imucal carries no HTTP or TLS
+// libraries, whose loading would triple its start-up time.
+#include <cstdlib>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "api/http.h"
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "cli/file_io.h"
+#include "core/xsens_reader.h"
+
+namespace imucal::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: imucal upload --server URL [--key KEY] [--device SERIAL] [--mode standard|seed]\n"
+    "                     [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
+    "                     [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g] [--outlier-threshold Z]\n"
+    "                     [--recorded-at RFC3339] [--operator NAME] [--rig NAME] [--notes TEXT]\n"
+    "                     [--json] FILE...\n"
+    "the key may come from IMUCAL_KEY instead (keeps it out of the process list);\n"
+    "the device defaults to the files' DeviceId header";
+
+// Flag name and the form field it becomes.
+constexpr std::pair<const char*, const char*> kFieldFlags[] = {
+    {"mode", "mode"},           {"latitude-deg", "latitude_deg"}, {"height-m", "height_m"},
+    {"gravity-m-s2", "gravity_m_s2"}, {"gyro-unit", "gyro_unit"}, {"accel-unit", "accel_unit"},
+    {"outlier-threshold", "outlier_threshold"}, {"recorded-at", "recorded_at"},
+    {"operator", "operator"},   {"rig", "rig"},                   {"notes", "notes"}};
+
+}  // namespace
+
+int Upload(int argc, char** argv) {
+  Result<Args> args = Args::Parse(
+      argc, argv, 0,
+      {{"server", true}, {"key", true}, {"device", true}, {"mode", true}, {"latitude-deg", true},
+       {"height-m", true}, {"gravity-m-s2", true}, {"gyro-unit", true}, {"accel-unit", true},
+       {"outlier-threshold", true}, {"recorded-at", true}, {"operator", true}, {"rig", true},
+       {"notes", true}, {"json", false}, {"help", false}});
+  if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUsage, 2);
+  if (args->Has("help")) {
+    std::cout << kUsage << "\n";
+    return 0;
+  }
+  const std::optional<std::string> server = args->Get("server");
+  if (!server || args->positional().empty()) {
+    return Fail("upload", std::string("needs --server and the recordings\n") + kUsage, 2);
+  }
+  if (server->rfind("http://", 0) != 0 && server->rfind("https://", 0) != 0) {
+    return Fail("upload", "--server must be a URL such as http://127.0.0.1:8080", 2);
+  }
+  std::string key = args->Get("key").value_or("");
+  if (key.empty() && std::getenv("IMUCAL_KEY")) key = std::getenv("IMUCAL_KEY");
+  if (key.empty()) return Fail("upload", "needs a write key: --key or IMUCAL_KEY", 2);
+
+  httplib::MultipartFormDataItems items;
+  for (const std::string& path : args->positional()) {
+    Result<std::string> content = ReadFile(path);
+    if (!content.ok()) return Fail("upload", content.status().message());
+    const std::size_t slash = path.find_last_of('/');
+    items.push_back({"recording", std::move(content.value()),
+                     slash == std::string::npos ? path : path.substr(slash + 1), "text/plain"});
+  }
+  std::string device = args->Get("device").value_or("");
+  if (device.empty()) {
+    Result<Recording> first = ReadXsensText(items[0].content, args->positional()[0], {});
+    if (!first.ok()) return Fail("upload", first.status().message());
+    if (first->device_id.empty()) {
+      return Fail("upload", "no --device, and " + args->positional()[0] +
+                                " has no DeviceId header to take it from", 2);
+    }
+    device = first->device_id;
+  }
+  for (const auto& [flag, field] : kFieldFlags) {
+    if (auto v = args->Get(flag)) items.push_back({field, *v, "", ""});
+  }
+
+  httplib::Client client(*server);
+  client.set_connection_timeout(10);
+  client.set_read_timeout(120);
+  client.set_write_timeout(120);
+  const httplib::Result r = client.Post(("/v1/devices/" + device + "/runs").c_str(),
+                                        {{"Authorization", "Bearer " + key}}, items);
+  if (!r) {
+    return Fail("upload", "cannot reach " + *server + ": " + httplib::to_string(r.error()));
+  }
+  const nlohmann::json body = nlohmann::json::parse(r->body, nullptr, false);
+  if (r->status != 200 && r->status != 201) {
+    const std::string detail = body.is_object() && body.contains("detail")
+                                   ? body["detail"].get<std::string>()
+                                   : r->body;
+    return Fail("upload", "the server answered " + std::to_string(r->status) + ": " + detail);
+  }
+  if (args->Has("json")) {
+    std::cout << body.dump(2) << "\n";
+  } else {
+    std::cout << (r->status == 201 ? "stored" : "already stored") << " run "
+              << body.value("run_id", "?") << " of device " << device << ": " << *server
+              << "/v1/devices/" << device << "/runs/" << body.value("run_id", "?") << "\n";
+  }
+  return 0;
+}
+
+}  // namespace imucal::cli
+
+int main(int argc, char** argv) { return imucal::cli::Upload(argc - 1, argv + 1); }

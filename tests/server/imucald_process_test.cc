@@ -1,0 +1,163 @@
+// The imucald and imucal binaries as an operator and a lab use them: keys made on
+// the command line, `imucald serve` in its own process, `imucal upload`, SIGTERM.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "api/http.h"
+#include "tests/file_helpers.h"
+
+namespace imucal {
+namespace {
+
+namespace fs = std::filesystem;
+using imucal::testing::Slurp;
+
+struct Output {
+  int exit_code;
+  std::string out, err;
+};
+
+class ImucaldProcessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("imucal_process_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_ = (dir_ / "imucal.db").string();
+  }
+  void TearDown() override {
+    if (server_ > 0) {
+      ::kill(server_, SIGKILL);
+      ::waitpid(server_, nullptr, 0);
+    }
+    fs::remove_all(dir_);
+  }
+
+  Output Run(const std::string& command) {
+    const std::string cmd = command + " >" + (dir_ / "out").string() + " 2>" +
+                            (dir_ / "err").string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp((dir_ / "out").string()),
+            Slurp((dir_ / "err").string())};
+  }
+
+  // Starts `imucald serve` on a free port and waits until it says where it listens.
+  void StartServer() {
+    const std::string log = (dir_ / "server.log").string();
+    server_ = ::fork();
+    ASSERT_GE(server_, 0);
+    if (server_ == 0) {
+      std::freopen(log.c_str(), "w", stderr);
+      ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", "127.0.0.1:0",
+              static_cast<char*>(nullptr));
+      std::_Exit(127);
+    }
+    const std::regex serving("on http://127\\.0\\.0\\.1:([0-9]+)");
+    for (int i = 0; i < 400; ++i) {
+      std::smatch m;
+      const std::string text = Slurp(log);
+      if (std::regex_search(text, m, serving)) {
+        port_ = std::stoi(m[1]);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    FAIL() << "imucald did not start: " << Slurp(log);
+  }
+
+  // Sends SIGTERM and returns the exit code and how long the server took to stop.
+  std::pair<int, double> StopServer() {
+    const auto start = std::chrono::steady_clock::now();
+    ::kill(server_, SIGTERM);
+    int status = 0;
+    ::waitpid(server_, &status, 0);
+    server_ = -1;
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, seconds};
+  }
+
+  std::string Url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+  fs::path dir_;
+  std::string db_;
+  pid_t server_ = -1;
+  int port_ = 0;
+};
+
+TEST_F(ImucaldProcessTest, KeysServeUploadRevokeAndStopOnSigterm) {
+  const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write --name rig1");
+  ASSERT_EQ(key.exit_code, 0) << key.err;
+  const std::string token = key.out.substr(0, key.out.find('\n'));
+  ASSERT_EQ(token.rfind("imk_", 0), 0u) << key.out;
+  const Output list = Run(std::string(IMUCALD) + " keys list --db " + db_);
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_NE(list.out.find("write"), std::string::npos);
+  EXPECT_NE(list.out.find("rig1"), std::string::npos);
+  EXPECT_EQ(list.out.find(token.substr(17)), std::string::npos) << "a secret was listed";
+
+  ASSERT_EQ(Run(std::string(IMUCAL) + " simulate --out " + (dir_ / "run").string() +
+                " --seed 3 --seconds 20").exit_code, 0);
+  StartServer();
+  const std::string files = (dir_ / "run").string() + "/MT_*.txt";
+  const std::string upload = std::string(IMUCAL) + " upload --server " + Url() +
+                             " --recorded-at 2024-03-14T10:00:00Z ";
+  const Output first = Run("IMUCAL_KEY=" + token + " " + upload + files);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_NE(first.out.find("stored run 1 of device SIM00001"), std::string::npos) << first.out;
+  const Output again = Run(upload + "--key " + token + " " + files);
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.out.find("already stored run 1"), std::string::npos) << again.out;
+
+  httplib::Client client("127.0.0.1", port_);
+  httplib::Result run = client.Get("/v1/devices/SIM00001/runs/1",
+                                   {{"Authorization", "Bearer " + token}});
+  ASSERT_TRUE(run);
+  EXPECT_EQ(run->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(run->body)["recorded_at"], "2024-03-14T10:00:00Z");
+
+  const std::string key_id = token.substr(4, 12);
+  ASSERT_EQ(Run(std::string(IMUCALD) + " keys revoke --db " + db_ + " " + key_id).exit_code, 0);
+  const Output revoked = Run(upload + "--key " + token + " --mode seed " + files);
+  EXPECT_EQ(revoked.exit_code, 1);
+  EXPECT_NE(revoked.err.find("the server answered 401: the API key is not valid"),
+            std::string::npos)
+      << revoked.err;
+
+  const auto [code, seconds] = StopServer();
+  EXPECT_EQ(code, 0);
+  EXPECT_LT(seconds, 2.0);  // the container's stop budget (a bound, not a benchmark)
+}
+
+TEST_F(ImucaldProcessTest, UsageErrorsExitWithTwoAndSayWhy) {
+  const struct {
+    std::string command;
+    const char* expected;
+  } cases[] = {
+      {std::string(IMUCALD) + " serve --listen nowhere", "--listen: 'nowhere' must be HOST:PORT"},
+      {std::string(IMUCALD) + " keys add --db " + db_ + " --scope root",
+       "scope 'root' is not one of read, write, admin"},
+      {std::string(IMUCALD) + " frobnicate", "unknown command 'frobnicate'"},
+      {std::string(IMUCAL) + " upload --server 127.0.0.1:1 --key k a.txt",
+       "--server must be a URL such as http://127.0.0.1:8080"},
+  };
+  for (const auto& c : cases) {
+    const Output o = Run(c.command);
+    EXPECT_EQ(o.exit_code, 2) << c.command;
+    EXPECT_NE(o.err.find(c.expected), std::string::npos) << c.command << "\n" << o.err;
+  }
+}
+
+}  // namespace
+}  // namespace imucal
