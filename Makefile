@@ -37,10 +37,17 @@ build: deps
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
 
-# Until the service exists: simulate a six-position run and calibrate it.
+# The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
 run: build
-	$(BUILD_DIR)/cli/imucal simulate --out var/demo --seed 1
-	$(BUILD_DIR)/cli/imucal calibrate var/demo/*.txt
+	@mkdir -p var
+	@test -s var/admin.key || $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
+	  --scope admin --name "make run" >var/admin.key 2>/dev/null
+	@echo "imucald on http://127.0.0.1:8080 (database var/imucal.db; Ctrl-C stops it)."
+	@echo "An admin key is in var/admin.key. Upload a simulated run from another shell:"
+	@echo "  $(BUILD_DIR)/cli/imucal simulate --out var/demo"
+	@echo "  IMUCAL_KEY=\$$(cat var/admin.key) $(BUILD_DIR)/cli/imucal upload --server http://127.0.0.1:8080 var/demo/*.txt"
+	@echo "  curl -H \"Authorization: Bearer \$$(cat var/admin.key)\" http://127.0.0.1:8080/v1/devices/SIM00001/calibration"
+	$(BUILD_DIR)/server/imucald serve --db var/imucal.db --listen 127.0.0.1:8080
 
 bench: build bench-deps
 	bench/run.sh $(BUILD_DIR)

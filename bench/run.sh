@@ -4,7 +4,9 @@
 #  2. `imucal calibrate` on five simulated 60 s, 100 Hz six-position runs, whole
 #     process, against the pandas port of the seed's Appendix C script on the same
 #     files: target >= 30 times faster; peak memory of imucal, target < 64 MB.
-# Usage: bench/run.sh [BUILD_DIR]   (needs python3-pandas, python3-scipy, time)
+#  3. the service on loopback: median time of one six-position upload (six 60 s,
+#     100 Hz files) end to end, and of one calibration lookup (bench/service_latency).
+# Usage: bench/run.sh [BUILD_DIR]   (needs python3-pandas, python3-scipy, time, hyperfine)
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -46,3 +48,15 @@ awk -v i="$imucal_s" -v p="$python_s" -v kb="$peak_kb" 'BEGIN {
   printf "speed-up:                 %8.1f x   (target >= 30)\n", p / i
   printf "imucal peak RSS:          %8.1f MB  (target < 64)\n", kb / 1024
 }'
+
+echo "== service on loopback"
+"$build/server/imucald" keys add --db "$work/service.db" --scope write >"$work/key" 2>/dev/null
+"$build/server/imucald" serve --db "$work/service.db" --listen 127.0.0.1:0 2>"$work/server.log" &
+server_pid=$!
+trap 'kill $server_pid 2>/dev/null; rm -rf "$work"' EXIT
+for i in $(seq 100); do
+  port=$(grep -o 'http://127.0.0.1:[0-9]*' "$work/server.log" | grep -o '[0-9]*$' || true)
+  [ -n "$port" ] && break
+  sleep 0.05
+done
+"$build/bench/service_latency" --server "http://127.0.0.1:$port" --key "$(cat "$work/key")"

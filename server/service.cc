@@ -19,6 +19,7 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
                                std::string(kOpenApi.front().content), {}}) {
   const int threads = config_.threads;
   server_.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  server_.set_tcp_nodelay(true);  // no Nagle delay on small responses
   server_.set_read_timeout(10);
   server_.set_write_timeout(10);
   api_.Install(&server_);

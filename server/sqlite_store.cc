@@ -100,7 +100,7 @@ Result<std::string> Compress(const std::string& data) {
   uLongf size = compressBound(data.size());
   std::string out(size, '\0');
   if (compress2(reinterpret_cast<Bytef*>(out.data()), &size,
-                reinterpret_cast<const Bytef*>(data.data()), data.size(), 6) != Z_OK) {
+                reinterpret_cast<const Bytef*>(data.data()), data.size(), Z_BEST_SPEED) != Z_OK) {
     return Status::Internal("zlib: compressing an uploaded file failed");
   }
   out.resize(size);
