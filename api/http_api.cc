@@ -464,39 +464,50 @@ void HttpApi::CurrentCalibration(const httplib::Request& req, httplib::Response&
   res.set_content(text, "application/json");
 }
 
-void HttpApi::Release(const httplib::Request& req, httplib::Response& res) {
+std::optional<HttpApi::RunTarget> HttpApi::AdminTarget(const httplib::Request& req,
+                                                       httplib::Response& res) {
   const std::optional<std::string> actor = Authorize(req, res, Scope::kAdmin);
-  if (!actor) return;
+  if (!actor) return std::nullopt;
   const std::optional<std::string> serial = Serial(req, res);
-  if (!serial) return;
+  if (!serial) return std::nullopt;
   const std::string id_text = req.matches[2];
   const std::optional<std::int64_t> id = RunId(id_text);
-  if (!id) return SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
-  if (Status s = store_.Release(*serial, *id, *actor); !s.ok()) return SetProblem(res, s);
-  Result<std::optional<StoredRun>> run = store_.GetRun(*serial, *id);
-  if (!run.ok() || !*run) return SetProblem(res, run.ok() ? Status::Internal("released run vanished") : run.status());
+  if (!id) {
+    SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
+    return std::nullopt;
+  }
+  return RunTarget{*actor, *serial, *id};
+}
+
+void HttpApi::SendRun(const RunTarget& target, httplib::Response& res) {
+  Result<std::optional<StoredRun>> run = store_.GetRun(target.serial, target.run_id);
+  if (!run.ok()) return SetProblem(res, run.status());
+  if (!*run) return SetProblem(res, Status::Internal("a run vanished after a change"));
   SendJson(res, 200, RunJson(**run, false));
 }
 
+void HttpApi::Release(const httplib::Request& req, httplib::Response& res) {
+  const std::optional<RunTarget> target = AdminTarget(req, res);
+  if (!target) return;
+  if (Status s = store_.Release(target->serial, target->run_id, target->actor); !s.ok()) {
+    return SetProblem(res, s);
+  }
+  SendRun(*target, res);
+}
+
 void HttpApi::Reject(const httplib::Request& req, httplib::Response& res) {
-  const std::optional<std::string> actor = Authorize(req, res, Scope::kAdmin);
-  if (!actor) return;
-  const std::optional<std::string> serial = Serial(req, res);
-  if (!serial) return;
-  const std::string id_text = req.matches[2];
-  const std::optional<std::int64_t> id = RunId(id_text);
-  if (!id) return SetProblem(res, 404, "device " + *serial + " has no run " + text::Quote(id_text));
+  const std::optional<RunTarget> target = AdminTarget(req, res);
+  if (!target) return;
   const json body = json::parse(req.body, nullptr, false);
   if (body.is_discarded() || !body.is_object() || !body.contains("reason") ||
       !body["reason"].is_string() || text::Trim(body["reason"].get<std::string>()).empty()) {
     return SetProblem(res, 400, "a reject needs a JSON body {\"reason\": \"...\"} saying why");
   }
-  if (Status s = store_.Reject(*serial, *id, body["reason"], *actor); !s.ok()) {
+  if (Status s = store_.Reject(target->serial, target->run_id, body["reason"], target->actor);
+      !s.ok()) {
     return SetProblem(res, s);
   }
-  Result<std::optional<StoredRun>> run = store_.GetRun(*serial, *id);
-  if (!run.ok() || !*run) return SetProblem(res, run.ok() ? Status::Internal("rejected run vanished") : run.status());
-  SendJson(res, 200, RunJson(**run, false));
+  SendRun(*target, res);
 }
 
 void HttpApi::Drift(const httplib::Request& req, httplib::Response& res) {

@@ -60,6 +60,15 @@ class HttpApi {
   void Reject(const httplib::Request&, httplib::Response&);
   void Drift(const httplib::Request&, httplib::Response&);
 
+  // The run a release or reject names, after authorizing an admin and validating
+  // the serial and run id; nullopt after filling res with the error.
+  struct RunTarget {
+    std::string actor, serial;
+    std::int64_t run_id;
+  };
+  std::optional<RunTarget> AdminTarget(const httplib::Request& req, httplib::Response& res);
+  void SendRun(const RunTarget& target, httplib::Response& res);
+
   // The caller's key id ("anonymous" for allowed anonymous reads), or nullopt
   // after filling res with 401 or 403.
   std::optional<std::string> Authorize(const httplib::Request& req, httplib::Response& res,

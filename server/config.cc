@@ -43,7 +43,7 @@ Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
     const std::size_t eq = arg.find('=');
     const std::string name = arg.substr(2, eq == std::string::npos ? std::string::npos : eq - 2);
     if (Contains(switches, name) && eq == std::string::npos) {
-      out.values[name] = "1";
+      out.values.insert_or_assign(name, std::string(1, '1'));
     } else if (Contains(with_value, name)) {
       if (eq != std::string::npos) {
         out.values[name] = arg.substr(eq + 1);

@@ -153,6 +153,18 @@ Result<std::optional<StoredRun>> ReadOptionalRun(Statement& s, const std::string
   return std::optional<StoredRun>(std::move(runs->front()));
 }
 
+// "accepted" or "rejected"; kNotFound when the device has no such run.
+Result<std::string> RunStatus(sqlite3* db, const std::string& device, std::int64_t run_id) {
+  Statement s(db, "SELECT status FROM runs WHERE device = ? AND run_id = ?");
+  s.Bind(1, device).Bind(2, run_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) {
+    return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
+  }
+  if (rc != SQLITE_ROW) return s.status("reading a run's status");
+  return s.Text(0);
+}
+
 Status Audit(sqlite3* db, double at, const std::string& actor, const char* action,
              const std::string& device, std::int64_t run_id, const std::string& detail) {
   Statement s(db, "INSERT INTO audit (at, actor, action, device, run_id, detail) "
@@ -415,18 +427,11 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
   sqlite3* db = c.get();
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
-  {
-    Statement s(db, "SELECT status, reject_reason FROM runs WHERE device = ? AND run_id = ?");
-    s.Bind(1, device).Bind(2, run_id);
-    const int rc = s.Step();
-    if (rc == SQLITE_DONE) {
-      return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
-    }
-    if (rc != SQLITE_ROW) return s.status("reading the run to release");
-    if (s.Text(0) != "accepted") {
-      return Status::Conflict("run " + std::to_string(run_id) + " was rejected (" + s.Text(1) +
-                              "); a rejected run cannot be released");
-    }
+  Result<std::string> status = RunStatus(db, device, run_id);
+  if (!status.ok()) return status.status();
+  if (*status != "accepted") {
+    return Status::Conflict("run " + std::to_string(run_id) +
+                            " was rejected; a rejected run cannot be released");
   }
   Statement update(db, "UPDATE devices SET released_run_id = ? WHERE serial = ?");
   update.Bind(1, run_id).Bind(2, device);
@@ -441,17 +446,10 @@ Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
   sqlite3* db = c.get();
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
-  {
-    Statement s(db, "SELECT status FROM runs WHERE device = ? AND run_id = ?");
-    s.Bind(1, device).Bind(2, run_id);
-    const int rc = s.Step();
-    if (rc == SQLITE_DONE) {
-      return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
-    }
-    if (rc != SQLITE_ROW) return s.status("reading the run to reject");
-    if (s.Text(0) == "rejected") {
-      return Status::Conflict("run " + std::to_string(run_id) + " is already rejected");
-    }
+  Result<std::string> status = RunStatus(db, device, run_id);
+  if (!status.ok()) return status.status();
+  if (*status == "rejected") {
+    return Status::Conflict("run " + std::to_string(run_id) + " is already rejected");
   }
   Statement update(db, "UPDATE runs SET status = 'rejected', reject_reason = ? WHERE run_id = ?");
   update.Bind(1, reason).Bind(2, run_id);
