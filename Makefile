@@ -9,7 +9,7 @@ DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
 BENCH_PACKAGES := time hyperfine
 
-.PHONY: deps bench-deps build test run bench clean
+.PHONY: deps bench-deps build test sanitize run bench clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -36,6 +36,13 @@ build: deps
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
+
+# The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
+sanitize: deps
+	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DIMUCAL_SANITIZE=address,undefined \
+	  -DIMUCAL_BUILD_BENCH=OFF
+	cmake --build build-sanitize --parallel $(JOBS)
+	ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
 
 # The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
 run: build

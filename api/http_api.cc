@@ -1,8 +1,15 @@
 // Routes of the imucal HTTP API.
 #include "api/http_api.h"
 
+#include <arpa/inet.h>
+#include <dirent.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <regex>
 
 #include <nlohmann/json.hpp>
@@ -163,6 +170,85 @@ bool NoneMatch(const std::string& header, const std::string& etag) {
   return false;
 }
 
+// Requests refused on their headers alone, before the body is read: cpp-httplib
+// 0.11.4 checks the body limit neither on chunked bodies nor on inflated ones
+// (notes/cpp-httplib-0.11.md), so neither is accepted.
+struct Refusal {
+  int status;
+  std::string detail;
+};
+std::optional<Refusal> RefuseBeforeBody(const httplib::Request& req) {
+  if (req.has_header("Transfer-Encoding")) {
+    return Refusal{411, "send the body with a Content-Length; Transfer-Encoding (chunked) is "
+                        "not accepted"};
+  }
+  if (req.has_header("Content-Encoding") && req.get_header_value("Content-Encoding") != "identity") {
+    return Refusal{415, "Content-Encoding " + text::Quote(req.get_header_value("Content-Encoding")) +
+                            " is not accepted: send the body uncompressed"};
+  }
+  return std::nullopt;
+}
+
+// The server's socket of the connection a request came on: the one whose peer is
+// the request's remote address and port; -1 when none is.
+int ConnectionSocket(const httplib::Request& req) {
+  DIR* fds = ::opendir("/proc/self/fd");
+  if (fds == nullptr) return -1;
+  int found = -1;
+  while (const dirent* entry = ::readdir(fds)) {
+    const int fd = std::atoi(entry->d_name);
+    sockaddr_storage peer{};
+    socklen_t size = sizeof peer;
+    if (fd <= 2 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &size) != 0) continue;
+    char host[INET6_ADDRSTRLEN] = {};
+    int port = 0;
+    if (peer.ss_family == AF_INET) {
+      const auto* a = reinterpret_cast<const sockaddr_in*>(&peer);
+      ::inet_ntop(AF_INET, &a->sin_addr, host, sizeof host);
+      port = ntohs(a->sin_port);
+    } else if (peer.ss_family == AF_INET6) {
+      const auto* a = reinterpret_cast<const sockaddr_in6*>(&peer);
+      ::inet_ntop(AF_INET6, &a->sin6_addr, host, sizeof host);
+      port = ntohs(a->sin6_port);
+    }
+    if (port == req.remote_port && req.remote_addr == host) {
+      found = fd;
+      break;
+    }
+  }
+  ::closedir(fds);
+  return found;
+}
+
+// cpp-httplib 0.11.4 keeps a connection open whatever the response says, and reads
+// what follows as the next request. Before answering a request whose body it will
+// not read, the body is read and dropped here, until the client pauses for 100 ms
+// (at most 16 MB or 2 s): closing with unread data would reset the connection and
+// lose the response. EndConnection then ends the connection after the response.
+void DrainBody(const httplib::Request& req) {
+  const int fd = ConnectionSocket(req);
+  if (fd < 0) return;
+  constexpr std::size_t kMaxBytes = 16u << 20;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  char buffer[1 << 16];
+  std::size_t drained = 0;
+  while (drained < kMaxBytes && std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) break;
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
+    if (n <= 0) break;
+    drained += static_cast<std::size_t>(n);
+  }
+}
+
+// Shuts the connection's socket for reading once its response is written (earlier,
+// the library would find the socket dead and not write): the server's keep-alive
+// loop then sees the end of the stream and closes the connection.
+void EndConnection(const httplib::Request& req) {
+  const int fd = ConnectionSocket(req);
+  if (fd >= 0) ::shutdown(fd, SHUT_RD);
+}
+
 }  // namespace
 
 HttpApi::HttpApi(Store& store, ApiOptions options) : store_(store), options_(std::move(options)) {}
@@ -213,6 +299,21 @@ void HttpApi::Install(httplib::Server* server) {
       server->Post(pattern, call);
     }
   }
+  // Refused on their headers (chunked or compressed bodies): the body is drained,
+  // the answer sent, and the connection ended, so that no byte of that body is ever
+  // taken for a request.
+  server->set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    const std::optional<Refusal> refusal = RefuseBeforeBody(req);
+    if (!refusal) return httplib::Server::HandlerResponse::Unhandled;
+    DrainBody(req);
+    SetProblem(res, refusal->status, refusal->detail);
+    res.set_header("Connection", "close");
+    return httplib::Server::HandlerResponse::Handled;
+  });
+  // Runs after each response is written.
+  server->set_logger([](const httplib::Request& req, const httplib::Response&) {
+    if (RefuseBeforeBody(req)) EndConnection(req);
+  });
   server->set_payload_max_length(options_.max_upload_bytes);
   const std::size_t limit_mb = options_.max_upload_bytes >> 20;
   server->set_error_handler([limit_mb](const httplib::Request& req, httplib::Response& res) {

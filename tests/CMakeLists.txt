@@ -40,6 +40,7 @@ add_executable(server_tests
   server/auth_test.cc
   server/bad_request_test.cc
   server/config_test.cc
+  server/hardening_test.cc
   server/imucald_process_test.cc
   server/migration_test.cc
   server/service_test.cc
