@@ -22,6 +22,7 @@ constexpr const char* kUsage =
     "       imucald keys add --db PATH --scope read|write|admin [--name NAME]\n"
     "       imucald keys list --db PATH\n"
     "       imucald keys revoke --db PATH KEY_ID\n"
+    "       imucald backup --db PATH OUT   (a consistent copy, while the server runs)\n"
     "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
     "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080";
 
@@ -65,7 +66,8 @@ int Serve(const std::vector<std::string>& args) {
   return 0;
 }
 
-Result<std::unique_ptr<SqliteStore>> OpenForKeys(const ParsedFlags& flags) {
+// The store of --db, for the commands that work on the file (keys, backup).
+Result<std::unique_ptr<SqliteStore>> OpenDb(const ParsedFlags& flags) {
   auto db = flags.values.find("db");
   if (db == flags.values.end()) return Status::InvalidInput("--db PATH is required");
   return SqliteStore::Open({db->second, 1, 5000});
@@ -82,7 +84,7 @@ int Keys(const std::vector<std::string>& args) {
     if (scope_flag == flags->values.end()) return Fail("keys add needs --scope read|write|admin", 2);
     Result<Scope> scope = ParseScope(scope_flag->second);
     if (!scope.ok()) return Fail(scope.status().message(), 2);
-    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     const std::string name = flags->values.count("name") ? flags->values["name"] : "";
     Result<GeneratedKey> key = GenerateKey(*scope, name, Now());
@@ -94,7 +96,7 @@ int Keys(const std::vector<std::string>& args) {
     return 0;
   }
   if (verb == "list") {
-    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     Result<std::vector<ApiKey>> keys = (*store)->ListKeys();
     if (!keys.ok()) return Fail(keys.status().message());
@@ -109,7 +111,7 @@ int Keys(const std::vector<std::string>& args) {
   }
   if (verb == "revoke") {
     if (flags->positional.size() != 1) return Fail("keys revoke needs one KEY_ID", 2);
-    Result<std::unique_ptr<SqliteStore>> store = OpenForKeys(*flags);
+    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     if (Status s = (*store)->RevokeKey(flags->positional[0], Now()); !s.ok()) {
       return Fail(s.message());
@@ -118,6 +120,17 @@ int Keys(const std::vector<std::string>& args) {
     return 0;
   }
   return Fail("unknown keys command '" + verb + "'\n" + kUsage, 2);
+}
+
+int Backup(const std::vector<std::string>& args) {
+  Result<ParsedFlags> flags = ParseFlags(args, {"db"}, {});
+  if (!flags.ok()) return Fail(flags.status().message() + "\n" + kUsage, 2);
+  if (flags->positional.size() != 1) return Fail("backup needs --db PATH and one OUT file", 2);
+  Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
+  if (!store.ok()) return Fail(store.status().message());
+  if (Status s = (*store)->Backup(flags->positional[0]); !s.ok()) return Fail(s.message());
+  std::cerr << "imucald: backed up to " << flags->positional[0] << "\n";
+  return 0;
 }
 
 }  // namespace
@@ -129,6 +142,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (args[0] == "serve") return imucal::Serve(rest);
   if (args[0] == "keys") return imucal::Keys(rest);
+  if (args[0] == "backup") return imucal::Backup(rest);
   if (args[0] == "--help" || args[0] == "help") {
     std::cout << imucal::kUsage << "\n";
     return 0;

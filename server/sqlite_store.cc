@@ -5,6 +5,7 @@
 #include <zlib.h>
 
 #include <chrono>
+#include <cstdio>
 #include <string>
 
 #include "server/embedded.h"
@@ -534,6 +535,28 @@ Result<TableCounts> SqliteStore::Counts() {
               "(SELECT COUNT(*) FROM api_keys)");
   if (s.Step() != SQLITE_ROW) return s.status("counting rows");
   return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6)};
+}
+
+Status SqliteStore::Backup(const std::string& out_path) {
+  if (std::FILE* existing = std::fopen(out_path.c_str(), "rb")) {
+    std::fclose(existing);
+    return Status::InvalidInput(out_path + " exists; a backup never overwrites a file");
+  }
+  Connection c = Acquire();
+  Statement s(c.get(), "VACUUM INTO ?");
+  s.Bind(1, out_path);
+  if (s.Step() != SQLITE_DONE) return s.status("backing up to " + out_path);
+  return Status::Ok();
+}
+
+Status SqliteStore::IntegrityCheck() {
+  Connection c = Acquire();
+  Statement s(c.get(), "PRAGMA integrity_check");
+  std::string found;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) found += (found.empty() ? "" : "; ") + s.Text(0);
+  if (rc != SQLITE_DONE) return s.status("checking integrity");
+  return found == "ok" ? Status::Ok() : Status::Internal("integrity_check: " + found);
 }
 
 }  // namespace imucal

@@ -59,6 +59,13 @@ class SqliteStore : public Store {
 
   Result<TableCounts> Counts();
 
+  // Writes a consistent copy of the database to `out_path` (VACUUM INTO), while
+  // the server keeps running; refuses to overwrite an existing file.
+  Status Backup(const std::string& out_path);
+
+  // PRAGMA integrity_check: Ok, or what it found.
+  Status IntegrityCheck();
+
  private:
   class Connection;  // a pooled sqlite3*, returned to the pool when released
   explicit SqliteStore(std::vector<sqlite3*> connections);

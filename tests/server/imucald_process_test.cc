@@ -55,6 +55,7 @@ class ImucaldProcessTest : public ::testing::Test {
   // Starts `imucald serve` on a free port and waits until it says where it listens.
   void StartServer() {
     const std::string log = (dir_ / "server.log").string();
+    fs::remove(log);  // a port left by an earlier start must not be read
     server_ = ::fork();
     ASSERT_GE(server_, 0);
     if (server_ == 0) {
@@ -96,7 +97,7 @@ class ImucaldProcessTest : public ::testing::Test {
   int port_ = 0;
 };
 
-TEST_F(ImucaldProcessTest, KeysServeUploadRevokeAndStopOnSigterm) {
+TEST_F(ImucaldProcessTest, KeysServeUploadRevokeBackupStopAndRestore) {
   const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write --name rig1");
   ASSERT_EQ(key.exit_code, 0) << key.err;
   const std::string token = key.out.substr(0, key.out.find('\n'));
@@ -135,9 +136,31 @@ TEST_F(ImucaldProcessTest, KeysServeUploadRevokeAndStopOnSigterm) {
             std::string::npos)
       << revoked.err;
 
+  // A backup taken while the server runs holds the run; restoring it is copying it
+  // over the database of a stopped server.
+  const std::string backup = (dir_ / "backup.db").string();
+  const Output b = Run(std::string(IMUCALD) + " backup --db " + db_ + " " + backup);
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(Run(std::string(IMUCALD) + " backup --db " + db_ + " " + backup).exit_code, 1)
+      << "a backup must not overwrite";
+
   const auto [code, seconds] = StopServer();
   EXPECT_EQ(code, 0);
   EXPECT_LT(seconds, 2.0);  // the container's stop budget (a bound, not a benchmark)
+
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db_ + suffix);
+  fs::copy_file(backup, db_);
+  StartServer();
+  httplib::Client restored("127.0.0.1", port_);
+  // The key was revoked before the backup: check with a new one.
+  const Output reader = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope read");
+  ASSERT_EQ(reader.exit_code, 0) << reader.err;
+  httplib::Result after = restored.Get(
+      "/v1/devices/SIM00001/runs/1",
+      {{"Authorization", "Bearer " + reader.out.substr(0, reader.out.find('\n'))}});
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(after->body)["recorded_at"], "2024-03-14T10:00:00Z");
 }
 
 TEST_F(ImucaldProcessTest, UsageErrorsExitWithTwoAndSayWhy) {
