@@ -9,6 +9,7 @@ add_library(imucal_api
   calibration_request.cc
   http_api.cc
   keys.cc
+  metrics.cc
   problem.cc
   rfc3339.cc
 )

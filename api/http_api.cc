@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <regex>
 
 #include <nlohmann/json.hpp>
@@ -170,6 +171,27 @@ bool NoneMatch(const std::string& header, const std::string& etag) {
   return false;
 }
 
+// What the hooks around a request know of it. A worker thread serves one request
+// at a time, from the pre-routing hook to the logger.
+struct RequestContext {
+  bool started = false;
+  std::chrono::steady_clock::time_point start;
+  const char* route = "unmatched";
+  std::string id;
+};
+thread_local RequestContext t_request;
+
+// The client's X-Request-Id when it is a plain token, else a new random one.
+std::string RequestId(const httplib::Request& req) {
+  const std::string given = req.get_header_value("X-Request-Id");
+  static const std::regex kToken("[A-Za-z0-9._:-]{1,64}");
+  if (std::regex_match(given, kToken)) return given;
+  thread_local std::mt19937_64 rng(std::random_device{}());
+  char id[17];
+  std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(rng()));
+  return id;
+}
+
 // Requests refused on their headers alone, before the body is read: cpp-httplib
 // 0.11.4 checks the body limit neither on chunked bodies nor on inflated ones
 // (notes/cpp-httplib-0.11.md), so neither is accepted.
@@ -262,6 +284,7 @@ double HttpApi::Now() const {
 const std::vector<HttpApi::Route>& HttpApi::RouteTable() {
   static const std::vector<Route> routes = {
       {"get", "/livez", &HttpApi::Livez},
+      {"get", "/metrics", &HttpApi::MetricsText},
       {"get", "/readyz", &HttpApi::Readyz},
       {"get", "/openapi.json", &HttpApi::OpenApi},
       {"post", "/v1/calibrate", &HttpApi::Calibrate},
@@ -290,7 +313,9 @@ void HttpApi::Install(httplib::Server* server) {
     const std::string pattern = std::regex_replace(route.path, std::regex("\\{[a-z_]+\\}"),
                                                    "([^/]+)");
     const Handler handler = route.handler;
-    auto call = [this, handler](const httplib::Request& req, httplib::Response& res) {
+    const char* path = route.path;
+    auto call = [this, handler, path](const httplib::Request& req, httplib::Response& res) {
+      t_request.route = path;
       (this->*handler)(req, res);
     };
     if (std::string(route.method) == "get") {
@@ -303,6 +328,8 @@ void HttpApi::Install(httplib::Server* server) {
   // the answer sent, and the connection ended, so that no byte of that body is ever
   // taken for a request.
   server->set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    t_request = RequestContext{true, std::chrono::steady_clock::now(), "unmatched", RequestId(req)};
+    res.set_header("X-Request-Id", t_request.id);
     const std::optional<Refusal> refusal = RefuseBeforeBody(req);
     if (!refusal) return httplib::Server::HandlerResponse::Unhandled;
     DrainBody(req);
@@ -311,8 +338,8 @@ void HttpApi::Install(httplib::Server* server) {
     return httplib::Server::HandlerResponse::Handled;
   });
   // Runs after each response is written.
-  server->set_logger([](const httplib::Request& req, const httplib::Response&) {
-    if (RefuseBeforeBody(req)) EndConnection(req);
+  server->set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+    AfterResponse(req, res);
   });
   server->set_payload_max_length(options_.max_upload_bytes);
   const std::size_t limit_mb = options_.max_upload_bytes >> 20;
@@ -379,6 +406,35 @@ std::optional<std::string> HttpApi::Authorize(const httplib::Request& req, httpl
   return (*key)->key_id;
 }
 
+void HttpApi::AfterResponse(const httplib::Request& req, const httplib::Response& res) {
+  // A request the library refused before routing (a malformed request line, say)
+  // reaches here without the pre-routing hook.
+  const RequestContext r = t_request.started ? t_request : RequestContext{};
+  t_request = RequestContext{};
+  const double seconds =
+      r.started ? std::chrono::duration<double>(std::chrono::steady_clock::now() - r.start).count()
+                : 0;
+  const char* route = r.started ? r.route : "unparsed";
+  metrics_.RecordRequest(route, req.method, res.status, seconds);
+  if (options_.access_log) {
+    options_.access_log(Dump({{"time", FormatRfc3339(Now())},
+                              {"request_id", r.id},
+                              {"remote", req.remote_addr},
+                              {"method", req.method},
+                              {"path", req.path},
+                              {"route", route},
+                              {"status", res.status},
+                              {"duration_ms", seconds * 1e3},
+                              {"bytes_in", req.body.size()},
+                              {"bytes_out", res.body.size()}}));
+  }
+  if (RefuseBeforeBody(req)) EndConnection(req);
+}
+
+void HttpApi::MetricsText(const httplib::Request&, httplib::Response& res) {
+  res.set_content(metrics_.Render(store_.BusyWaits()), "text/plain; version=0.0.4");
+}
+
 void HttpApi::Livez(const httplib::Request&, httplib::Response& res) {
   SendJson(res, 200, {{"status", "alive"}});
 }
@@ -402,7 +458,10 @@ void HttpApi::Calibrate(const httplib::Request& req, httplib::Response& res) {
   std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
   if (!request) return;
   Result<ComputedCalibration> computed = Compute(*request);
-  if (!computed.ok()) return SetProblem(res, computed.status());
+  if (!computed.ok()) {
+    metrics_.RecordCalibrationFailure();
+    return SetProblem(res, computed.status());
+  }
   json body = computed->document;
   body["content_sha256"] = computed->content_sha256;
   body["inputs"] = computed->inputs;
@@ -417,7 +476,10 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
   std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
   if (!request) return;
   Result<ComputedCalibration> computed = Compute(*request);
-  if (!computed.ok()) return SetProblem(res, computed.status());
+  if (!computed.ok()) {
+    metrics_.RecordCalibrationFailure();
+    return SetProblem(res, computed.status());
+  }
   if (!computed->device_id.empty() && computed->device_id != *serial) {
     return SetProblem(res, 422, "the recordings' DeviceId " + computed->device_id +
                                     " is not the device in the path, " + *serial +
@@ -446,6 +508,7 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
   run.actor = *actor;
   Result<Store::Inserted> inserted = store_.InsertRun(run);
   if (!inserted.ok()) return SetProblem(res, inserted.status());
+  metrics_.RecordUpload(inserted->created);
   res.set_header("Location", RunPath(inserted->run));
   SendJson(res, inserted->created ? 201 : 200, RunJson(inserted->run, true));
 }

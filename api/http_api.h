@@ -9,6 +9,7 @@
 
 #include "api/http.h"
 
+#include "api/metrics.h"
 #include "api/store.h"
 
 namespace imucal {
@@ -19,6 +20,8 @@ struct ApiOptions {
   int max_page_size = 100;                   // largest `limit` of a list
   std::string openapi_json;                  // served at /openapi.json
   std::function<double()> now_unix_s;        // the clock; system time when empty
+  // Receives one JSON line per request (the access log); none when empty.
+  std::function<void(const std::string& line)> access_log;
 };
 
 // One route: method and path as the OpenAPI document writes them.
@@ -47,6 +50,7 @@ class HttpApi {
   static const std::vector<Route>& RouteTable();
 
   void Livez(const httplib::Request&, httplib::Response&);
+  void MetricsText(const httplib::Request&, httplib::Response&);
   void Readyz(const httplib::Request&, httplib::Response&);
   void OpenApi(const httplib::Request&, httplib::Response&);
   void Calibrate(const httplib::Request&, httplib::Response&);
@@ -75,8 +79,13 @@ class HttpApi {
                                        Scope needed);
   double Now() const;
 
+  // After each response: metrics, the access log line, and the end of a
+  // connection whose body was refused unread.
+  void AfterResponse(const httplib::Request& req, const httplib::Response& res);
+
   Store& store_;
   ApiOptions options_;
+  Metrics metrics_;
 };
 
 }  // namespace imucal

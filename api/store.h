@@ -123,6 +123,9 @@ class Store {
 
   // Ok when the database is open and its schema is current.
   virtual Status CheckReady() = 0;
+
+  // How often a writer has had to wait for another (for /metrics).
+  virtual std::uint64_t BusyWaits() const = 0;
 };
 
 }  // namespace imucal

@@ -1,6 +1,9 @@
 // Wiring of the service.
 #include "server/service.h"
 
+#include <cstdio>
+#include <mutex>
+
 #include "server/embedded.h"
 
 namespace imucal {
@@ -16,7 +19,7 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
     : config_(std::move(config)),
       store_(std::move(store)),
       api_(*store_, ApiOptions{config_.anonymous_read, config_.max_upload_mb << 20, 100,
-                               std::string(kOpenApi.front().content), {}}) {
+                               std::string(kOpenApi.front().content), {}, config_.access_log}) {
   const int threads = config_.threads;
   server_.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   server_.set_tcp_nodelay(true);  // no Nagle delay on small responses
@@ -26,6 +29,13 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
 }
 
 Service::~Service() { Stop(); }
+
+void ServiceConfig::StderrLine(const std::string& line) {
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  std::fputs(line.c_str(), stderr);
+  std::fputc('\n', stderr);
+}
 
 Result<int> Service::Bind() {
   if (config_.port == 0) {

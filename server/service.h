@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -18,6 +19,10 @@ struct ServiceConfig {
   bool anonymous_read = false;        // --anonymous-read, IMUCAL_ANONYMOUS_READ
   std::size_t max_upload_mb = 64;     // --max-upload-mb, IMUCAL_MAX_UPLOAD_MB
   int threads = 8;                    // --threads, IMUCAL_THREADS: HTTP workers
+  // One JSON line per request; to stderr unless replaced, none when empty.
+  std::function<void(const std::string& line)> access_log = StderrLine;
+
+  static void StderrLine(const std::string& line);
 };
 
 class Service {

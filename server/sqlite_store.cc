@@ -4,8 +4,10 @@
 #include <sqlite3.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <thread>
 #include <string>
 
 #include "server/embedded.h"
@@ -242,7 +244,7 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
       return fail(Status::Internal(options.path + ": cannot open the database: " + message));
     }
     connections.push_back(db);
-    sqlite3_busy_timeout(db, options.busy_timeout_ms);
+    sqlite3_busy_timeout(db, options.busy_timeout_ms);  // until the store counts waits
     for (const char* pragma : {"PRAGMA foreign_keys = ON", "PRAGMA synchronous = NORMAL"}) {
       if (Status s = Exec(db, pragma); !s.ok()) return fail(s.WithContext(options.path));
     }
@@ -256,11 +258,29 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
       if (Status s = Migrate(db, options.path); !s.ok()) return fail(s);
     }
   }
-  return std::unique_ptr<SqliteStore>(new SqliteStore(std::move(connections)));
+  return std::unique_ptr<SqliteStore>(
+      new SqliteStore(std::move(connections), options.busy_timeout_ms));
 }
 
-SqliteStore::SqliteStore(std::vector<sqlite3*> connections)
-    : idle_(connections), all_(std::move(connections)) {}
+SqliteStore::SqliteStore(std::vector<sqlite3*> connections, int busy_timeout_ms)
+    : idle_(connections), all_(std::move(connections)), busy_timeout_ms_(busy_timeout_ms) {
+  for (sqlite3* db : all_) sqlite3_busy_handler(db, &SqliteStore::OnBusy, this);
+}
+
+// Waits as SQLite's own busy timeout does (short sleeps growing to 100 ms, until
+// busy_timeout_ms in all), counting each wait.
+int SqliteStore::OnBusy(void* arg, int attempt) {
+  static constexpr int kDelaysMs[] = {1, 2, 5, 10, 15, 20, 25, 25, 25, 50, 50, 100};
+  constexpr int kSteps = sizeof kDelaysMs / sizeof kDelaysMs[0];
+  auto* store = static_cast<SqliteStore*>(arg);
+  int waited = 0;
+  for (int i = 0; i < attempt; ++i) waited += kDelaysMs[std::min(i, kSteps - 1)];
+  if (waited >= store->busy_timeout_ms_) return 0;
+  ++store->busy_waits_;
+  const int delay = std::min(kDelaysMs[std::min(attempt, kSteps - 1)], store->busy_timeout_ms_ - waited);
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay));
+  return 1;
+}
 
 SqliteStore::~SqliteStore() {
   for (sqlite3* db : all_) sqlite3_close(db);

@@ -2,6 +2,7 @@
 // pool of connections, schema migrations applied at open.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -51,6 +52,7 @@ class SqliteStore : public Store {
                 const std::string& actor) override;
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
   Status CheckReady() override;
+  std::uint64_t BusyWaits() const override { return busy_waits_; }
 
   // Key management, for `imucald keys`.
   Status AddKey(const ApiKey& key);
@@ -68,14 +70,17 @@ class SqliteStore : public Store {
 
  private:
   class Connection;  // a pooled sqlite3*, returned to the pool when released
-  explicit SqliteStore(std::vector<sqlite3*> connections);
+  SqliteStore(std::vector<sqlite3*> connections, int busy_timeout_ms);
   Connection Acquire();
   void Return(sqlite3* db);
+  static int OnBusy(void* store, int attempt);
 
   std::mutex mutex_;
   std::condition_variable available_;
   std::vector<sqlite3*> idle_;
   std::vector<sqlite3*> all_;
+  int busy_timeout_ms_;
+  std::atomic<std::uint64_t> busy_waits_{0};
 };
 
 }  // namespace imucal

@@ -43,6 +43,7 @@ add_executable(server_tests
   server/hardening_test.cc
   server/imucald_process_test.cc
   server/migration_test.cc
+  server/observability_test.cc
   server/service_test.cc
 )
 target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -49,6 +50,10 @@ class ServiceTest : public ::testing::Test {
     config_.port = 0;
     config_.threads = 4;
     config_.max_upload_mb = 8;
+    config_.access_log = [this](const std::string& line) {
+      std::lock_guard<std::mutex> lock(log_mutex_);
+      access_log_.push_back(line);
+    };
   }
 
   void TearDown() override {
@@ -138,6 +143,8 @@ class ServiceTest : public ::testing::Test {
   std::thread thread_;
   int port_ = 0;
   std::string admin_, writer_, reader_;
+  std::mutex log_mutex_;
+  std::vector<std::string> access_log_;
 };
 
 }  // namespace imucal::testing

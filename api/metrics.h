@@ -1,0 +1,41 @@
+// The service's Prometheus metrics (text exposition format 0.0.4): requests by
+// route and status, a latency histogram per route, uploads, calibration failures,
+// database busy waits. No label carries a device.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <tuple>
+
+namespace imucal {
+
+class Metrics {
+ public:
+  // `route` is the route's template ("/v1/devices/{serial}/runs"), never a path.
+  void RecordRequest(std::string_view route, std::string_view method, int status, double seconds);
+  void RecordUpload(bool created);
+  void RecordCalibrationFailure();
+
+  std::string Render(std::uint64_t db_busy_waits) const;
+
+ private:
+  static constexpr std::array<double, 14> kBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01,
+                                                      0.025,  0.05,  0.1,    0.25,  0.5,
+                                                      1,      2.5,   5,      10};
+  struct Histogram {
+    std::array<std::uint64_t, kBuckets.size()> counts{};  // per bucket, not cumulative
+    std::uint64_t count = 0;
+    double sum = 0;
+  };
+
+  mutable std::mutex mutex_;
+  std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
+  std::map<std::string, Histogram> latency_;
+  std::uint64_t uploads_created_ = 0, uploads_duplicate_ = 0, calibration_failures_ = 0;
+};
+
+}  // namespace imucal

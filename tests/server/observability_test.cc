@@ -1,0 +1,79 @@
+// /metrics in Prometheus text format and the JSON-lines access log.
+#include <gtest/gtest.h>
+
+#include "tests/server/service_fixture.h"
+
+namespace imucal {
+namespace {
+
+using imucal::testing::RunFiles;
+using imucal::testing::ServiceTest;
+using imucal::testing::SimulatedRunFiles;
+
+TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
+  StartService();
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 200);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(Get("/v1/devices/SIM00001/calibration", reader_)->status, 200);
+  }
+  ASSERT_EQ(Get("/nowhere", reader_)->status, 404);
+  RunFiles five = SimulatedRunFiles(2);
+  five.files.pop_back();
+  ASSERT_EQ(Upload("SIM00001", five)->status, 422);
+
+  httplib::Result r = Client().Get("/metrics");  // scraped without a key
+  ASSERT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type"), "text/plain; version=0.0.4");
+  const std::string& m = r->body;
+  for (const char* expected : {
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/runs\",method=\"POST\","
+           "status=\"201\"} 1\n",
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/runs\",method=\"POST\","
+           "status=\"200\"} 1\n",
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/calibration\",method=\"GET\","
+           "status=\"200\"} 3\n",
+           "imucal_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"} 1\n",
+           "imucal_http_request_duration_seconds_count{route=\"/v1/devices/{serial}/calibration\"} 3\n",
+           "imucal_http_request_duration_seconds_bucket{route=\"/v1/devices/{serial}/calibration\","
+           "le=\"+Inf\"} 3\n",
+           "imucal_uploads_total{result=\"created\"} 1\n",
+           "imucal_uploads_total{result=\"duplicate\"} 1\n",
+           "imucal_calibration_failures_total 1\n",
+           "# TYPE imucal_db_busy_waits_total counter\n"}) {
+    EXPECT_NE(m.find(expected), std::string::npos) << expected << "\n" << m;
+  }
+  EXPECT_EQ(m.find("SIM00001"), std::string::npos) << "a device in a label";
+}
+
+TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
+  StartService();
+  httplib::Headers headers = Auth(reader_);
+  headers.emplace("X-Request-Id", "lab-42");
+  httplib::Result given = Client().Get("/v1/devices", headers);
+  ASSERT_EQ(given->status, 200);
+  EXPECT_EQ(given->get_header_value("X-Request-Id"), "lab-42");
+  httplib::Result made = Get("/v1/devices/NOPE", reader_);
+  ASSERT_EQ(made->status, 404);
+  const std::string made_id = made->get_header_value("X-Request-Id");
+  EXPECT_EQ(made_id.size(), 16u);
+  StopService();  // every line is written once its response is
+
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  ASSERT_EQ(access_log_.size(), 2u);
+  const nlohmann::json first = nlohmann::json::parse(access_log_[0]);
+  EXPECT_EQ(first["request_id"], "lab-42");
+  EXPECT_EQ(first["method"], "GET");
+  EXPECT_EQ(first["route"], "/v1/devices");
+  EXPECT_EQ(first["status"], 200);
+  EXPECT_GE(first["duration_ms"].get<double>(), 0);
+  const nlohmann::json second = nlohmann::json::parse(access_log_[1]);
+  EXPECT_EQ(second["request_id"], made_id);
+  EXPECT_EQ(second["path"], "/v1/devices/NOPE");
+  EXPECT_EQ(second["route"], "/v1/devices/{serial}");
+  EXPECT_EQ(second["status"], 404);
+  EXPECT_EQ(second["remote"], "127.0.0.1");
+}
+
+}  // namespace
+}  // namespace imucal
