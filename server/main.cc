@@ -23,6 +23,7 @@ constexpr const char* kUsage =
     "       imucald keys list --db PATH\n"
     "       imucald keys revoke --db PATH KEY_ID\n"
     "       imucald backup --db PATH OUT   (a consistent copy, while the server runs)\n"
+    "       imucald healthcheck [--listen HOST:PORT]   (exit 0 when /readyz answers 200)\n"
     "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
     "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080";
 
@@ -133,6 +134,24 @@ int Backup(const std::vector<std::string>& args) {
   return 0;
 }
 
+// For a container's HEALTHCHECK, which has no curl: asks /readyz of the server
+// that --listen (or IMUCAL_LISTEN) names, on loopback when it listens on all
+// addresses.
+int Healthcheck(const std::vector<std::string>& args) {
+  Result<ServiceConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
+  if (!config.ok()) return Fail(config.status().message(), 2);
+  const std::string host = config->host == "0.0.0.0" ? "127.0.0.1"
+                           : config->host == "::"    ? "::1"
+                                                     : config->host;
+  httplib::Client client(host, config->port);
+  client.set_connection_timeout(2);
+  client.set_read_timeout(2);
+  const httplib::Result r = client.Get("/readyz");
+  if (!r) return Fail("healthcheck: no answer from " + host + ":" + std::to_string(config->port));
+  if (r->status != 200) return Fail("healthcheck: /readyz answered " + std::to_string(r->status));
+  return 0;
+}
+
 }  // namespace
 }  // namespace imucal
 
@@ -143,6 +162,7 @@ int main(int argc, char** argv) {
   if (args[0] == "serve") return imucal::Serve(rest);
   if (args[0] == "keys") return imucal::Keys(rest);
   if (args[0] == "backup") return imucal::Backup(rest);
+  if (args[0] == "healthcheck") return imucal::Healthcheck(rest);
   if (args[0] == "--help" || args[0] == "help") {
     std::cout << imucal::kUsage << "\n";
     return 0;

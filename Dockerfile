@@ -1,0 +1,38 @@
+# imucald in a container: built in a Debian stage, run as a non-root user with the
+# database on a volume. Build: docker build -t imucal .  Run:
+#   docker run -v imucal-data:/var/lib/imucal -p 8080:8080 imucal
+# (tests/container/smoke.sh builds and runs it, also on machines without registry).
+FROM debian:bookworm-slim AS build
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev \
+      libssl-dev zlib1g-dev libsqlite3-dev \
+ && rm -rf /var/lib/apt/lists/*
+WORKDIR /src
+COPY CMakeLists.txt ./
+COPY core core
+COPY api api
+COPY server server
+COPY cli cli
+COPY migrations migrations
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DIMUCAL_BUILD_TESTS=OFF \
+      -DIMUCAL_BUILD_BENCH=OFF \
+ && cmake --build build --parallel "$(nproc)" --target imucald imucal imucal-upload
+
+FROM debian:bookworm-slim
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      libcpp-httplib0.11 libsqlite3-0 \
+ && rm -rf /var/lib/apt/lists/* \
+ && useradd --system --uid 10001 --home-dir /var/lib/imucal --shell /usr/sbin/nologin imucal \
+ && mkdir -p /var/lib/imucal && chown imucal:imucal /var/lib/imucal
+COPY --from=build /src/build/server/imucald /src/build/cli/imucal /src/build/cli/imucal-upload \
+     /usr/local/bin/
+USER imucal
+VOLUME /var/lib/imucal
+ENV IMUCAL_DB=/var/lib/imucal/imucal.db \
+    IMUCAL_LISTEN=0.0.0.0:8080
+EXPOSE 8080
+HEALTHCHECK --interval=10s --timeout=3s --start-period=5s CMD ["imucald", "healthcheck"]
+ENTRYPOINT ["imucald"]
+CMD ["serve"]

@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Container smoke test: builds the image, runs it on a volume, makes a key, uploads
+# a simulated run, looks it up, checks the health check, stops the container
+# (SIGTERM), and finds the data again in a new container on the same volume.
+#
+# Where no Docker daemon answers, it starts one, as root, the way
+# ../shared/notes/container.md describes (no bridge, no iptables); where the base
+# image cannot be pulled, it makes it from Debian's packages with debootstrap. The
+# Dockerfile is the same either way.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+suite=bookworm
+base="debian:${suite}-slim"
+image=imucal:smoke
+port=${IMUCAL_SMOKE_PORT:-18480}
+work=$(mktemp -d)
+volume="imucal-smoke-$$"
+containers=()
+cleanup() {
+  for c in "${containers[@]}"; do docker rm -f "$c" >/dev/null 2>&1 || true; done
+  docker volume rm "$volume" >/dev/null 2>&1 || true
+  [ -n "${dockerd_pid:-}" ] && kill "$dockerd_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "smoke: FAILED: $*" >&2; exit 1; }
+
+if ! command -v docker >/dev/null || ! command -v curl >/dev/null; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq docker.io debootstrap curl
+fi
+if ! docker info >/dev/null 2>&1; then
+  mkdir -p /tmp/dockerd
+  dockerd --data-root /tmp/dockerd/root --exec-root /tmp/dockerd/exec --iptables=false \
+    --bridge=none >/tmp/dockerd/log 2>&1 &
+  dockerd_pid=$!
+  for _ in $(seq 60); do docker info >/dev/null 2>&1 && break; sleep 1; done
+  docker info >/dev/null 2>&1 || fail "dockerd did not start: $(tail -5 /tmp/dockerd/log)"
+fi
+if ! docker image inspect "$base" >/dev/null 2>&1 && ! docker pull -q "$base" >/dev/null 2>&1; then
+  command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap
+  echo "smoke: making $base with debootstrap"
+  debootstrap --variant=minbase "$suite" "$work/rootfs" >"$work/debootstrap.log" 2>&1 \
+    || fail "debootstrap: $(tail -5 "$work/debootstrap.log")"
+  tar -C "$work/rootfs" -c . | docker import - "$base" >/dev/null
+fi
+
+start=$(date +%s)
+docker build --network host -q -t "$image" . >/dev/null || fail "docker build"
+echo "smoke: image built in $(( $(date +%s) - start )) s"
+
+run() {  # starts a container on the volume; prints its id
+  docker run -d --network host --health-interval 1s -v "$volume:/var/lib/imucal" \
+    -e IMUCAL_LISTEN="127.0.0.1:$port" "$image"
+}
+wait_ready() {
+  for _ in $(seq 50); do
+    curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && return 0
+    sleep 0.2
+  done
+  fail "the server did not become ready: $(docker logs "$1" 2>&1 | tail -5)"
+}
+
+c1=$(run); containers+=("$c1")
+wait_ready "$c1"
+[ "$(docker exec "$c1" id -u)" != 0 ] || fail "the server runs as root"
+key=$(docker exec "$c1" imucald keys add --db /var/lib/imucal/imucal.db --scope admin 2>/dev/null)
+docker exec "$c1" imucal simulate --out /tmp/run --seed 7 --seconds 20 >/dev/null
+docker exec -e IMUCAL_KEY="$key" "$c1" sh -c \
+  "imucal upload --server http://127.0.0.1:$port /tmp/run/*.txt" | grep -q "stored run 1" \
+  || fail "upload"
+lookup() {
+  curl -sf -H "Authorization: Bearer $key" "http://127.0.0.1:$port/v1/devices/SIM00001/calibration"
+}
+first=$(lookup) || fail "lookup"
+echo "$first" | grep -q '"run_id":"1"' || fail "lookup served $first"
+for _ in $(seq 20); do
+  [ "$(docker inspect -f '{{.State.Health.Status}}' "$c1")" = healthy ] && break
+  sleep 0.5
+done
+[ "$(docker inspect -f '{{.State.Health.Status}}' "$c1")" = healthy ] || fail "not healthy"
+
+start_ns=$(date +%s%N)
+docker stop -t 10 "$c1" >/dev/null
+stop_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
+code=$(docker inspect -f '{{.State.ExitCode}}' "$c1")
+[ "$code" = 0 ] || fail "exit code $code after SIGTERM"
+[ "$stop_ms" -lt 2000 ] || fail "stop took $stop_ms ms"
+echo "smoke: stopped on SIGTERM in $stop_ms ms, exit code 0"
+
+c2=$(run); containers+=("$c2")
+wait_ready "$c2"
+[ "$(lookup)" = "$first" ] || fail "the data did not survive a restart on the volume"
+echo "smoke: passed (build, non-root run, key, upload, lookup, health, SIGTERM, restart)"
