@@ -1,6 +1,7 @@
 // Wiring of the service.
 #include "server/service.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <mutex>
 
@@ -10,7 +11,7 @@ namespace imucal {
 
 Result<std::unique_ptr<Service>> Service::Create(const ServiceConfig& config) {
   Result<std::unique_ptr<SqliteStore>> store =
-      SqliteStore::Open({config.db_path, std::max(2, config.threads / 2), 5000});
+      SqliteStore::Open({config.db_path, std::clamp(config.threads, 2, 8), 5000});
   if (!store.ok()) return store.status();
   return std::unique_ptr<Service>(new Service(config, std::move(store.value())));
 }

@@ -18,7 +18,10 @@ struct ServiceConfig {
   int port = 8080;                    // 0: any free port
   bool anonymous_read = false;        // --anonymous-read, IMUCAL_ANONYMOUS_READ
   std::size_t max_upload_mb = 64;     // --max-upload-mb, IMUCAL_MAX_UPLOAD_MB
-  int threads = 8;                    // --threads, IMUCAL_THREADS: HTTP workers
+  // --threads, IMUCAL_THREADS: HTTP workers. cpp-httplib gives each connection a
+  // worker for as long as it stays open (keep-alive: up to 5 s idle), so this is
+  // also how many open connections are served at once without waiting.
+  int threads = 256;
   // One JSON line per request; to stderr unless replaced, none when empty.
   std::function<void(const std::string& line)> access_log = StderrLine;
 

@@ -117,5 +117,43 @@ TEST_F(ServiceTest, ARequestHiddenInTheBodyOfARefusedOneNeverRuns) {
   EXPECT_EQ(Upload("SIM00001", SimulatedRunFiles(1, "SIM00001", 4))->status, 201);
 }
 
+// Opens a connection, makes one request on it and leaves it open (keep-alive).
+int IdleConnection(int port) {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  ::inet_pton(AF_INET, "127.0.0.1", &address.sin_addr);
+  if (::connect(s, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) return -1;
+  const std::string request = "GET /livez HTTP/1.1\r\nHost: x\r\n\r\n";
+  if (::send(s, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size())) {
+    return -1;
+  }
+  char buf[1024];
+  timeval timeout{2, 0};
+  ::setsockopt(s, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  return ::recv(s, buf, sizeof buf, 0) > 0 ? s : -1;
+}
+
+TEST_F(ServiceTest, TwoHundredIdleKeepAliveConnectionsDoNotStallANewClient) {
+  StartService();
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
+  std::vector<int> idle;
+  for (int i = 0; i < 200; ++i) {
+    const int s = IdleConnection(port_);
+    ASSERT_GE(s, 0) << "connection " << i;
+    idle.push_back(s);
+  }
+  // Well inside the 5 s an idle connection may hold a worker: a client stalled
+  // behind the idle ones would time out (a bound, not a benchmark).
+  httplib::Client c("127.0.0.1", port_);
+  c.set_connection_timeout(1);
+  c.set_read_timeout(1);
+  httplib::Result r = c.Get("/v1/devices/SIM00001/calibration", Auth(reader_));
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 200);
+  for (int s : idle) ::close(s);
+}
+
 }  // namespace
 }  // namespace imucal

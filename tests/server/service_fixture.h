@@ -48,7 +48,6 @@ class ServiceTest : public ::testing::Test {
     std::filesystem::create_directories(dir_);
     config_.db_path = (dir_ / "imucal.db").string();
     config_.port = 0;
-    config_.threads = 4;
     config_.max_upload_mb = 8;
     config_.access_log = [this](const std::string& line) {
       std::lock_guard<std::mutex> lock(log_mutex_);
