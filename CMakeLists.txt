@@ -4,6 +4,7 @@ project(imucal VERSION 0.1.0 LANGUAGES CXX)
 
 option(IMUCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(IMUCAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(IMUCAL_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 set(IMUCAL_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -19,6 +20,11 @@ if(IMUCAL_SANITIZE)
   add_link_options(-fsanitize=${IMUCAL_SANITIZE})
 endif()
 
+if(IMUCAL_FUZZ)
+  # Coverage for libFuzzer in every library the targets call, not only in them.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 
@@ -31,6 +37,10 @@ if(IMUCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(IMUCAL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(IMUCAL_BUILD_BENCH)

@@ -8,8 +8,10 @@ DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
 BENCH_PACKAGES := time hyperfine
+FUZZ_PACKAGES := clang libclang-rt-14-dev
+FUZZ_SECONDS ?= 30
 
-.PHONY: deps bench-deps build test sanitize run bench clean
+.PHONY: deps bench-deps build test sanitize fuzz run bench clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -45,6 +47,21 @@ sanitize: deps
 	ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
 
 # The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
+# Each libFuzzer target for FUZZ_SECONDS on its seed corpus (a copy: the corpus
+# in the repo is not grown by CI).
+fuzz: deps
+	$(call install_missing,$(FUZZ_PACKAGES))
+	CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMUCAL_FUZZ=ON \
+	  -DIMUCAL_SANITIZE=address,undefined -DIMUCAL_BUILD_TESTS=OFF -DIMUCAL_BUILD_BENCH=OFF
+	cmake --build build-fuzz --parallel $(JOBS) --target xsens_reader_fuzz triaxial_reader_fuzz \
+	  json_upload_fuzz
+	for pair in xsens_reader:xsens triaxial_reader:triaxial json_upload:json; do \
+	  target=$${pair%%:*}_fuzz; corpus=build-fuzz/corpus-$${pair#*:}; \
+	  rm -rf $$corpus && cp -r tests/fuzz/corpus/$${pair#*:} $$corpus && \
+	  build-fuzz/tests/fuzz/$$target -max_total_time=$(FUZZ_SECONDS) -max_len=65536 \
+	    -print_final_stats=1 $$corpus || exit 1; \
+	done
+
 run: build
 	@mkdir -p var
 	@test -s var/admin.key || $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
