@@ -200,6 +200,14 @@ struct Refusal {
   std::string detail;
 };
 std::optional<Refusal> RefuseBeforeBody(const httplib::Request& req) {
+  // 0.11.4 has no limit on the number of headers either (CVE-2025-52887); past
+  // this many, the request is refused (the library adds REMOTE_ADDR and REMOTE_PORT).
+  constexpr std::size_t kMaxHeaders = 100;
+  if (req.headers.size() > kMaxHeaders) {
+    return Refusal{431, "the request has " + std::to_string(req.headers.size()) +
+                            " header fields; at most " + std::to_string(kMaxHeaders) +
+                            " are accepted"};
+  }
   if (req.has_header("Transfer-Encoding")) {
     return Refusal{411, "send the body with a Content-Length; Transfer-Encoding (chunked) is "
                         "not accepted"};
