@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
-BENCH_PACKAGES := time hyperfine
+BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30
 
@@ -75,6 +75,7 @@ run: build
 
 bench: build bench-deps
 	bench/run.sh $(BUILD_DIR)
+	bench/load.sh $(BUILD_DIR)
 
 clean:
 	rm -rf $(BUILD_DIR)

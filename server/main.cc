@@ -1,4 +1,5 @@
 // imucald: the imucal calibration service, and its key management.
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -39,6 +40,9 @@ double Now() {
 }
 
 int Serve(const std::vector<std::string>& args) {
+  // Each of the many HTTP workers would otherwise get a malloc arena of its own,
+  // which keeps the memory of the uploads it served.
+  mallopt(M_ARENA_MAX, 2);
   Result<ServiceConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
   if (!config.ok()) return Fail(config.status().message() + "\n" + kUsage, 2);
   // SIGTERM and SIGINT are taken by one thread with sigwait, which stops the

@@ -24,6 +24,8 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
   const int threads = config_.threads;
   server_.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   server_.set_tcp_nodelay(true);  // no Nagle delay on small responses
+  // The library's default closes a keep-alive connection after 5 requests.
+  server_.set_keep_alive_max_count(1000);
   server_.set_read_timeout(10);
   server_.set_write_timeout(10);
   api_.Install(&server_);

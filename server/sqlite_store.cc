@@ -303,8 +303,16 @@ void SqliteStore::Return(sqlite3* db) {
 }
 
 Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
+  // Compressed before the write lock is taken: it is most of an upload's storing.
+  std::vector<std::string> compressed;
+  for (const RawFile& f : run.raw_files) {
+    Result<std::string> zlib = Compress(f.content);
+    if (!zlib.ok()) return zlib.status();
+    compressed.push_back(std::move(zlib.value()));
+  }
   Connection c = Acquire();
   sqlite3* db = c.get();
+  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   {
@@ -336,14 +344,13 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
         .Bind(5, p.samples).Bind(6, p.statistics_json);
     if (s.Step() != SQLITE_DONE) return s.status("storing a position");
   }
-  for (const RawFile& f : run.raw_files) {
-    Result<std::string> zlib = Compress(f.content);
-    if (!zlib.ok()) return zlib.status();
+  for (std::size_t i = 0; i < run.raw_files.size(); ++i) {
+    const RawFile& f = run.raw_files[i];
     Statement s(db, "INSERT INTO raw_files (run_id, name, size, sha256, zlib) "
                     "VALUES (?, ?, ?, ?, ?)");
     s.Bind(1, run_id).Bind(2, f.name).Bind(3, static_cast<std::int64_t>(f.content.size()))
         .Bind(4, f.sha256);
-    s.BindBlob(5, *zlib);
+    s.BindBlob(5, compressed[i]);
     if (s.Step() != SQLITE_DONE) return s.status("storing an uploaded file");
   }
   if (Status s = Audit(db, run.uploaded_at_unix_s, run.actor, "upload", run.device, run_id,
@@ -392,12 +399,19 @@ Result<std::vector<StoredRun>> SqliteStore::AcceptedRuns(const std::string& devi
 
 Result<std::optional<StoredRun>> SqliteStore::CurrentRun(const std::string& device) {
   Connection c = Acquire();
-  Statement s(c.get(), RunQuery("WHERE r.device = ?1 AND r.status = 'accepted' "
-                                "ORDER BY d.released_run_id IS r.run_id DESC, "
-                                "r.recorded_at DESC, r.run_id DESC LIMIT 1")
-                           .c_str());
-  s.Bind(1, device);
-  return ReadOptionalRun(s, "finding the current run");
+  // Two indexed look-ups (the released run by id, else the newest accepted one by
+  // runs_by_device_time), not a sort over the device's whole history.
+  Statement released(c.get(), RunQuery("WHERE r.run_id = (SELECT released_run_id FROM devices "
+                                       "WHERE serial = ?) AND r.status = 'accepted'")
+                                  .c_str());
+  released.Bind(1, device);
+  Result<std::optional<StoredRun>> run = ReadOptionalRun(released, "finding the released run");
+  if (!run.ok() || *run) return run;
+  Statement latest(c.get(), RunQuery("WHERE r.device = ? AND r.status = 'accepted' "
+                                     "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1")
+                                .c_str());
+  latest.Bind(1, device);
+  return ReadOptionalRun(latest, "finding the latest accepted run");
 }
 
 Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& serial) {
@@ -446,6 +460,7 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
   Connection c = Acquire();
   sqlite3* db = c.get();
+  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   Result<std::string> status = RunStatus(db, device, run_id);
@@ -465,6 +480,7 @@ Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
                            const std::string& reason, const std::string& actor) {
   Connection c = Acquire();
   sqlite3* db = c.get();
+  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   Result<std::string> status = RunStatus(db, device, run_id);
@@ -510,6 +526,7 @@ Status SqliteStore::CheckReady() {
 
 Status SqliteStore::AddKey(const ApiKey& key) {
   Connection c = Acquire();
+  std::lock_guard<std::mutex> writer(write_mutex_);
   Statement s(c.get(), "INSERT INTO api_keys (key_id, name, scope, secret_sha256, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
   s.Bind(1, key.key_id).Bind(2, key.name).Bind(3, std::string(Name(key.scope)))
@@ -537,6 +554,7 @@ Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
 
 Status SqliteStore::RevokeKey(const std::string& key_id, double now_unix_s) {
   Connection c = Acquire();
+  std::lock_guard<std::mutex> writer(write_mutex_);
   Statement s(c.get(), "UPDATE api_keys SET revoked_at = ? WHERE key_id = ? AND revoked_at IS NULL");
   s.Bind(1, now_unix_s).Bind(2, key_id);
   if (s.Step() != SQLITE_DONE) return s.status("revoking the key");

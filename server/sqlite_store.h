@@ -75,6 +75,10 @@ class SqliteStore : public Store {
   void Return(sqlite3* db);
   static int OnBusy(void* store, int attempt);
 
+  // SQLite has one writer at a time; writers of this process queue here rather
+  // than in SQLite's busy handler, whose polling can starve one of them under a
+  // steady stream of writes (seen: 5 s waits with 8 concurrent uploaders).
+  std::mutex write_mutex_;
   std::mutex mutex_;
   std::condition_variable available_;
   std::vector<sqlite3*> idle_;
