@@ -84,7 +84,7 @@ echo "server peak RSS: $(awk '/VmHWM/ {printf "%.1f MB", $2 / 1024}' /proc/$serv
 
 echo "== 4. kill -9 while 8 clients upload"
 "$build/bench/service_load" mixed --server "http://127.0.0.1:$port" --key "$key" --seconds 8 \
-  --uploaders 8 --readers 0 >"$work/crash.txt" 2>"$work/crash.err" &
+  --uploaders 8 --readers 0 --first-seed 90000000 >"$work/crash.txt" 2>"$work/crash.err" &
 load_pid=$!
 sleep 4
 kill -9 "$server_pid"

@@ -2,7 +2,9 @@
 //   service_load idle --server URL --key KEY --connections N
 //       holds N idle keep-alive connections, then times lookups on new connections;
 //   service_load mixed --server URL --key KEY --seconds S --uploaders U --readers R
-//       U threads upload new simulated runs while R threads look up, for S seconds;
+//                      [--first-seed N]
+//       U threads upload new simulated runs (seeds from N) while R threads look up,
+//       for S seconds;
 //       prints the status counts and writes each answered upload's run id and
 //       content hash to stdout as "stored <run_id> <sha256>" lines (for crash checks).
 #include <arpa/inet.h>
@@ -88,7 +90,7 @@ int Idle(const std::string& server, const std::string& key, int connections) {
 }
 
 int Mixed(const std::string& server, const std::string& key, double seconds, int uploaders,
-          int readers) {
+          int readers, std::uint64_t first_seed) {
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   std::mutex mutex;
   std::map<int, long> statuses;
@@ -101,7 +103,7 @@ int Mixed(const std::string& server, const std::string& key, double seconds, int
       for (std::uint64_t n = 0; Clock::now() < end; ++n) {
         const httplib::Result r = c.Post("/v1/devices/SIM00001/runs",
                                          {{"Authorization", "Bearer " + key}},
-                                         RunFiles(100000 * (u + 1) + n));
+                                         RunFiles(first_seed + 100000 * u + n));
         std::lock_guard<std::mutex> lock(mutex);
         if (!r) {
           ++failures;
@@ -161,7 +163,8 @@ int main(int argc, char** argv) {
   if (mode == "mixed") {
     return Mixed(server, key, std::atof(Flag(argc, argv, "--seconds", "60").c_str()),
                  std::atoi(Flag(argc, argv, "--uploaders", "8").c_str()),
-                 std::atoi(Flag(argc, argv, "--readers", "4").c_str()));
+                 std::atoi(Flag(argc, argv, "--readers", "4").c_str()),
+                 std::strtoull(Flag(argc, argv, "--first-seed", "100000").c_str(), nullptr, 10));
   }
   return 2;
 }
