@@ -137,17 +137,15 @@ bool ContentTypeIs(const httplib::Request& req, const char* type) {
 // The request's calibration inputs, or nullopt after a 415 or 400.
 std::optional<CalibrationRequest> ParseCalibrationRequest(const httplib::Request& req,
                                                           httplib::Response& res) {
-  Result<CalibrationRequest> parsed = Status::InvalidInput("unreachable");
-  if (ContentTypeIs(req, "multipart/form-data")) {
-    parsed = ParseMultipartRequest(req.files);
-  } else if (ContentTypeIs(req, "application/json")) {
-    parsed = ParseJsonRequest(req.body);
-  } else {
+  const bool multipart = ContentTypeIs(req, "multipart/form-data");
+  if (!multipart && !ContentTypeIs(req, "application/json")) {
     SetProblem(res, 415, "Content-Type " + text::Quote(req.get_header_value("Content-Type")) +
                              " is not accepted: send the recordings as multipart/form-data, or "
                              "pose summaries as application/json");
     return std::nullopt;
   }
+  Result<CalibrationRequest> parsed =
+      multipart ? ParseMultipartRequest(req.files) : ParseJsonRequest(req.body);
   if (!parsed.ok()) {
     SetProblem(res, 400, parsed.status().message());
     return std::nullopt;
