@@ -459,15 +459,26 @@ void HttpApi::OpenApi(const httplib::Request&, httplib::Response& res) {
   res.set_content(options_.openapi_json, "application/json");
 }
 
-void HttpApi::Calibrate(const httplib::Request& req, httplib::Response& res) {
-  if (!Authorize(req, res, Scope::kRead)) return;
-  std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
-  if (!request) return;
+std::optional<ComputedCalibration> HttpApi::ParseAndCompute(const httplib::Request& req,
+                                                            httplib::Response& res,
+                                                            CalibrationRequest* request) {
+  std::optional<CalibrationRequest> parsed = ParseCalibrationRequest(req, res);
+  if (!parsed) return std::nullopt;
+  *request = std::move(*parsed);
   Result<ComputedCalibration> computed = Compute(*request);
   if (!computed.ok()) {
     metrics_.RecordCalibrationFailure();
-    return SetProblem(res, computed.status());
+    SetProblem(res, computed.status());
+    return std::nullopt;
   }
+  return std::move(computed.value());
+}
+
+void HttpApi::Calibrate(const httplib::Request& req, httplib::Response& res) {
+  if (!Authorize(req, res, Scope::kRead)) return;
+  CalibrationRequest request;
+  const std::optional<ComputedCalibration> computed = ParseAndCompute(req, res, &request);
+  if (!computed) return;
   json body = computed->document;
   body["content_sha256"] = computed->content_sha256;
   body["inputs"] = computed->inputs;
@@ -479,13 +490,9 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
   if (!actor) return;
   const std::optional<std::string> serial = Serial(req, res);
   if (!serial) return;
-  std::optional<CalibrationRequest> request = ParseCalibrationRequest(req, res);
-  if (!request) return;
-  Result<ComputedCalibration> computed = Compute(*request);
-  if (!computed.ok()) {
-    metrics_.RecordCalibrationFailure();
-    return SetProblem(res, computed.status());
-  }
+  CalibrationRequest request;
+  const std::optional<ComputedCalibration> computed = ParseAndCompute(req, res, &request);
+  if (!computed) return;
   if (!computed->device_id.empty() && computed->device_id != *serial) {
     return SetProblem(res, 422, "the recordings' DeviceId " + computed->device_id +
                                     " is not the device in the path, " + *serial +
@@ -495,14 +502,14 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
   const double now = Now();
   NewRun run;
   run.device = *serial;
-  run.kind = request->kind;
-  run.mode = std::string(Name(request->calibration.mode));
+  run.kind = request.kind;
+  run.mode = std::string(Name(request.calibration.mode));
   run.content_sha256 = computed->content_sha256;
-  run.recorded_at_unix_s = request->recorded_at_unix_s.value_or(now);
+  run.recorded_at_unix_s = request.recorded_at_unix_s.value_or(now);
   run.uploaded_at_unix_s = now;
-  run.operator_name = request->operator_name;
-  run.rig = request->rig;
-  run.notes = request->notes;
+  run.operator_name = request.operator_name;
+  run.rig = request.rig;
+  run.notes = request.notes;
   run.inputs_json = Dump(computed->inputs);
   run.calibration_json = Dump(computed->document);
   for (std::size_t i = 0; i < computed->calibration.positions.size(); ++i) {
@@ -510,7 +517,7 @@ void HttpApi::Upload(const httplib::Request& req, httplib::Response& res) {
     run.positions.push_back({static_cast<int>(i), p["file"], p["orientation"],
                              p["samples"].get<std::int64_t>(), Dump(p)});
   }
-  run.raw_files = std::move(request->files);
+  run.raw_files = std::move(request.files);
   run.actor = *actor;
   Result<Store::Inserted> inserted = store_.InsertRun(run);
   if (!inserted.ok()) return SetProblem(res, inserted.status());

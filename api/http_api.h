@@ -9,6 +9,7 @@
 
 #include "api/http.h"
 
+#include "api/calibration_request.h"
 #include "api/metrics.h"
 #include "api/store.h"
 
@@ -72,6 +73,12 @@ class HttpApi {
   };
   std::optional<RunTarget> AdminTarget(const httplib::Request& req, httplib::Response& res);
   void SendRun(const RunTarget& target, httplib::Response& res);
+
+  // Parses the calibration inputs and runs the core on them; nullopt after filling
+  // res with the error (415, 400, or 422 for data that cannot be calibrated).
+  std::optional<ComputedCalibration> ParseAndCompute(const httplib::Request& req,
+                                                     httplib::Response& res,
+                                                     CalibrationRequest* request);
 
   // The caller's key id ("anonymous" for allowed anonymous reads), or nullopt
   // after filling res with 401 or 403.

@@ -168,6 +168,15 @@ Result<std::string> RunStatus(sqlite3* db, const std::string& device, std::int64
   return s.Text(0);
 }
 
+// The first column of every row, as text.
+Result<std::vector<std::string>> ReadTexts(Statement& s, const std::string& what) {
+  std::vector<std::string> texts;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) texts.push_back(s.Text(0));
+  if (rc != SQLITE_DONE) return s.status(what);
+  return texts;
+}
+
 Status Audit(sqlite3* db, double at, const std::string& actor, const char* action,
              const std::string& device, std::int64_t run_id, const std::string& detail) {
   Statement s(db, "INSERT INTO audit (at, actor, action, device, run_id, detail) "
@@ -437,18 +446,17 @@ Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& se
 
 Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
     int limit, const std::optional<std::string>& after_serial) {
-  std::vector<std::string> serials;
+  Result<std::vector<std::string>> serials = std::vector<std::string>();
   {
     Connection c = Acquire();
     Statement s(c.get(), "SELECT serial FROM devices WHERE ?1 IS NULL OR serial > ?1 "
                          "ORDER BY serial LIMIT ?2");
     s.Bind(1, after_serial).Bind(2, std::int64_t{limit});
-    int rc;
-    while ((rc = s.Step()) == SQLITE_ROW) serials.push_back(s.Text(0));
-    if (rc != SQLITE_DONE) return s.status("listing devices");
+    serials = ReadTexts(s, "listing devices");
   }
+  if (!serials.ok()) return serials.status();
   std::vector<DeviceRecord> devices;
-  for (const std::string& serial : serials) {
+  for (const std::string& serial : *serials) {
     Result<std::optional<DeviceRecord>> d = GetDevice(serial);
     if (!d.ok()) return d.status();
     if (*d) devices.push_back(std::move(**d));
@@ -535,16 +543,15 @@ Status SqliteStore::AddKey(const ApiKey& key) {
 }
 
 Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
-  std::vector<std::string> ids;
+  Result<std::vector<std::string>> ids = std::vector<std::string>();
   {
     Connection c = Acquire();
     Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
-    int rc;
-    while ((rc = s.Step()) == SQLITE_ROW) ids.push_back(s.Text(0));
-    if (rc != SQLITE_DONE) return s.status("listing keys");
+    ids = ReadTexts(s, "listing keys");
   }
+  if (!ids.ok()) return ids.status();
   std::vector<ApiKey> keys;
-  for (const std::string& id : ids) {
+  for (const std::string& id : *ids) {
     Result<std::optional<ApiKey>> k = FindKey(id);
     if (!k.ok()) return k.status();
     keys.push_back(**k);
