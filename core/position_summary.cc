@@ -11,19 +11,16 @@
 
 #include "core/outliers.h"
 #include "core/xsens_reader.h"
+#include "core/text_scan.h"
 #include "core/units.h"
 
 namespace imucal {
 namespace {
 
+using text::Format;
+
 constexpr std::size_t kBatches = 20;
 constexpr std::size_t kMotionWindows = 10;
-
-std::string Format(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, fmt, a, b, c, d);
-  return buf;
-}
 
 // "12.0–18.0 s" from the time column, else "samples 1200–1800".
 std::string Span(const Recording& rec, std::size_t begin, std::size_t end) {

@@ -9,16 +9,13 @@
 #include <Eigen/LU>
 
 #include "core/earth.h"
+#include "core/text_scan.h"
 #include "core/units.h"
 
 namespace imucal {
 namespace {
 
-std::string Format(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, fmt, a, b, c, d);
-  return buf;
-}
+using text::Format;
 
 std::string VectorText(const Eigen::Vector3d& v) {
   return Format("(%.4g, %.4g, %.4g)", v.x(), v.y(), v.z());

@@ -1,8 +1,10 @@
-// Line cursor and number parsing shared by the text readers (no allocation per field).
+// Line cursor and number parsing shared by the text readers (no allocation per field),
+// and the formatting of messages that point into text.
 #pragma once
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -100,6 +102,13 @@ inline std::string Quote(std::string_view field) {
   if (field.size() > kMax) q.append("...");
   q.push_back('\'');
   return q;
+}
+
+// printf-style formatting of up to four numbers, for messages.
+inline std::string Format(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, a, b, c, d);
+  return buf;
 }
 
 // "source:line" and "source:line:column", the prefix of every parse error.

@@ -446,14 +446,14 @@ Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& se
 
 Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
     int limit, const std::optional<std::string>& after_serial) {
-  Result<std::vector<std::string>> serials = std::vector<std::string>();
-  {
+  // The connection goes back to the pool before GetDevice takes one.
+  const Result<std::vector<std::string>> serials = [&] {
     Connection c = Acquire();
     Statement s(c.get(), "SELECT serial FROM devices WHERE ?1 IS NULL OR serial > ?1 "
                          "ORDER BY serial LIMIT ?2");
     s.Bind(1, after_serial).Bind(2, std::int64_t{limit});
-    serials = ReadTexts(s, "listing devices");
-  }
+    return ReadTexts(s, "listing devices");
+  }();
   if (!serials.ok()) return serials.status();
   std::vector<DeviceRecord> devices;
   for (const std::string& serial : *serials) {
@@ -543,12 +543,12 @@ Status SqliteStore::AddKey(const ApiKey& key) {
 }
 
 Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
-  Result<std::vector<std::string>> ids = std::vector<std::string>();
-  {
+  // The connection goes back to the pool before FindKey takes one.
+  const Result<std::vector<std::string>> ids = [&] {
     Connection c = Acquire();
     Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
-    ids = ReadTexts(s, "listing keys");
-  }
+    return ReadTexts(s, "listing keys");
+  }();
   if (!ids.ok()) return ids.status();
   std::vector<ApiKey> keys;
   for (const std::string& id : *ids) {
