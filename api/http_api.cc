@@ -271,11 +271,12 @@ int ConnectionSocket(const httplib::Request& req) {
   return found;
 }
 
-// cpp-httplib 0.11.4 keeps a connection open whatever the response says, and reads
-// what follows as the next request. Before answering a request whose body it will
-// not read, the body is read and dropped here, until the client pauses for 100 ms
-// (at most 16 MB or 2 s): closing with unread data would reset the connection and
-// lose the response. EndConnection then ends the connection after the response.
+// Before answering a request whose body will not be read, the body is read and
+// dropped here, until the client pauses for 100 ms (at most 16 MB or 2 s): closing
+// with unread data would reset the connection and lose the response. The answer
+// says "Connection: close", and the server ends the connection once it is sent
+// (EventServer; cpp-httplib 0.11.4's own loop would read the rest of the body as
+// the next request).
 void DrainBody(const httplib::Request& req) {
   const int fd = ConnectionSocket(req);
   if (fd < 0) return;
@@ -290,14 +291,6 @@ void DrainBody(const httplib::Request& req) {
     if (n <= 0) break;
     drained += static_cast<std::size_t>(n);
   }
-}
-
-// Shuts the connection's socket for reading once its response is written (earlier,
-// the library would find the socket dead and not write): the server's keep-alive
-// loop then sees the end of the stream and closes the connection.
-void EndConnection(const httplib::Request& req) {
-  const int fd = ConnectionSocket(req);
-  if (fd >= 0) ::shutdown(fd, SHUT_RD);
 }
 
 }  // namespace
@@ -342,6 +335,16 @@ std::vector<RouteSpec> HttpApi::Routes() {
   std::vector<RouteSpec> specs;
   for (const Route& r : RouteTable()) specs.push_back({r.method, r.path});
   return specs;
+}
+
+bool HttpApi::IsQuick(std::string_view method, std::string_view path) {
+  if (method != "GET") return false;
+  if (path == "/livez" || path == "/readyz" || path == "/metrics") return true;
+  constexpr std::string_view kDevices = "/v1/devices/", kLookup = "/calibration";
+  if (!path.starts_with(kDevices) || !path.ends_with(kLookup)) return false;
+  const std::string_view serial =
+      path.substr(kDevices.size(), path.size() - kDevices.size() - kLookup.size());
+  return !serial.empty() && serial.find('/') == std::string_view::npos;
 }
 
 void HttpApi::Install(httplib::Server* server) {
@@ -467,7 +470,6 @@ void HttpApi::AfterResponse(const httplib::Request& req, const httplib::Response
                         quoted(req.method) + ",\"path\":" + quoted(req.path) +
                         ",\"route\":\"" + route + "\"" + numbers);
   }
-  if (RefuseBeforeBody(req)) EndConnection(req);
 }
 
 void HttpApi::MetricsText(const httplib::Request&, httplib::Response& res) {

@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "api/http.h"
@@ -47,6 +48,11 @@ class HttpApi {
 
   // The routes Install registers.
   static std::vector<RouteSpec> Routes();
+
+  // Requests answered from memory or one indexed read, quick enough for a server to
+  // answer on its event threads: the calibration lookup, /livez, /readyz, /metrics.
+  // `path` without its query.
+  static bool IsQuick(std::string_view method, std::string_view path);
 
  private:
   using Handler = void (HttpApi::*)(const httplib::Request&, httplib::Response&);
@@ -111,8 +117,7 @@ class HttpApi {
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id);
   double Now() const;
 
-  // After each response: metrics, the access log line, and the end of a
-  // connection whose body was refused unread.
+  // After each response: metrics and the access log line.
   void AfterResponse(const httplib::Request& req, const httplib::Response& res);
 
   Store& store_;

@@ -6,6 +6,8 @@
 #include <openssl/evp.h>
 #include <openssl/rand.h>
 
+#include <memory>
+
 namespace imucal {
 namespace {
 
@@ -46,9 +48,16 @@ Result<Scope> ParseScope(std::string_view name) {
 }
 
 std::string Sha256Hex(std::string_view data) {
+  // The algorithm fetched once and a context per thread: EVP_Digest would look up
+  // the one and allocate the other on every call, and every request hashes a key.
+  static EVP_MD* const kSha256 = EVP_MD_fetch(nullptr, "SHA256", nullptr);
+  thread_local const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(
+      EVP_MD_CTX_new(), &EVP_MD_CTX_free);
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int size = 0;
-  EVP_Digest(data.data(), data.size(), digest, &size, EVP_sha256(), nullptr);
+  EVP_DigestInit_ex2(ctx.get(), kSha256, nullptr);
+  EVP_DigestUpdate(ctx.get(), data.data(), data.size());
+  EVP_DigestFinal_ex(ctx.get(), digest, &size);
   return Hex(digest, size);
 }
 

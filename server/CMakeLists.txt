@@ -28,6 +28,7 @@ endforeach()
 
 add_library(imucal_server
   config.cc
+  event_server.cc
   service.cc
   sqlite_store.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc

@@ -27,7 +27,7 @@ constexpr const char* kUsage =
     "       imucald healthcheck [--listen HOST:PORT]   (exit 0 when /readyz answers 200)\n"
     "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
     "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080\n"
-    "--max-upload-mb 64 --threads 256";
+    "--max-upload-mb 64 --threads 64";
 
 int Fail(const std::string& message, int code = 1) {
   std::cerr << "imucald: " << message << "\n";

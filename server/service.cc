@@ -34,10 +34,8 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
       store_(std::move(store)),
       api_(*store_, ApiOptions{config_.anonymous_read, config_.max_upload_mb << 20, 100,
                                std::string(kOpenApi.front().content), WebFiles(), {},
-                               config_.access_log}) {
-  const int threads = config_.threads;
-  server_.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  server_.set_tcp_nodelay(true);  // no Nagle delay on small responses
+                               config_.access_log}),
+      server_(EventServerOptions{.workers = config_.threads, .quick = &HttpApi::IsQuick}) {
   // 0.11.4 listens with a backlog of 5: 32 clients connecting at once overflow it,
   // and the dropped handshakes cost their requests 200 ms to 1 s of retransmission.
   // The socket is kept here so that Bind can listen again with a full backlog.
@@ -45,10 +43,6 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
     httplib::default_socket_options(sock);
     listen_socket_ = sock;
   });
-  // The library's default closes a keep-alive connection after 5 requests.
-  server_.set_keep_alive_max_count(1000);
-  server_.set_read_timeout(10);
-  server_.set_write_timeout(10);
   api_.Install(&server_);
 }
 
@@ -83,7 +77,7 @@ Result<int> Service::Bind() {
   return port;
 }
 
-void Service::Run() { server_.listen_after_bind(); }
+void Service::Run() { server_.Serve(); }
 
 void Service::Stop() { server_.stop(); }
 

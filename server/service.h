@@ -8,6 +8,7 @@
 #include <string>
 
 #include "api/http_api.h"
+#include "server/event_server.h"
 #include "server/sqlite_store.h"
 
 namespace imucal {
@@ -18,10 +19,9 @@ struct ServiceConfig {
   int port = 8080;                    // 0: any free port
   bool anonymous_read = false;        // --anonymous-read, IMUCAL_ANONYMOUS_READ
   std::size_t max_upload_mb = 64;     // --max-upload-mb, IMUCAL_MAX_UPLOAD_MB
-  // --threads, IMUCAL_THREADS: HTTP workers. cpp-httplib gives each connection a
-  // worker for as long as it stays open (keep-alive: up to 5 s idle), so this is
-  // also how many open connections are served at once without waiting.
-  int threads = 256;
+  // --threads, IMUCAL_THREADS: HTTP workers, the requests processed at once. Open
+  // connections wait for their next request without holding one (EventServer).
+  int threads = 64;
   // One JSON line per request; to stderr unless replaced, none when empty.
   std::function<void(const std::string& line)> access_log = StderrLine;
 
@@ -49,7 +49,7 @@ class Service {
   ServiceConfig config_;
   std::unique_ptr<SqliteStore> store_;
   HttpApi api_;
-  httplib::Server server_;
+  EventServer server_;
   int listen_socket_ = -1;  // the server's listening socket, once created
 };
 

@@ -250,8 +250,8 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
   // which the many HTTP workers would contend on; imucald does not read them.
   static const int kNoMemStatus = sqlite3_config(SQLITE_CONFIG_MEMSTATUS, 0);
   (void)kNoMemStatus;  // SQLITE_MISUSE when SQLite was initialised already: harmless
-  // The pool, and one more connection for ChangeVersion.
-  for (int i = 0; i < std::max(1, options.connections) + 1; ++i) {
+  // The pool, and the connections for ChangeVersion.
+  for (int i = 0; i < std::max(1, options.connections) + kVersionReaders; ++i) {
     sqlite3* db = nullptr;
     const int rc = sqlite3_open_v2(options.path.c_str(), &db,
                                    SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
@@ -282,13 +282,16 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
 }
 
 SqliteStore::SqliteStore(std::vector<sqlite3*> connections, int busy_timeout_ms)
-    : idle_(connections.begin(), connections.end() - 1),
+    : idle_(connections.begin(), connections.end() - kVersionReaders),
       all_(std::move(connections)),
-      busy_timeout_ms_(busy_timeout_ms),
-      version_db_(all_.back()) {
+      busy_timeout_ms_(busy_timeout_ms) {
   for (sqlite3* db : all_) sqlite3_busy_handler(db, &SqliteStore::OnBusy, this);
-  sqlite3_prepare_v3(version_db_, "PRAGMA data_version", -1, SQLITE_PREPARE_PERSISTENT,
-                     &version_stmt_, nullptr);
+  for (int i = 0; i < kVersionReaders; ++i) {
+    VersionReader& r = version_readers_[i];
+    r.db = all_[all_.size() - kVersionReaders + i];
+    sqlite3_prepare_v3(r.db, "PRAGMA data_version", -1, SQLITE_PREPARE_PERSISTENT, &r.stmt,
+                       nullptr);
+  }
 }
 
 // Waits as SQLite's own busy timeout does (short sleeps growing to 100 ms, until
@@ -307,7 +310,7 @@ int SqliteStore::OnBusy(void* arg, int attempt) {
 }
 
 SqliteStore::~SqliteStore() {
-  sqlite3_finalize(version_stmt_);
+  for (VersionReader& r : version_readers_) sqlite3_finalize(r.stmt);
   for (sqlite3* db : all_) sqlite3_close(db);
 }
 
@@ -566,16 +569,28 @@ Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {
 }
 
 Result<std::int64_t> SqliteStore::ChangeVersion() {
-  std::lock_guard<std::mutex> lock(version_mutex_);
-  const int rc = sqlite3_step(version_stmt_);
-  const std::int64_t data_version = sqlite3_column_int64(version_stmt_, 0);
-  sqlite3_reset(version_stmt_);
-  if (rc != SQLITE_ROW) return SqlError(version_db_, "reading the data version");
-  if (data_version != data_version_) {
-    data_version_ = data_version;
-    ++change_version_;
+  // A free reader, else the first, waited for.
+  VersionReader* r = nullptr;
+  for (VersionReader& candidate : version_readers_) {
+    if (candidate.mutex.try_lock()) {
+      r = &candidate;
+      break;
+    }
   }
-  return change_version_;
+  if (r == nullptr) {
+    r = &version_readers_.front();
+    r->mutex.lock();
+  }
+  std::lock_guard<std::mutex> lock(r->mutex, std::adopt_lock);
+  const int rc = sqlite3_step(r->stmt);
+  const std::int64_t data_version = sqlite3_column_int64(r->stmt, 0);
+  sqlite3_reset(r->stmt);
+  if (rc != SQLITE_ROW) return SqlError(r->db, "reading the data version");
+  if (data_version != r->data_version) {
+    r->data_version = data_version;
+    return ++change_version_;
+  }
+  return change_version_.load();
 }
 
 Status SqliteStore::CheckReady() {

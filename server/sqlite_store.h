@@ -2,6 +2,7 @@
 // pool of connections, schema migrations applied at open.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <memory>
@@ -92,13 +93,20 @@ class SqliteStore : public Store {
   int busy_timeout_ms_;
   std::atomic<std::uint64_t> busy_waits_{0};
 
-  // A connection that only reads PRAGMA data_version, which changes when any
-  // other connection commits; change_version_ counts those changes.
-  std::mutex version_mutex_;
-  sqlite3* version_db_ = nullptr;
-  sqlite3_stmt* version_stmt_ = nullptr;
-  std::int64_t data_version_ = -1;
-  std::int64_t change_version_ = 0;
+  // Connections that only read PRAGMA data_version, which changes on a connection
+  // when any other connection commits; change_version_ counts the changes they see.
+  // Several, so that concurrent requests do not queue for one: each reader's first
+  // look after a commit counts it (a commit may count more than once, which only
+  // empties the caches more often; it is never missed).
+  struct VersionReader {
+    std::mutex mutex;
+    sqlite3* db = nullptr;
+    sqlite3_stmt* stmt = nullptr;
+    std::int64_t data_version = -1;
+  };
+  static constexpr int kVersionReaders = 4;
+  std::array<VersionReader, kVersionReaders> version_readers_;
+  std::atomic<std::int64_t> change_version_{0};
 };
 
 }  // namespace imucal

@@ -1,0 +1,441 @@
+// The epoll-driven connection handling of EventServer.
+#include "server/event_server.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/epoll.h>
+#include <sys/eventfd.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+namespace imucal {
+
+struct EventServer::Connection {
+  int fd = -1;
+  std::uint32_t generation = 0;  // tells this connection from a later one on the same fd
+  std::string remote_ip, local_ip;
+  int remote_port = -1, local_port = -1;
+  std::vector<char> input = std::vector<char>(16 << 10);  // received, [begin, end) unread
+  std::size_t input_begin = 0, input_end = 0;
+  std::size_t requests = 0;  // answered
+  bool busy = false;         // taken by a thread: in no epoll wait, never closed by the reaper
+  std::chrono::steady_clock::time_point idle_since;  // the last answer, or the accept
+
+  std::string_view Unread() const {
+    return {input.data() + input_begin, input_end - input_begin};
+  }
+};
+
+namespace {
+
+constexpr std::uint64_t kWakeToken = ~std::uint64_t{0};
+// Quick requests answered on an event thread per wake of one connection (pipelined
+// ones); the rest wait for the next wake, so one client cannot hold the thread.
+constexpr int kQuickPerWake = 8;
+
+std::uint64_t Token(int fd, std::uint32_t generation) {
+  return (std::uint64_t{generation} << 32) | static_cast<std::uint32_t>(fd);
+}
+
+// Where the head of the request at the start of `bytes` ends (after its empty
+// line, CRLF or bare LF as the library accepts), or npos while it is incomplete.
+std::size_t HeadEnd(std::string_view bytes) {
+  const std::size_t crlf = bytes.find("\n\r\n");
+  const std::size_t lf = bytes.find("\n\n");
+  return std::min(crlf == std::string_view::npos ? crlf : crlf + 3,
+                  lf == std::string_view::npos ? lf : lf + 2);
+}
+
+bool StartsWithNoCase(std::string_view s, std::string_view prefix) {
+  return s.size() >= prefix.size() &&
+         std::equal(prefix.begin(), prefix.end(), s.begin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) == b;
+         });
+}
+
+// Whether a request head announces a body.
+bool HasBody(std::string_view head) {
+  for (std::size_t pos = head.find('\n'); pos != std::string_view::npos;
+       pos = head.find('\n', pos + 1)) {
+    const std::string_view line = head.substr(pos + 1);
+    if (StartsWithNoCase(line, "content-length:") || StartsWithNoCase(line, "transfer-encoding:")) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool WritableNow(int fd) {
+  pollfd p{fd, POLLOUT, 0};
+  return ::poll(&p, 1, 0) == 1 && (p.revents & POLLOUT) != 0;
+}
+
+void SetTimeout(int fd, int option, std::chrono::seconds timeout) {
+  const timeval tv{static_cast<time_t>(timeout.count()), 0};
+  ::setsockopt(fd, SOL_SOCKET, option, &tv, sizeof tv);
+}
+
+void Address(const sockaddr_storage& a, std::string& ip, int& port) {
+  char host[INET6_ADDRSTRLEN] = {};
+  if (a.ss_family == AF_INET) {
+    const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+    ::inet_ntop(AF_INET, &v4->sin_addr, host, sizeof host);
+    port = ntohs(v4->sin_port);
+  } else if (a.ss_family == AF_INET6) {
+    const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+    ::inet_ntop(AF_INET6, &v6->sin6_addr, host, sizeof host);
+    port = ntohs(v6->sin6_port);
+  }
+  ip = host;
+}
+
+// Reads what has arrived without waiting; false when the peer closed or failed.
+bool Receive(EventServer::Connection& c) {
+  if (c.input_begin > 0) {
+    std::memmove(c.input.data(), c.input.data() + c.input_begin, c.input_end - c.input_begin);
+    c.input_end -= c.input_begin;
+    c.input_begin = 0;
+  }
+  if (c.input_end == c.input.size()) return true;  // full: the library reads the rest
+  const ssize_t n =
+      ::recv(c.fd, c.input.data() + c.input_end, c.input.size() - c.input_end, MSG_DONTWAIT);
+  if (n > 0) {
+    c.input_end += static_cast<std::size_t>(n);
+    return true;
+  }
+  return n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR);
+}
+
+// The library's view of one request on a connection: reads come from the
+// connection's unread bytes, then from the socket; writes are gathered so that a
+// response's head and a small body leave in one send.
+class ConnectionStream final : public httplib::Stream {
+ public:
+  ConnectionStream(EventServer::Connection& c, const EventServerOptions& options)
+      : c_(c),
+        read_timeout_ms_(static_cast<int>(options.read_timeout.count() * 1000)),
+        write_timeout_ms_(static_cast<int>(options.write_timeout.count() * 1000)) {}
+
+  // Both cpp-httplib 0.11's interface and later ones (wait_readable, wait_writable,
+  // duration) are provided; no `override`, so that each version finds its own.
+  bool is_readable() const {
+    return c_.input_begin < c_.input_end || Wait(POLLIN, read_timeout_ms_);
+  }
+  bool wait_readable() const { return is_readable(); }
+  bool is_writable() const { return Wait(POLLOUT, write_timeout_ms_); }
+  bool wait_writable() const { return is_writable(); }
+  time_t duration() const { return 0; }
+
+  // Blocking reads past the buffered bytes end at the socket's SO_RCVTIMEO.
+  ssize_t read(char* ptr, size_t size) {
+    if (c_.input_begin == c_.input_end) {
+      // Whatever is gathered goes first: a client may wait for "100 Continue".
+      if (!Flush()) return -1;
+      ssize_t n;
+      do {
+        n = ::recv(c_.fd, c_.input.data(), c_.input.size(), 0);
+      } while (n < 0 && errno == EINTR);
+      if (n <= 0) return n == 0 ? 0 : -1;  // the peer closed; an error or a timeout
+      c_.input_begin = 0;
+      c_.input_end = static_cast<std::size_t>(n);
+    }
+    const std::size_t k = std::min(size, c_.input_end - c_.input_begin);
+    std::memcpy(ptr, c_.input.data() + c_.input_begin, k);
+    c_.input_begin += k;
+    return static_cast<ssize_t>(k);
+  }
+
+  using httplib::Stream::write;
+  ssize_t write(const char* ptr, size_t size) {
+    const std::string_view bytes(ptr, size);
+    // The library writes a response's status line and headers in one piece.
+    if (!head_written_ && bytes.starts_with("HTTP/1.") && bytes.size() > 9 && bytes[9] != '1') {
+      head_written_ = true;
+      closes_ = bytes.find("\r\nConnection: close\r\n") != std::string_view::npos;
+    }
+    if (out_.size() + size > kGatherBytes) {
+      if (!Flush()) return -1;
+      if (size > kGatherBytes) return SendAll(ptr, size) ? static_cast<ssize_t>(size) : -1;
+    }
+    out_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+
+  void get_remote_ip_and_port(std::string& ip, int& port) const {
+    ip = c_.remote_ip;
+    port = c_.remote_port;
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const {
+    ip = c_.local_ip;
+    port = c_.local_port;
+  }
+  socket_t socket() const { return c_.fd; }
+
+  bool Flush() {
+    const bool sent = SendAll(out_.data(), out_.size());
+    out_.clear();
+    return sent;
+  }
+  // The response said "Connection: close" (a refused request whose body was never
+  // read, say): the connection ends once it is sent.
+  bool closes() const { return closes_; }
+
+ private:
+  static constexpr std::size_t kGatherBytes = 64 << 10;
+
+  bool Wait(short events, int timeout_ms) const {
+    pollfd p{c_.fd, events, 0};
+    int n;
+    do {
+      n = ::poll(&p, 1, timeout_ms);
+    } while (n < 0 && errno == EINTR);
+    return n > 0 && (p.revents & events) != 0;
+  }
+
+  // Blocking sends end at the socket's SO_SNDTIMEO.
+  bool SendAll(const char* p, std::size_t n) {
+    while (n > 0) {
+      const ssize_t k = ::send(c_.fd, p, n, MSG_NOSIGNAL);
+      if (k < 0 && errno == EINTR) continue;
+      if (k <= 0) return false;
+      p += k;
+      n -= static_cast<std::size_t>(k);
+    }
+    return true;
+  }
+
+  EventServer::Connection& c_;
+  const int read_timeout_ms_, write_timeout_ms_;
+  std::string out_;
+  bool head_written_ = false;
+  bool closes_ = false;
+};
+
+}  // namespace
+
+EventServer::EventServer(EventServerOptions options) : options_(std::move(options)) {
+  // The library's accept loop hands each socket to this pool, which only adds it
+  // to the epoll set.
+  new_task_queue = [] { return new httplib::ThreadPool(1); };
+  // What the library says in its Keep-Alive header.
+  set_keep_alive_timeout(options_.keep_alive_timeout.count());
+  set_keep_alive_max_count(options_.keep_alive_max_requests);
+}
+
+EventServer::~EventServer() = default;
+
+bool EventServer::Serve() {
+  epoll_fd_ = ::epoll_create1(EPOLL_CLOEXEC);
+  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  // Level-triggered: once written, every event thread's wait returns it.
+  epoll_event wake{EPOLLIN, {.u64 = kWakeToken}};
+  if (epoll_fd_ < 0 || wake_fd_ < 0 || ::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, wake_fd_, &wake) != 0) {
+    if (epoll_fd_ >= 0) ::close(epoll_fd_);
+    if (wake_fd_ >= 0) ::close(wake_fd_);
+    return false;
+  }
+  stopping_ = false;
+  const int event_threads = options_.event_threads > 0
+                                ? options_.event_threads
+                                : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  for (int i = 0; i < event_threads; ++i) event_threads_.emplace_back([this] { WaitForEvents(); });
+  for (int i = 0; i < std::max(1, options_.workers); ++i) workers_.emplace_back([this] { Work(); });
+  reaper_ = std::thread([this] { CloseIdleConnections(); });
+
+  const bool served = listen_after_bind();  // returns after stop()
+
+  // Event threads first (they may still hand requests to workers), then the
+  // workers, which answer every request handed to them before they end.
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
+  for (std::thread& t : event_threads_) t.join();
+  work_ready_.notify_all();
+  for (std::thread& t : workers_) t.join();
+  reaper_wake_.notify_all();
+  reaper_.join();
+  event_threads_.clear();
+  workers_.clear();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    while (!connections_.empty()) CloseLocked(connections_.begin()->first);
+  }
+  ::close(epoll_fd_);
+  ::close(wake_fd_);
+  return served;
+}
+
+bool EventServer::process_and_close_socket(socket_t sock) {
+  int yes = 1;
+  ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
+  SetTimeout(sock, SO_RCVTIMEO, options_.read_timeout);
+  SetTimeout(sock, SO_SNDTIMEO, options_.write_timeout);
+  auto c = std::make_unique<Connection>();
+  c->fd = sock;
+  sockaddr_storage a{};
+  socklen_t size = sizeof a;
+  if (::getpeername(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
+    Address(a, c->remote_ip, c->remote_port);
+  }
+  size = sizeof a;
+  if (::getsockname(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
+    Address(a, c->local_ip, c->local_port);
+  }
+  c->idle_since = std::chrono::steady_clock::now();
+
+  std::lock_guard<std::mutex> lock(mutex_);
+  c->generation = ++next_generation_;
+  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.u64 = Token(sock, c->generation)}};
+  connections_[sock] = std::move(c);
+  if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, sock, &ev) != 0) {
+    CloseLocked(sock);
+    return false;
+  }
+  return true;
+}
+
+void EventServer::WaitForEvents() {
+  epoll_event events[64];
+  for (;;) {
+    const int n = ::epoll_wait(epoll_fd_, events, 64, -1);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return;
+    for (int i = 0; i < n; ++i) {
+      if (events[i].data.u64 == kWakeToken) return;
+      if (Connection* c = Take(events[i].data.u64)) Dispatch(*c);
+    }
+  }
+}
+
+void EventServer::Dispatch(Connection& c) {
+  if (!Receive(c)) return Close(c);
+  for (int answered = 0;; ++answered) {
+    const std::string_view unread = c.Unread();
+    const std::size_t head_end = HeadEnd(unread);
+    if (head_end == std::string_view::npos) {
+      // A head longer than the buffer: the library reads it, and refuses it or not.
+      if (unread.size() == c.input.size()) return HandToWorker(c);
+      return Return(c);  // the rest of the head is still to come
+    }
+    if (answered == kQuickPerWake || !IsQuick(c) || !WritableNow(c.fd)) return HandToWorker(c);
+    if (!ServeOneRequest(c)) return Close(c);
+  }
+}
+
+bool EventServer::IsQuick(const Connection& c) const {
+  const std::string_view head = c.Unread().substr(0, HeadEnd(c.Unread()));
+  if (!options_.quick || !head.starts_with("GET ") || HasBody(head)) return false;
+  const std::string_view target = head.substr(4, head.find_first_of(" \r\n", 4) - 4);
+  return options_.quick("GET", target.substr(0, target.find('?')));
+}
+
+void EventServer::Work() {
+  for (;;) {
+    Connection* c = nullptr;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_ready_.wait(lock, [this] { return stopping_ || !work_.empty(); });
+      if (work_.empty()) return;
+      c = work_.front();
+      work_.pop_front();
+    }
+    bool keep = true;
+    do {
+      keep = ServeOneRequest(*c);
+    } while (keep && HeadEnd(c->Unread()) != std::string_view::npos && !stopping_);
+    if (keep) {
+      Return(*c);
+    } else {
+      Close(*c);
+    }
+  }
+}
+
+bool EventServer::ServeOneRequest(Connection& c) {
+  ConnectionStream strm(c, options_);
+  const bool close_connection = c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
+  bool connection_closed = false;
+  // cpp-httplib 0.11 takes the request's stream alone; later versions also take the
+  // peer's and the local address. (A generic lambda: only the branch that compiles
+  // against the installed version is instantiated.)
+  const auto process = [&](auto& server) {
+    if constexpr (requires {
+                    server.process_request(strm, close_connection, connection_closed, nullptr);
+                  }) {
+      return server.process_request(strm, close_connection, connection_closed, nullptr);
+    } else {
+      return server.process_request(strm, c.remote_ip, c.remote_port, c.local_ip, c.local_port,
+                                    close_connection, connection_closed, nullptr);
+    }
+  };
+  const bool answered = process(*this);
+  const bool sent = strm.Flush();
+  ++c.requests;
+  c.idle_since = std::chrono::steady_clock::now();
+  return answered && sent && !connection_closed && !close_connection && !strm.closes();
+}
+
+EventServer::Connection* EventServer::Take(std::uint64_t token) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = connections_.find(static_cast<int>(token & 0xffffffffu));
+  if (it == connections_.end() || Token(it->first, it->second->generation) != token ||
+      it->second->busy) {
+    return nullptr;  // closed (idle too long) after the event was queued
+  }
+  it->second->busy = true;
+  return it->second.get();
+}
+
+void EventServer::Return(Connection& c) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (stopping_) return CloseLocked(c.fd);
+  c.busy = false;
+  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.u64 = Token(c.fd, c.generation)}};
+  if (::epoll_ctl(epoll_fd_, EPOLL_CTL_MOD, c.fd, &ev) != 0) CloseLocked(c.fd);
+}
+
+void EventServer::HandToWorker(Connection& c) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    work_.push_back(&c);
+  }
+  work_ready_.notify_one();
+}
+
+void EventServer::Close(Connection& c) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  CloseLocked(c.fd);
+}
+
+void EventServer::CloseLocked(int fd) {
+  ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
+  ::shutdown(fd, SHUT_RDWR);
+  ::close(fd);
+  connections_.erase(fd);
+}
+
+void EventServer::CloseIdleConnections() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!stopping_) {
+    reaper_wake_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_.load(); });
+    const auto limit = std::chrono::steady_clock::now() - options_.keep_alive_timeout;
+    std::vector<int> idle;
+    for (const auto& [fd, c] : connections_) {
+      if (!c->busy && c->idle_since < limit) idle.push_back(fd);
+    }
+    for (int fd : idle) CloseLocked(fd);
+  }
+}
+
+}  // namespace imucal
