@@ -8,6 +8,7 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -201,6 +202,7 @@ struct RequestContext {
   std::optional<std::int64_t> change_version;  // the store's, read once per request
 };
 thread_local RequestContext t_request;
+thread_local std::optional<std::int64_t> t_batch_change_version;  // BeginBatch's
 
 // The client's X-Request-Id when it is a plain token, else a new random one.
 std::string RequestId(const httplib::Request& req) {
@@ -450,26 +452,64 @@ std::optional<std::string> HttpApi::Authorize(const httplib::Request& req, httpl
 void HttpApi::AfterResponse(const httplib::Request& req, const httplib::Response& res) {
   // A request the library refused before routing (a malformed request line, say)
   // reaches here without the pre-routing hook.
-  const RequestContext r = t_request.started ? t_request : RequestContext{};
+  const RequestContext r = t_request.started ? std::move(t_request) : RequestContext{};
   t_request = RequestContext{};
   const double seconds =
       r.started ? std::chrono::duration<double>(std::chrono::steady_clock::now() - r.start).count()
                 : 0;
   const char* route = r.started ? r.route : "unparsed";
   metrics_.RecordRequest(route, req.method, res.status, seconds);
-  if (options_.access_log) {
-    // Formatted by hand: a JSON object per request costs more than the lookup.
-    // Only the method and path come from the client; they are escaped.
-    const auto quoted = [](const std::string& v) { return Dump(json(v)); };
-    char numbers[160];
-    std::snprintf(numbers, sizeof numbers,
-                  ",\"status\":%d,\"duration_ms\":%.3f,\"bytes_in\":%zu,\"bytes_out\":%zu}",
-                  res.status, seconds * 1e3, req.body.size(), res.body.size());
-    options_.access_log("{\"time\":\"" + FormatRfc3339(Now()) + "\",\"request_id\":\"" + r.id +
-                        "\",\"remote\":\"" + req.remote_addr + "\",\"method\":" +
-                        quoted(req.method) + ",\"path\":" + quoted(req.path) +
-                        ",\"route\":\"" + route + "\"" + numbers);
+  if (!options_.access_log) return;
+  // Formatted by hand: a JSON object per request would cost more than the lookup.
+  // Only the method and path come from the client; they are escaped.
+  const auto quoted = [](std::string& out, const std::string& v) {
+    const bool plain = std::all_of(v.begin(), v.end(), [](char ch) {
+      return ch >= 0x20 && ch < 0x7f && ch != '"' && ch != '\\';
+    });
+    if (plain) {
+      out += '"';
+      out += v;
+      out += '"';
+    } else {
+      out += Dump(json(v));
+    }
+  };
+  const auto number = [](std::string& out, auto value, auto... format) {
+    char digits[32];
+    out.append(digits, std::to_chars(digits, digits + sizeof digits, value, format...).ptr);
+  };
+  // The time changes once a second: formatted then, not per request.
+  thread_local long long t_second = -1;
+  thread_local std::string t_time;
+  const double now = Now();
+  if (static_cast<long long>(now) != t_second) {
+    t_second = static_cast<long long>(now);
+    t_time = FormatRfc3339(now);
   }
+  std::string line;
+  line.reserve(256 + req.path.size());
+  line += "{\"time\":\"";
+  line += t_time;
+  line += "\",\"request_id\":\"";
+  line += r.id;
+  line += "\",\"remote\":\"";
+  line += req.remote_addr;
+  line += "\",\"method\":";
+  quoted(line, req.method);
+  line += ",\"path\":";
+  quoted(line, req.path);
+  line += ",\"route\":\"";
+  line += route;
+  line += "\",\"status\":";
+  number(line, res.status);
+  line += ",\"duration_ms\":";
+  number(line, seconds * 1e3, std::chars_format::fixed, 3);
+  line += ",\"bytes_in\":";
+  number(line, req.body.size());
+  line += ",\"bytes_out\":";
+  number(line, res.body.size());
+  line += '}';
+  options_.access_log(line);
 }
 
 void HttpApi::MetricsText(const httplib::Request&, httplib::Response& res) {
@@ -839,7 +879,15 @@ HttpApi::Lookup HttpApi::Tagged(std::string body, std::string content_type) {
   return lookup;
 }
 
+void HttpApi::BeginBatch() {
+  const Result<std::int64_t> version = store_.ChangeVersion();
+  t_batch_change_version = version.ok() ? std::optional(*version) : std::nullopt;
+}
+
+void HttpApi::EndBatch() { t_batch_change_version.reset(); }
+
 Result<std::int64_t> HttpApi::ChangeVersion() {
+  if (!t_request.change_version) t_request.change_version = t_batch_change_version;
   if (t_request.change_version) return *t_request.change_version;
   Result<std::int64_t> version = store_.ChangeVersion();
   if (version.ok()) t_request.change_version = *version;

@@ -49,6 +49,13 @@ class HttpApi {
   // The routes Install registers.
   static std::vector<RouteSpec> Routes();
 
+  // Around the requests a server answers on one thread in one batch, every one of
+  // them received before BeginBatch: the store's change version is read once for
+  // the batch, not once per request; each request still sees every change
+  // committed before it arrived.
+  void BeginBatch();
+  void EndBatch();
+
   // Requests answered from memory or one indexed read, quick enough for a server to
   // answer on its event threads: the calibration lookup, /livez, /readyz, /metrics.
   // `path` without its query.

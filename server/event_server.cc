@@ -20,13 +20,13 @@ namespace imucal {
 
 struct EventServer::Connection {
   int fd = -1;
-  std::uint32_t generation = 0;  // tells this connection from a later one on the same fd
+  Shard* shard = nullptr;  // the one whose event thread waits for it
   std::string remote_ip, local_ip;
   int remote_port = -1, local_port = -1;
   std::vector<char> input = std::vector<char>(16 << 10);  // received, [begin, end) unread
   std::size_t input_begin = 0, input_end = 0;
   std::size_t requests = 0;  // answered
-  bool busy = false;         // taken by a thread: in no epoll wait, never closed by the reaper
+  bool busy = false;  // taken by a thread: in no epoll wait, never closed for idleness
   std::chrono::steady_clock::time_point idle_since;  // the last answer, or the accept
 
   std::string_view Unread() const {
@@ -36,14 +36,9 @@ struct EventServer::Connection {
 
 namespace {
 
-constexpr std::uint64_t kWakeToken = ~std::uint64_t{0};
 // Quick requests answered on an event thread per wake of one connection (pipelined
 // ones); the rest wait for the next wake, so one client cannot hold the thread.
 constexpr int kQuickPerWake = 8;
-
-std::uint64_t Token(int fd, std::uint32_t generation) {
-  return (std::uint64_t{generation} << 32) | static_cast<std::uint32_t>(fd);
-}
 
 // Where the head of the request at the start of `bytes` ends (after its empty
 // line, CRLF or bare LF as the library accepts), or npos while it is incomplete.
@@ -233,46 +228,52 @@ EventServer::EventServer(EventServerOptions options) : options_(std::move(option
 EventServer::~EventServer() = default;
 
 bool EventServer::Serve() {
-  epoll_fd_ = ::epoll_create1(EPOLL_CLOEXEC);
-  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  // Level-triggered: once written, every event thread's wait returns it.
-  epoll_event wake{EPOLLIN, {.u64 = kWakeToken}};
-  if (epoll_fd_ < 0 || wake_fd_ < 0 || ::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, wake_fd_, &wake) != 0) {
-    if (epoll_fd_ >= 0) ::close(epoll_fd_);
-    if (wake_fd_ >= 0) ::close(wake_fd_);
-    return false;
-  }
-  stopping_ = false;
   const int event_threads = options_.event_threads > 0
                                 ? options_.event_threads
                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  for (int i = 0; i < event_threads; ++i) event_threads_.emplace_back([this] { WaitForEvents(); });
-  for (int i = 0; i < std::max(1, options_.workers); ++i) workers_.emplace_back([this] { Work(); });
-  reaper_ = std::thread([this] { CloseIdleConnections(); });
-
-  const bool served = listen_after_bind();  // returns after stop()
+  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  bool ready = wake_fd_ >= 0;
+  for (int i = 0; ready && i < event_threads; ++i) {
+    auto shard = std::make_unique<Shard>();
+    shard->epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
+    // Level-triggered: once written, every event thread's wait returns it.
+    epoll_event wake{EPOLLIN, {.ptr = nullptr}};
+    ready = shard->epoll_fd >= 0 &&
+            ::epoll_ctl(shard->epoll_fd, EPOLL_CTL_ADD, wake_fd_, &wake) == 0;
+    shards_.push_back(std::move(shard));
+  }
+  stopping_ = false;
+  bool served = false;
+  if (ready) {
+    for (auto& shard : shards_) {
+      event_threads_.emplace_back([this, s = shard.get()] { WaitForEvents(*s); });
+    }
+    for (int i = 0; i < std::max(1, options_.workers); ++i) workers_.emplace_back([this] { Work(); });
+    served = listen_after_bind();  // returns after stop()
+  }
 
   // Event threads first (they may still hand requests to workers), then the
   // workers, which answer every request handed to them before they end.
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stopping_ = true;
+  stopping_ = true;
+  if (wake_fd_ >= 0) {
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);  // cannot overflow
   }
-  const std::uint64_t one = 1;
-  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
   for (std::thread& t : event_threads_) t.join();
+  {
+    std::lock_guard<std::mutex> lock(work_mutex_);  // no worker between its check and its wait
+  }
   work_ready_.notify_all();
   for (std::thread& t : workers_) t.join();
-  reaper_wake_.notify_all();
-  reaper_.join();
   event_threads_.clear();
   workers_.clear();
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    while (!connections_.empty()) CloseLocked(connections_.begin()->first);
+  for (auto& shard : shards_) {
+    std::lock_guard<std::mutex> lock(shard->mutex);
+    while (!shard->connections.empty()) CloseLocked(*shard, *shard->connections.begin()->first);
+    if (shard->epoll_fd >= 0) ::close(shard->epoll_fd);
   }
-  ::close(epoll_fd_);
-  ::close(wake_fd_);
+  shards_.clear();
+  if (wake_fd_ >= 0) ::close(wake_fd_);
   return served;
 }
 
@@ -281,45 +282,73 @@ bool EventServer::process_and_close_socket(socket_t sock) {
   ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   SetTimeout(sock, SO_RCVTIMEO, options_.read_timeout);
   SetTimeout(sock, SO_SNDTIMEO, options_.write_timeout);
-  auto c = std::make_unique<Connection>();
-  c->fd = sock;
+  auto owned = std::make_unique<Connection>();
+  Connection& c = *owned;
+  c.fd = sock;
   sockaddr_storage a{};
   socklen_t size = sizeof a;
   if (::getpeername(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
-    Address(a, c->remote_ip, c->remote_port);
+    Address(a, c.remote_ip, c.remote_port);
   }
   size = sizeof a;
   if (::getsockname(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
-    Address(a, c->local_ip, c->local_port);
+    Address(a, c.local_ip, c.local_port);
   }
-  c->idle_since = std::chrono::steady_clock::now();
+  c.idle_since = std::chrono::steady_clock::now();
 
-  std::lock_guard<std::mutex> lock(mutex_);
-  c->generation = ++next_generation_;
-  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.u64 = Token(sock, c->generation)}};
-  connections_[sock] = std::move(c);
-  if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, sock, &ev) != 0) {
-    CloseLocked(sock);
+  Shard& shard = *shards_[next_shard_++ % shards_.size()];  // only the accept loop calls this
+  c.shard = &shard;
+  std::lock_guard<std::mutex> lock(shard.mutex);
+  shard.connections.emplace(&c, std::move(owned));
+  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.ptr = &c}};
+  if (::epoll_ctl(shard.epoll_fd, EPOLL_CTL_ADD, sock, &ev) != 0) {
+    CloseLocked(shard, c);
     return false;
   }
   return true;
 }
 
-void EventServer::WaitForEvents() {
-  epoll_event events[64];
-  for (;;) {
-    const int n = ::epoll_wait(epoll_fd_, events, 64, -1);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) return;
+void EventServer::WaitForEvents(Shard& shard) {
+  constexpr int kMaxEvents = 64;
+  epoll_event events[kMaxEvents];
+  Connection* ready[kMaxEvents];
+  auto last_sweep = std::chrono::steady_clock::now();
+  for (bool woken = false; !woken;) {
+    const int n = ::epoll_wait(shard.epoll_fd, events, kMaxEvents, 1000);
+    if (n < 0 && errno != EINTR) return;
+    // Everything is received first, then answered: the batch's requests all
+    // arrived before begin_batch.
+    int count = 0;
     for (int i = 0; i < n; ++i) {
-      if (events[i].data.u64 == kWakeToken) return;
-      if (Connection* c = Take(events[i].data.u64)) Dispatch(*c);
+      auto* c = static_cast<Connection*>(events[i].data.ptr);
+      if (c == nullptr) {
+        woken = true;
+        continue;
+      }
+      {
+        std::lock_guard<std::mutex> lock(shard.mutex);
+        c->busy = true;
+      }
+      if (Receive(*c)) {
+        ready[count++] = c;
+      } else {
+        Close(*c);
+      }
+    }
+    if (count > 0) {
+      if (options_.begin_batch) options_.begin_batch();
+      for (int i = 0; i < count; ++i) Dispatch(*ready[i]);
+      if (options_.end_batch) options_.end_batch();
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_sweep >= std::chrono::seconds(1)) {
+      CloseIdleConnections(shard);
+      last_sweep = now;
     }
   }
 }
 
 void EventServer::Dispatch(Connection& c) {
-  if (!Receive(c)) return Close(c);
   for (int answered = 0;; ++answered) {
     const std::string_view unread = c.Unread();
     const std::size_t head_end = HeadEnd(unread);
@@ -344,7 +373,7 @@ void EventServer::Work() {
   for (;;) {
     Connection* c = nullptr;
     {
-      std::unique_lock<std::mutex> lock(mutex_);
+      std::unique_lock<std::mutex> lock(work_mutex_);
       work_ready_.wait(lock, [this] { return stopping_ || !work_.empty(); });
       if (work_.empty()) return;
       c = work_.front();
@@ -386,56 +415,44 @@ bool EventServer::ServeOneRequest(Connection& c) {
   return answered && sent && !connection_closed && !close_connection && !strm.closes();
 }
 
-EventServer::Connection* EventServer::Take(std::uint64_t token) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto it = connections_.find(static_cast<int>(token & 0xffffffffu));
-  if (it == connections_.end() || Token(it->first, it->second->generation) != token ||
-      it->second->busy) {
-    return nullptr;  // closed (idle too long) after the event was queued
-  }
-  it->second->busy = true;
-  return it->second.get();
-}
-
 void EventServer::Return(Connection& c) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (stopping_) return CloseLocked(c.fd);
+  if (stopping_) return Close(c);
+  Shard& shard = *c.shard;
+  std::lock_guard<std::mutex> lock(shard.mutex);
   c.busy = false;
-  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.u64 = Token(c.fd, c.generation)}};
-  if (::epoll_ctl(epoll_fd_, EPOLL_CTL_MOD, c.fd, &ev) != 0) CloseLocked(c.fd);
+  epoll_event ev{EPOLLIN | EPOLLONESHOT, {.ptr = &c}};
+  if (::epoll_ctl(shard.epoll_fd, EPOLL_CTL_MOD, c.fd, &ev) != 0) CloseLocked(shard, c);
 }
 
 void EventServer::HandToWorker(Connection& c) {
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(work_mutex_);
     work_.push_back(&c);
   }
   work_ready_.notify_one();
 }
 
 void EventServer::Close(Connection& c) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  CloseLocked(c.fd);
+  Shard& shard = *c.shard;
+  std::lock_guard<std::mutex> lock(shard.mutex);
+  CloseLocked(shard, c);
 }
 
-void EventServer::CloseLocked(int fd) {
-  ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
-  ::shutdown(fd, SHUT_RDWR);
-  ::close(fd);
-  connections_.erase(fd);
+void EventServer::CloseLocked(Shard& shard, Connection& c) {
+  ::epoll_ctl(shard.epoll_fd, EPOLL_CTL_DEL, c.fd, nullptr);
+  ::shutdown(c.fd, SHUT_RDWR);
+  ::close(c.fd);
+  shard.connections.erase(&c);  // frees c
 }
 
-void EventServer::CloseIdleConnections() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (!stopping_) {
-    reaper_wake_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_.load(); });
-    const auto limit = std::chrono::steady_clock::now() - options_.keep_alive_timeout;
-    std::vector<int> idle;
-    for (const auto& [fd, c] : connections_) {
-      if (!c->busy && c->idle_since < limit) idle.push_back(fd);
-    }
-    for (int fd : idle) CloseLocked(fd);
+void EventServer::CloseIdleConnections(Shard& shard) {
+  const auto limit = std::chrono::steady_clock::now() - options_.keep_alive_timeout;
+  std::lock_guard<std::mutex> lock(shard.mutex);
+  std::vector<Connection*> idle;
+  for (const auto& [c, owned] : shard.connections) {
+    if (!c->busy && c->idle_since < limit) idle.push_back(c);
   }
+  for (Connection* c : idle) CloseLocked(shard, *c);
 }
 
 }  // namespace imucal

@@ -37,6 +37,10 @@ struct EventServerOptions {
   // path (no query) this accepts. They must be quick, since the other connections
   // of that thread wait meanwhile. Nothing is answered there when empty.
   std::function<bool(std::string_view method, std::string_view path)> quick;
+  // Called on an event thread before and after it answers the quick requests of
+  // one wake (up to 64 connections). Every one of those requests was received
+  // before begin_batch runs, so what it reads then is recent enough for all.
+  std::function<void()> begin_batch, end_batch;
   // An idle keep-alive connection is closed after this long; so is one whose next
   // request's head has not arrived within it.
   std::chrono::seconds keep_alive_timeout{5};
@@ -60,36 +64,41 @@ class EventServer : public httplib::Server {
   struct Connection;  // a socket, its unread bytes and its state; in the .cc
 
  private:
+  // The connections one event thread waits for, in its own epoll set: only that
+  // thread takes their events, so none is ever taken twice or after its close.
+  struct Shard {
+    int epoll_fd = -1;
+    std::mutex mutex;  // guards connections and each one's `busy`
+    std::unordered_map<Connection*, std::unique_ptr<Connection>> connections;
+  };
+
   // Called by the library's accept loop for each new connection: the socket joins
-  // the epoll set instead of being served on the calling thread.
+  // a shard instead of being served on the calling thread.
   bool process_and_close_socket(socket_t sock) override;
 
-  void WaitForEvents();         // an event thread
-  void Work();                  // a worker: answers the requests handed to it
-  void CloseIdleConnections();  // every second, those idle past keep_alive_timeout
-  // Reads what has arrived on `c` and answers or hands on what is complete.
+  void WaitForEvents(Shard& shard);  // an event thread
+  void Work();                       // a worker: answers the requests handed to it
+  // Answers or hands on the complete requests received on `c`.
   void Dispatch(Connection& c);
   // One request, its head in c's buffer; false when the connection must end.
   bool ServeOneRequest(Connection& c);
   bool IsQuick(const Connection& c) const;
-  Connection* Take(std::uint64_t token);  // nullptr: closed meanwhile
-  void Return(Connection& c);             // back into the epoll set
+  void Return(Connection& c);  // back into its shard's epoll set
   void HandToWorker(Connection& c);
   void Close(Connection& c);
-  void CloseLocked(int fd);  // mutex_ held
+  // Those of the shard idle past keep_alive_timeout; on its event thread.
+  void CloseIdleConnections(Shard& shard);
+  static void CloseLocked(Shard& shard, Connection& c);  // shard.mutex held
 
   const EventServerOptions options_;
-  int epoll_fd_ = -1;
   int wake_fd_ = -1;  // an eventfd that, once written, wakes every event thread to stop
   std::atomic<bool> stopping_{false};
-  std::mutex mutex_;  // guards connections_, next_generation_ and work_
-  std::unordered_map<int, std::unique_ptr<Connection>> connections_;
-  std::uint32_t next_generation_ = 0;
+  std::vector<std::unique_ptr<Shard>> shards_;
+  std::size_t next_shard_ = 0;  // the accept loop's round robin
+  std::mutex work_mutex_;       // guards work_
   std::deque<Connection*> work_;  // connections with a request for a worker
   std::condition_variable work_ready_;
-  std::condition_variable reaper_wake_;
   std::vector<std::thread> event_threads_, workers_;
-  std::thread reaper_;
 };
 
 }  // namespace imucal

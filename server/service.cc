@@ -14,6 +14,23 @@
 namespace imucal {
 namespace {
 
+// While an event thread answers a batch, its access-log lines gather here and
+// leave in one write at the batch's end.
+thread_local bool t_batching_log = false;
+thread_local std::string t_log_lines;
+
+// One write(2): lines from concurrent requests never interleave, and no lock is
+// held across the system call.
+void WriteAll(const std::string& text) {
+  std::size_t written = 0;
+  while (written < text.size()) {
+    const ssize_t n = ::write(STDERR_FILENO, text.data() + written, text.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    written += static_cast<std::size_t>(n);
+  }
+}
+
 std::map<std::string, std::string> WebFiles() {
   std::map<std::string, std::string> files;
   for (const EmbeddedFile& f : kWeb) files.emplace(f.name, f.content);
@@ -35,7 +52,10 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
       api_(*store_, ApiOptions{config_.anonymous_read, config_.max_upload_mb << 20, 100,
                                std::string(kOpenApi.front().content), WebFiles(), {},
                                config_.access_log}),
-      server_(EventServerOptions{.workers = config_.threads, .quick = &HttpApi::IsQuick}) {
+      server_(EventServerOptions{.workers = config_.threads,
+                                 .quick = &HttpApi::IsQuick,
+                                 .begin_batch = [this] { BeginBatch(); },
+                                 .end_batch = [this] { EndBatch(); }}) {
   // 0.11.4 listens with a backlog of 5: 32 clients connecting at once overflow it,
   // and the dropped handshakes cost their requests 200 ms to 1 s of retransmission.
   // The socket is kept here so that Bind can listen again with a full backlog.
@@ -48,18 +68,25 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
 
 Service::~Service() { Stop(); }
 
-// One write(2) per line: lines from concurrent requests never interleave, and no
-// lock is held across the system call.
 void ServiceConfig::StderrLine(const std::string& line) {
-  std::string text = line;
-  text += '\n';
-  std::size_t written = 0;
-  while (written < text.size()) {
-    const ssize_t n = ::write(STDERR_FILENO, text.data() + written, text.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return;
-    written += static_cast<std::size_t>(n);
+  if (t_batching_log) {
+    t_log_lines += line;
+    t_log_lines += '\n';
+  } else {
+    WriteAll(line + '\n');
   }
+}
+
+void Service::BeginBatch() {
+  api_.BeginBatch();
+  t_batching_log = true;
+}
+
+void Service::EndBatch() {
+  api_.EndBatch();
+  t_batching_log = false;
+  WriteAll(t_log_lines);
+  t_log_lines.clear();
 }
 
 Result<int> Service::Bind() {
