@@ -36,11 +36,11 @@ struct EventServerOptions {
   // Requests answered on an event thread: a GET without a body whose method and
   // path (no query) this accepts. They must be quick, since the other connections
   // of that thread wait meanwhile. Nothing is answered there when empty.
-  std::function<bool(std::string_view method, std::string_view path)> quick;
+  std::function<bool(std::string_view method, std::string_view path)> quick = nullptr;
   // Called on an event thread before and after it answers the quick requests of
   // one wake (up to 64 connections). Every one of those requests was received
   // before begin_batch runs, so what it reads then is recent enough for all.
-  std::function<void()> begin_batch, end_batch;
+  std::function<void()> begin_batch = nullptr, end_batch = nullptr;
   // An idle keep-alive connection is closed after this long; so is one whose next
   // request's head has not arrived within it.
   std::chrono::seconds keep_alive_timeout{5};

@@ -48,6 +48,7 @@ add_executable(server_tests
   server/bad_request_test.cc
   server/config_test.cc
   server/dashboard_test.cc
+  server/event_server_test.cc
   server/export_test.cc
   server/hardening_test.cc
   server/imucald_process_test.cc

@@ -1,57 +1,33 @@
 // Defences against cpp-httplib 0.11.4's flaws (notes/cpp-httplib-0.11.md), each
 // shown on the wire with a raw socket: chunked and compressed bodies are refused
 // with bounded memory, and no request hidden in a body is ever executed.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "tests/server/raw_connection.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {
 namespace {
 
+using imucal::testing::RawConnection;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
 
 // Sends `request` on a new connection and returns everything the server sends
 // back until it closes the connection or 2 s pass.
 std::string Exchange(int port, const std::string& request) {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  ::inet_pton(AF_INET, "127.0.0.1", &address.sin_addr);
-  if (::connect(s, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
-    ::close(s);
-    return "connect failed";
-  }
-  timeval timeout{2, 0};
-  ::setsockopt(s, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  ::setsockopt(s, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
-  // The server may close before taking everything: a refused write is expected.
-  for (std::size_t sent = 0; sent < request.size();) {
-    const ssize_t n = ::send(s, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) break;
-    sent += static_cast<std::size_t>(n);
-  }
-  std::string reply;
-  char buf[4096];
-  ssize_t n;
-  while ((n = ::recv(s, buf, sizeof buf, 0)) > 0) reply.append(buf, static_cast<std::size_t>(n));
-  ::close(s);
-  return reply;
+  RawConnection c(port);
+  if (!c.connected()) return "connect failed";
+  c.Send(request);  // the server may close before taking everything: expected
+  return c.ReadToClose(std::chrono::seconds(2));
 }
 
-int Responses(const std::string& reply) {
-  int count = 0;
-  for (std::size_t pos = 0; (pos = reply.find("HTTP/1.1 ", pos)) != std::string::npos; ++pos) {
-    ++count;
-  }
-  return count;
-}
+int Responses(const std::string& reply) { return RawConnection::Responses(reply); }
 
 // A request that, if the server ever ran it, would answer 200 with the devices.
 std::string HiddenGet(const std::string& key) {
@@ -135,31 +111,22 @@ TEST_F(ServiceTest, OverlongAndNumerousHeadersAreRefused) {
 }
 
 // Opens a connection, makes one request on it and leaves it open (keep-alive).
-int IdleConnection(int port) {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  ::inet_pton(AF_INET, "127.0.0.1", &address.sin_addr);
-  if (::connect(s, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) return -1;
-  const std::string request = "GET /livez HTTP/1.1\r\nHost: x\r\n\r\n";
-  if (::send(s, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size())) {
-    return -1;
+std::unique_ptr<RawConnection> IdleConnection(int port) {
+  auto c = std::make_unique<RawConnection>(port);
+  if (!c->Send("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n") ||
+      RawConnection::CompleteResponses(c->ReadResponses(1, std::chrono::seconds(2))) != 1) {
+    return nullptr;
   }
-  char buf[1024];
-  timeval timeout{2, 0};
-  ::setsockopt(s, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  return ::recv(s, buf, sizeof buf, 0) > 0 ? s : -1;
+  return c;
 }
 
 TEST_F(ServiceTest, TwoHundredIdleKeepAliveConnectionsDoNotStallANewClient) {
   StartService();
   ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
-  std::vector<int> idle;
+  std::vector<std::unique_ptr<RawConnection>> idle;
   for (int i = 0; i < 200; ++i) {
-    const int s = IdleConnection(port_);
-    ASSERT_GE(s, 0) << "connection " << i;
-    idle.push_back(s);
+    idle.push_back(IdleConnection(port_));
+    ASSERT_NE(idle.back(), nullptr) << "connection " << i;
   }
   // Well inside the 5 s an idle connection may hold a worker: a client stalled
   // behind the idle ones would time out (a bound, not a benchmark).
@@ -169,7 +136,6 @@ TEST_F(ServiceTest, TwoHundredIdleKeepAliveConnectionsDoNotStallANewClient) {
   httplib::Result r = c.Get("/v1/devices/SIM00001/calibration", Auth(reader_));
   ASSERT_TRUE(r) << httplib::to_string(r.error());
   EXPECT_EQ(r->status, 200);
-  for (int s : idle) ::close(s);
 }
 
 }  // namespace
