@@ -278,6 +278,10 @@ bool EventServer::Serve() {
 }
 
 bool EventServer::process_and_close_socket(socket_t sock) {
+  if (shards_.empty()) {  // listen_after_bind called without Serve: nothing to serve with
+    ::close(sock);
+    return false;
+  }
   int yes = 1;
   ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   SetTimeout(sock, SO_RCVTIMEO, options_.read_timeout);

@@ -128,8 +128,8 @@ TEST_F(ServiceTest, TwoHundredIdleKeepAliveConnectionsDoNotStallANewClient) {
     idle.push_back(IdleConnection(port_));
     ASSERT_NE(idle.back(), nullptr) << "connection " << i;
   }
-  // Well inside the 5 s an idle connection may hold a worker: a client stalled
-  // behind the idle ones would time out (a bound, not a benchmark).
+  // A client stalled behind the idle ones (cpp-httplib's own loop gives each open
+  // connection a worker, for up to 5 s idle) would time out (a bound, not a benchmark).
   httplib::Client c("127.0.0.1", port_);
   c.set_connection_timeout(1);
   c.set_read_timeout(1);
