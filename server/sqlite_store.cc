@@ -338,9 +338,9 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
     if (!zlib.ok()) return zlib.status();
     compressed.push_back(std::move(zlib.value()));
   }
+  std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
-  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   {
@@ -490,9 +490,9 @@ Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
 
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
+  std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
-  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   Result<std::string> status = RunStatus(db, device, run_id);
@@ -512,9 +512,9 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
 
 Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
                            const std::string& reason, const std::string& actor) {
+  std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
-  std::lock_guard<std::mutex> writer(write_mutex_);
   WriteTransaction tx(db);
   if (!tx.begun().ok()) return tx.begun();
   Result<std::string> status = RunStatus(db, device, run_id);
@@ -605,8 +605,8 @@ Status SqliteStore::CheckReady() {
 }
 
 Status SqliteStore::AddKey(const ApiKey& key) {
-  Connection c = Acquire();
   std::lock_guard<std::mutex> writer(write_mutex_);
+  Connection c = Acquire();
   Statement s(c.get(), "INSERT INTO api_keys (key_id, name, scope, secret_sha256, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
   s.Bind(1, key.key_id).Bind(2, key.name).Bind(3, std::string(Name(key.scope)))
@@ -632,8 +632,8 @@ Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
 }
 
 Status SqliteStore::RevokeKey(const std::string& key_id, double now_unix_s) {
-  Connection c = Acquire();
   std::lock_guard<std::mutex> writer(write_mutex_);
+  Connection c = Acquire();
   Statement s(c.get(), "UPDATE api_keys SET revoked_at = ? WHERE key_id = ? AND revoked_at IS NULL");
   s.Bind(1, now_unix_s).Bind(2, key_id);
   if (s.Step() != SQLITE_DONE) return s.status("revoking the key");

@@ -84,7 +84,8 @@ class SqliteStore : public Store {
 
   // SQLite has one writer at a time; writers of this process queue here rather
   // than in SQLite's busy handler, whose polling can starve one of them under a
-  // steady stream of writes (seen: 5 s waits with 8 concurrent uploaders).
+  // steady stream of writes (seen: 5 s waits with 8 concurrent uploaders). Taken
+  // before a connection, so that queued writers leave the pool to readers.
   std::mutex write_mutex_;
   std::mutex mutex_;
   std::condition_variable available_;
