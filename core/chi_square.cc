@@ -15,7 +15,10 @@ constexpr int kMaxIterations = 100000;
 // P(a, x), x >= 0, a > 0.
 double LowerRegularizedGamma(double a, double x) {
   if (x <= 0) return 0;
-  const double log_prefactor = a * std::log(x) - x - std::lgamma(a);
+  // lgamma_r, not std::lgamma: glibc's lgamma writes the global signgam, a data
+  // race when Allan curves are analysed on several threads at once.
+  int sign = 0;
+  const double log_prefactor = a * std::log(x) - x - ::lgamma_r(a, &sign);
   if (x < a + 1) {
     // P = x^a e^-x / Γ(a+1) · Σ x^n / ((a+1)…(a+n))
     double term = 1 / a, sum = term;

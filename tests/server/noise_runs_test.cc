@@ -145,6 +145,7 @@ TEST_F(ServiceTest, AMultiPositionRunServesTheAccelerometerAndGyroscope) {
                              {{"kind", "multi_position"}, {"accel_unit", "counts"},
                               {"gyro_unit", "counts"}, {"accel_file", "acc.txt"},
                               {"gyro_file", "gyro.txt"}});
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
   ASSERT_EQ(r->status, 201) << r->body;
   const json run = Json(r);
   EXPECT_EQ(run["kind"], "multi_position");
