@@ -26,6 +26,10 @@ struct EventServer::Connection {
   std::vector<char> input = std::vector<char>(16 << 10);  // received, [begin, end) unread
   std::size_t input_begin = 0, input_end = 0;
   std::size_t requests = 0;  // answered
+  // What an event thread could not send without waiting; a worker sends it, then
+  // ends the connection if close_after_output.
+  std::string output;
+  bool close_after_output = false;
   bool busy = false;  // taken by a thread: in no epoll wait, never closed for idleness
   std::chrono::steady_clock::time_point idle_since;  // the last answer, or the accept
 
@@ -68,9 +72,16 @@ bool HasBody(std::string_view head) {
   return false;
 }
 
-bool WritableNow(int fd) {
-  pollfd p{fd, POLLOUT, 0};
-  return ::poll(&p, 1, 0) == 1 && (p.revents & POLLOUT) != 0;
+// Blocking sends end at the socket's SO_SNDTIMEO.
+bool SendAll(int fd, const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t k = ::send(fd, p, n, MSG_NOSIGNAL);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) return false;
+    p += k;
+    n -= static_cast<std::size_t>(k);
+  }
+  return true;
 }
 
 void SetTimeout(int fd, int option, std::chrono::seconds timeout) {
@@ -111,11 +122,14 @@ bool Receive(EventServer::Connection& c) {
 
 // The library's view of one request on a connection: reads come from the
 // connection's unread bytes, then from the socket; writes are gathered so that a
-// response's head and a small body leave in one send.
+// response's head and a small body leave in one send. On an event thread
+// (may_wait false) a send never waits: what the socket does not take at once is
+// kept in the connection's output for a worker.
 class ConnectionStream final : public httplib::Stream {
  public:
-  ConnectionStream(EventServer::Connection& c, const EventServerOptions& options)
+  ConnectionStream(EventServer::Connection& c, const EventServerOptions& options, bool may_wait)
       : c_(c),
+        may_wait_(may_wait),
         read_timeout_ms_(static_cast<int>(options.read_timeout.count() * 1000)),
         write_timeout_ms_(static_cast<int>(options.write_timeout.count() * 1000)) {}
 
@@ -158,7 +172,7 @@ class ConnectionStream final : public httplib::Stream {
     }
     if (out_.size() + size > kGatherBytes) {
       if (!Flush()) return -1;
-      if (size > kGatherBytes) return SendAll(ptr, size) ? static_cast<ssize_t>(size) : -1;
+      if (size > kGatherBytes) return Send(ptr, size) ? static_cast<ssize_t>(size) : -1;
     }
     out_.append(ptr, size);
     return static_cast<ssize_t>(size);
@@ -175,7 +189,7 @@ class ConnectionStream final : public httplib::Stream {
   socket_t socket() const { return c_.fd; }
 
   bool Flush() {
-    const bool sent = SendAll(out_.data(), out_.size());
+    const bool sent = Send(out_.data(), out_.size());
     out_.clear();
     return sent;
   }
@@ -195,19 +209,22 @@ class ConnectionStream final : public httplib::Stream {
     return n > 0 && (p.revents & events) != 0;
   }
 
-  // Blocking sends end at the socket's SO_SNDTIMEO.
-  bool SendAll(const char* p, std::size_t n) {
-    while (n > 0) {
-      const ssize_t k = ::send(c_.fd, p, n, MSG_NOSIGNAL);
+  bool Send(const char* p, std::size_t n) {
+    if (may_wait_) return SendAll(c_.fd, p, n);
+    while (n > 0 && c_.output.empty()) {
+      const ssize_t k = ::send(c_.fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT);
       if (k < 0 && errno == EINTR) continue;
+      if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
       if (k <= 0) return false;
       p += k;
       n -= static_cast<std::size_t>(k);
     }
+    c_.output.append(p, n);
     return true;
   }
 
   EventServer::Connection& c_;
+  const bool may_wait_;
   const int read_timeout_ms_, write_timeout_ms_;
   std::string out_;
   bool head_written_ = false;
@@ -361,8 +378,13 @@ void EventServer::Dispatch(Connection& c) {
       if (unread.size() == c.input.size()) return HandToWorker(c);
       return Return(c);  // the rest of the head is still to come
     }
-    if (answered == kQuickPerWake || !IsQuick(c) || !WritableNow(c.fd)) return HandToWorker(c);
-    if (!ServeOneRequest(c)) return Close(c);
+    if (answered == kQuickPerWake || !IsQuick(c)) return HandToWorker(c);
+    const bool keep = ServeOneRequest(c, /*may_wait=*/false);
+    if (!c.output.empty()) {  // the client is slow to read: a worker waits for it
+      c.close_after_output = !keep;
+      return HandToWorker(c);
+    }
+    if (!keep) return Close(c);
   }
 }
 
@@ -383,10 +405,18 @@ void EventServer::Work() {
       c = work_.front();
       work_.pop_front();
     }
+    // Handed either output to send or a request (its head whole, or longer than
+    // the buffer); then whatever whole requests follow.
     bool keep = true;
-    do {
-      keep = ServeOneRequest(*c);
-    } while (keep && HeadEnd(c->Unread()) != std::string_view::npos && !stopping_);
+    if (!c->output.empty()) {
+      keep = SendAll(c->fd, c->output.data(), c->output.size()) && !c->close_after_output;
+      c->output.clear();
+    } else {
+      keep = ServeOneRequest(*c, /*may_wait=*/true);
+    }
+    while (keep && HeadEnd(c->Unread()) != std::string_view::npos && !stopping_) {
+      keep = ServeOneRequest(*c, /*may_wait=*/true);
+    }
     if (keep) {
       Return(*c);
     } else {
@@ -395,8 +425,8 @@ void EventServer::Work() {
   }
 }
 
-bool EventServer::ServeOneRequest(Connection& c) {
-  ConnectionStream strm(c, options_);
+bool EventServer::ServeOneRequest(Connection& c, bool may_wait) {
+  ConnectionStream strm(c, options_, may_wait);
   const bool close_connection = c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
   bool connection_closed = false;
   // cpp-httplib 0.11 takes the request's stream alone; later versions also take the

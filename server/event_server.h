@@ -81,7 +81,8 @@ class EventServer : public httplib::Server {
   // Answers or hands on the complete requests received on `c`.
   void Dispatch(Connection& c);
   // One request, its head in c's buffer; false when the connection must end.
-  bool ServeOneRequest(Connection& c);
+  // Without may_wait (on an event thread), sends never wait (Connection::output).
+  bool ServeOneRequest(Connection& c, bool may_wait);
   bool IsQuick(const Connection& c) const;
   void Return(Connection& c);  // back into its shard's epoll set
   void HandToWorker(Connection& c);

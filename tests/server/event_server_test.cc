@@ -27,15 +27,16 @@ std::string Echo(const std::string& body) {
          std::to_string(body.size()) + "\r\n\r\n" + body;
 }
 
-// Routes: GET /quick (answered on an event thread), GET /held (by a worker, once
+// Routes: GET /quick (answered on an event thread; ?size=N: N bytes), GET /held (by a worker, once
 // the test releases it), POST /echo (by a worker, the body sent back).
 class EventServerTest : public ::testing::Test {
  protected:
   void Start(EventServerOptions options) {
     options.quick = [](std::string_view, std::string_view path) { return path == "/quick"; };
     server_ = std::make_unique<EventServer>(std::move(options));
-    server_->Get("/quick", [](const httplib::Request&, httplib::Response& res) {
-      res.set_content("quick", "text/plain");
+    server_->Get("/quick", [](const httplib::Request& req, httplib::Response& res) {
+      const std::string size = req.get_param_value("size");
+      res.set_content(size.empty() ? "quick" : std::string(std::stoul(size), 'q'), "text/plain");
     });
     server_->Get("/held", [this](const httplib::Request&, httplib::Response& res) {
       entered_.set_value();
@@ -174,6 +175,19 @@ TEST_F(EventServerTest, AQuickRequestIsAnsweredWhileTheOnlyWorkerIsBusy) {
   EXPECT_EQ(RawConnection::Responses(held.ReadToClose(50ms)), 0);  // still held
   Release();
   EXPECT_NE(held.ReadResponses(1, 2s).find("\r\n\r\nheld"), std::string::npos);
+}
+
+TEST_F(EventServerTest, AClientSlowToReadHoldsNoEventThread) {
+  Start({.event_threads = 1});
+  RawConnection slow(port_);
+  const std::string big = "GET /quick?size=4000000 HTTP/1.1\r\nHost: x\r\n\r\n";
+  ASSERT_TRUE(slow.Send(big + big));  // 8 MB of answers, more than the sockets buffer, unread
+  RawConnection other(port_);
+  ASSERT_TRUE(other.Send(kQuick));
+  EXPECT_NE(other.ReadResponses(1, 2s).find("\r\n\r\nquick"), std::string::npos);
+  const std::string reply = slow.ReadResponses(2, 10s);
+  EXPECT_EQ(RawConnection::CompleteResponses(reply), 2);
+  EXPECT_GT(reply.size(), 8000000u);
 }
 
 TEST_F(EventServerTest, StopAnswersTheRequestInFlightAndClosesIdleConnections) {
