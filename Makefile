@@ -11,7 +11,7 @@ BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30
 
-.PHONY: deps bench-deps e2e-deps build test sanitize fuzz run bench clean
+.PHONY: deps bench-deps e2e-deps build test sanitize tsan fuzz run bench clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -55,6 +55,14 @@ sanitize: deps
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
 	cmake --build build-sanitize --parallel $(JOBS)
 	ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
+
+# The suite less the browser tests under ThreadSanitizer: the server's event and
+# worker threads, the store's connection pool, the core's parallel loops.
+tsan: deps
+	cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMUCAL_SANITIZE=thread \
+	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
+	cmake --build build-tsan --parallel $(JOBS)
+	ctest --test-dir build-tsan --output-on-failure --parallel $(JOBS) --timeout 900
 
 # The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
 # Each libFuzzer target for FUZZ_SECONDS on its seed corpus (a copy: the corpus

@@ -513,7 +513,8 @@ void HttpApi::AfterResponse(const httplib::Request& req, const httplib::Response
 }
 
 void HttpApi::MetricsText(const httplib::Request&, httplib::Response& res) {
-  res.set_content(metrics_.Render(store_.BusyWaits()), "text/plain; version=0.0.4");
+  const ServerGauges server = options_.server_gauges ? options_.server_gauges() : ServerGauges{};
+  res.set_content(metrics_.Render(store_.BusyWaits(), server), "text/plain; version=0.0.4");
 }
 
 void HttpApi::Livez(const httplib::Request&, httplib::Response& res) {

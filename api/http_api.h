@@ -31,6 +31,8 @@ struct ApiOptions {
   std::function<double()> now_unix_s;        // the clock; system time when empty
   // Receives one JSON line per request (the access log); none when empty.
   std::function<void(const std::string& line)> access_log;
+  // The HTTP server's gauges for /metrics; zeros when empty.
+  std::function<ServerGauges()> server_gauges;
 };
 
 // One route: method and path as the OpenAPI document writes them.

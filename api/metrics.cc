@@ -30,7 +30,7 @@ void Metrics::RecordCalibrationFailure() {
   ++calibration_failures_;
 }
 
-std::string Metrics::Render(std::uint64_t db_busy_waits) const {
+std::string Metrics::Render(std::uint64_t db_busy_waits, const ServerGauges& server) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out;
   char line[512];
@@ -77,6 +77,15 @@ std::string Metrics::Render(std::uint64_t db_busy_waits) const {
                 static_cast<unsigned long long>(uploads_duplicate_),
                 static_cast<unsigned long long>(calibration_failures_),
                 static_cast<unsigned long long>(db_busy_waits));
+  out += line;
+  std::snprintf(line, sizeof line,
+                "# HELP imucal_http_open_connections Client connections open now.\n"
+                "# TYPE imucal_http_open_connections gauge\n"
+                "imucal_http_open_connections %zu\n"
+                "# HELP imucal_http_requests_waiting Requests received that wait for a worker.\n"
+                "# TYPE imucal_http_requests_waiting gauge\n"
+                "imucal_http_requests_waiting %zu\n",
+                server.open_connections, server.waiting_for_worker);
   out += line;
   return out;
 }

@@ -1,9 +1,11 @@
 // The service's Prometheus metrics (text exposition format 0.0.4): requests by
 // route and status, a latency histogram per route, uploads, calibration failures,
-// database busy waits. No label carries a device.
+// database busy waits, and the HTTP server's open connections and requests waiting
+// for a worker. No label carries a device.
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <mutex>
@@ -13,6 +15,12 @@
 
 namespace imucal {
 
+// What the HTTP server reports of itself, at the moment of a scrape.
+struct ServerGauges {
+  std::size_t open_connections = 0;
+  std::size_t waiting_for_worker = 0;  // requests received, no worker free yet
+};
+
 class Metrics {
  public:
   // `route` is the route's template ("/v1/devices/{serial}/runs"), never a path.
@@ -20,7 +28,7 @@ class Metrics {
   void RecordUpload(bool created);
   void RecordCalibrationFailure();
 
-  std::string Render(std::uint64_t db_busy_waits) const;
+  std::string Render(std::uint64_t db_busy_waits, const ServerGauges& server) const;
 
  private:
   static constexpr std::array<double, 14> kBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01,

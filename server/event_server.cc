@@ -294,6 +294,20 @@ bool EventServer::Serve() {
   return served;
 }
 
+std::size_t EventServer::OpenConnections() {
+  std::size_t open = 0;
+  for (auto& shard : shards_) {
+    std::lock_guard<std::mutex> lock(shard->mutex);
+    open += shard->connections.size();
+  }
+  return open;
+}
+
+std::size_t EventServer::WaitingForWorker() {
+  std::lock_guard<std::mutex> lock(work_mutex_);
+  return work_.size();
+}
+
 bool EventServer::process_and_close_socket(socket_t sock) {
   if (shards_.empty()) {  // listen_after_bind called without Serve: nothing to serve with
     ::close(sock);

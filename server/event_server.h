@@ -61,6 +61,10 @@ class EventServer : public httplib::Server {
   // False when the server could not start (no epoll set, no bound socket).
   bool Serve();
 
+  // Connections open now, and requests received that wait for a worker.
+  std::size_t OpenConnections();
+  std::size_t WaitingForWorker();
+
   struct Connection;  // a socket, its unread bytes and its state; in the .cc
 
  private:

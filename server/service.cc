@@ -51,7 +51,11 @@ Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
       store_(std::move(store)),
       api_(*store_, ApiOptions{config_.anonymous_read, config_.max_upload_mb << 20, 100,
                                std::string(kOpenApi.front().content), WebFiles(), {},
-                               config_.access_log}),
+                               config_.access_log,
+                               [this] {
+                                 return ServerGauges{server_.OpenConnections(),
+                                                     server_.WaitingForWorker()};
+                               }}),
       server_(EventServerOptions{.workers = config_.threads,
                                  .quick = &HttpApi::IsQuick,
                                  .begin_batch = [this] { BeginBatch(); },

@@ -1,14 +1,21 @@
 // /metrics in Prometheus text format and the JSON-lines access log.
+#include <chrono>
+#include <memory>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "tests/server/raw_connection.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {
 namespace {
 
+using imucal::testing::RawConnection;
 using imucal::testing::RunFiles;
+using namespace std::chrono_literals;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
 
@@ -23,6 +30,14 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
   RunFiles five = SimulatedRunFiles(2);
   five.files.pop_back();
   ASSERT_EQ(Upload("SIM00001", five)->status, 422);
+
+  // Three idle keep-alive connections, open while the metrics are scraped.
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int i = 0; i < 3; ++i) {
+    idle.push_back(std::make_unique<RawConnection>(port_));
+    ASSERT_TRUE(idle.back()->Send("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+    ASSERT_EQ(RawConnection::CompleteResponses(idle.back()->ReadResponses(1, 2s)), 1);
+  }
 
   httplib::Result r = Client().Get("/metrics");  // scraped without a key
   ASSERT_EQ(r->status, 200);
@@ -46,6 +61,11 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
     EXPECT_NE(m.find(expected), std::string::npos) << expected << "\n" << m;
   }
   EXPECT_EQ(m.find("SIM00001"), std::string::npos) << "a device in a label";
+  // The three idle ones and the scrape's own (earlier ones may not be closed yet).
+  const std::string open = "\nimucal_http_open_connections ";
+  ASSERT_NE(m.find(open), std::string::npos) << m;
+  EXPECT_GE(std::stoul(m.substr(m.find(open) + open.size())), 4u) << m;
+  EXPECT_NE(m.find("\nimucal_http_requests_waiting 0\n"), std::string::npos) << m;
 }
 
 TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {

@@ -97,7 +97,7 @@ class ServiceTest : public ::testing::Test {
   httplib::Client Client() {
     httplib::Client c("127.0.0.1", port_);
     c.set_connection_timeout(5);
-    c.set_read_timeout(30);
+    c.set_read_timeout(300);  // a multi-position calibration under ThreadSanitizer: > 30 s
     return c;
   }
 
