@@ -472,7 +472,8 @@ Result<const RecordingText*> Named(const std::vector<RecordingText>& texts,
 }
 
 Result<nlohmann::json> ComputeMultiPosition(const CalibrationRequest& request,
-                                            const std::vector<RecordingText>& texts) {
+                                            const std::vector<RecordingText>& texts,
+                                            ComputedCalibration* out) {
   if (texts.empty() || texts.size() > 2) {
     return Status::InvalidInput("kind multi_position takes one recording with both sensors or "
                                 "two (accel_file, gyro_file); got " + std::to_string(texts.size()));
@@ -489,6 +490,14 @@ Result<nlohmann::json> ComputeMultiPosition(const CalibrationRequest& request,
       ReadSensorText((*gyro_text)->text, (*gyro_text)->name, Sensor::kGyroscope,
                      request.gyro_counts ? 1 : ToSI(request.units.gyro));
   if (!gyro.ok()) return gyro.status();
+  if (!accel->device_id.empty() && !gyro->device_id.empty() &&
+      accel->device_id != gyro->device_id) {
+    return Status::InvalidInput("the accelerometer's recording " + text::Quote(accel->source) +
+                                " is from DeviceId " + accel->device_id + ", the gyroscope's " +
+                                text::Quote(gyro->source) + " from " + gyro->device_id +
+                                ": both must come from one IMU");
+  }
+  out->device_id = accel->device_id.empty() ? gyro->device_id : accel->device_id;
   MultiPositionOptions options;
   options.init_static_s = request.init_static_s;
   options.gravity_m_s2 = request.calibration.gravity_m_s2.value_or(
@@ -524,7 +533,7 @@ Result<ComputedCalibration> Compute(const CalibrationRequest& request) {
   Result<json> document =
       request.kind == "allan"            ? ComputeAllan(request, texts, &out)
       : request.kind == "rate_table"     ? ComputeRateTable(request, texts, &out)
-      : request.kind == "multi_position" ? ComputeMultiPosition(request, texts)
+      : request.kind == "multi_position" ? ComputeMultiPosition(request, texts, &out)
                                          : ComputeSixPosition(request, texts, &out, &identity);
   if (!document.ok()) return document.status();
   out.document = std::move(document.value());

@@ -33,6 +33,7 @@ Result<TriaxialSeries> ReadSensorText(std::string_view text, const std::string& 
   if (!recording.ok()) return recording.status();
   TriaxialSeries out;
   out.source = source;
+  out.device_id = recording->device_id;
   const int first = sensor == Sensor::kAccelerometer ? 0 : 3;
   for (int a = 0; a < 3; ++a) {
     out.axes[a] = std::move(recording->channels[first + a]);

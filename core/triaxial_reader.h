@@ -15,6 +15,7 @@ namespace imucal {
 // factor given to the reader (1 for SI input or raw ADC counts).
 struct TriaxialSeries {
   std::string source;
+  std::string device_id;  // an Xsens export's DeviceId header (ReadSensorText); else empty
   std::vector<double> time_s;
   std::array<std::vector<double>, 3> axes;
 

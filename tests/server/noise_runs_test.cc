@@ -139,6 +139,38 @@ RunFiles MultiPositionFiles(std::uint64_t seed, bool counts) {
   return run;
 }
 
+TEST_F(ServiceTest, AMultiPositionExportOfAnotherDeviceIsRefused) {
+  StartService();
+  MultiPositionSimulation sim;
+  sim.seed = 6;
+  const SimulatedMultiPosition s = SimulateMultiPosition(sim);
+  XsensTable table;
+  table.device_id = "OTHER123";
+  table.update_rate_hz = 1 / (s.accel.time_s[1] - s.accel.time_s[0]);
+  for (int a = 0; a < 3; ++a) {
+    table.columns.push_back({std::string("Acc_") + "XYZ"[a], s.accel.axes[a], 6});
+  }
+  for (int a = 0; a < 3; ++a) {
+    table.columns.push_back({std::string("Gyr_") + "XYZ"[a], s.gyro.axes[a], 6});
+  }
+  RunFiles run;
+  run.files.push_back({"imu.txt", WriteXsensText(table, {})});
+  httplib::Result r = Upload("SIM00001", run, {{"kind", "multi_position"}});
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("DeviceId OTHER123"), std::string::npos) << r->body;
+  // The accelerometer and the gyroscope from two IMUs.
+  XsensTable other = table;
+  other.device_id = "SIM00001";
+  run.files.push_back({"imu2.txt", WriteXsensText(other, {})});
+  r = Upload("SIM00001", run,
+             {{"kind", "multi_position"}, {"accel_file", "imu.txt"}, {"gyro_file", "imu2.txt"}});
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("both must come from one IMU"), std::string::npos) << r->body;
+  EXPECT_EQ(StoredRuns(), 0);
+}
+
 TEST_F(ServiceTest, AMultiPositionRunServesTheAccelerometerAndGyroscope) {
   StartService();
   httplib::Result r = Upload("SIM00001", MultiPositionFiles(5, true),
