@@ -31,6 +31,7 @@ add_library(imucal_server
   event_server.cc
   service.cc
   sqlite_store.cc
+  stderr_writer.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_openapi.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_web.cc

@@ -2,34 +2,21 @@
 #include "server/service.h"
 
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <map>
-#include <cerrno>
 #include <string>
 
 #include "server/embedded.h"
+#include "server/stderr_writer.h"
 
 namespace imucal {
 namespace {
 
 // While an event thread answers a batch, its access-log lines gather here and
-// leave in one write at the batch's end.
+// are queued together at the batch's end.
 thread_local bool t_batching_log = false;
 thread_local std::string t_log_lines;
-
-// One write(2): lines from concurrent requests never interleave, and no lock is
-// held across the system call.
-void WriteAll(const std::string& text) {
-  std::size_t written = 0;
-  while (written < text.size()) {
-    const ssize_t n = ::write(STDERR_FILENO, text.data() + written, text.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return;
-    written += static_cast<std::size_t>(n);
-  }
-}
 
 std::map<std::string, std::string> WebFiles() {
   std::map<std::string, std::string> files;
@@ -77,7 +64,7 @@ void ServiceConfig::StderrLine(const std::string& line) {
     t_log_lines += line;
     t_log_lines += '\n';
   } else {
-    WriteAll(line + '\n');
+    StderrWriter::Get().Append(line + '\n');
   }
 }
 
@@ -89,7 +76,7 @@ void Service::BeginBatch() {
 void Service::EndBatch() {
   api_.EndBatch();
   t_batching_log = false;
-  WriteAll(t_log_lines);
+  if (!t_log_lines.empty()) StderrWriter::Get().Append(t_log_lines);
   t_log_lines.clear();
 }
 

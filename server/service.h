@@ -22,8 +22,8 @@ struct ServiceConfig {
   // --threads, IMUCAL_THREADS: HTTP workers, the requests processed at once. Open
   // connections wait for their next request without holding one (EventServer).
   int threads = 64;
-  // One JSON line per request; to stderr unless replaced (the lines of a batch of
-  // quick requests in one write at its end), none when empty.
+  // One JSON line per request; to stderr unless replaced (by StderrWriter's
+  // thread, the lines of a batch of quick requests together), none when empty.
   std::function<void(const std::string& line)> access_log = StderrLine;
 
   static void StderrLine(const std::string& line);

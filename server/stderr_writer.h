@@ -1,0 +1,39 @@
+// Lines for stderr (the access log), written by a thread of their own: a write(2)
+// that blocks (a slow disk, a full pipe to a log collector) holds that thread, not
+// the threads answering requests.
+#pragma once
+
+#include <condition_variable>
+#include <cstddef>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+
+namespace imucal {
+
+class StderrWriter {
+ public:
+  // The process's one writer, started on first use; at exit it writes what is
+  // left and stops.
+  static StderrWriter& Get();
+
+  // Queues whole lines ("...\n"), which leave in order and never interleave with
+  // others. Waits only while 16 MB are already queued (stderr stuck).
+  void Append(std::string_view lines);
+
+  ~StderrWriter();
+
+ private:
+  StderrWriter();
+  void Run();
+
+  static constexpr std::size_t kMaxQueuedBytes = 16u << 20;
+  std::mutex mutex_;
+  std::condition_variable queued_, room_;
+  std::string queue_;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+
+}  // namespace imucal
