@@ -24,12 +24,15 @@ StderrWriter::~StderrWriter() {
 }
 
 void StderrWriter::Append(std::string_view lines) {
+  bool wake = false;
   {
     std::unique_lock<std::mutex> lock(mutex_);
     room_.wait(lock, [this] { return queue_.size() < kMaxQueuedBytes; });
+    wake = queue_.empty();
     queue_ += lines;
+    wake = wake || queue_.size() >= kWriteBytes;
   }
-  queued_.notify_one();
+  if (wake) queued_.notify_one();
 }
 
 void StderrWriter::Run() {
@@ -39,6 +42,9 @@ void StderrWriter::Run() {
       std::unique_lock<std::mutex> lock(mutex_);
       queued_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
       if (queue_.empty()) return;  // stopping, and everything written
+      // More lines come while this waits: fewer, larger writes.
+      queued_.wait_for(lock, kGatherTime,
+                       [this] { return stopping_ || queue_.size() >= kWriteBytes; });
       text.swap(queue_);
     }
     room_.notify_all();

@@ -3,6 +3,7 @@
 // the threads answering requests.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <mutex>
@@ -18,8 +19,8 @@ class StderrWriter {
   // left and stops.
   static StderrWriter& Get();
 
-  // Queues whole lines ("...\n"), which leave in order and never interleave with
-  // others. Waits only while 16 MB are already queued (stderr stuck).
+  // Queues whole lines ("...\n"), which leave in order, within 20 ms, and never
+  // interleave with others. Waits only while 16 MB are already queued (stderr stuck).
   void Append(std::string_view lines);
 
   ~StderrWriter();
@@ -29,6 +30,9 @@ class StderrWriter {
   void Run();
 
   static constexpr std::size_t kMaxQueuedBytes = 16u << 20;
+  // A write waits this long for lines to gather, or until this many are queued.
+  static constexpr std::chrono::milliseconds kGatherTime{20};
+  static constexpr std::size_t kWriteBytes = 64u << 10;
   std::mutex mutex_;
   std::condition_variable queued_, room_;
   std::string queue_;
