@@ -131,7 +131,9 @@ class ConnectionStream final : public httplib::Stream {
       : c_(c),
         may_wait_(may_wait),
         read_timeout_ms_(static_cast<int>(options.read_timeout.count() * 1000)),
-        write_timeout_ms_(static_cast<int>(options.write_timeout.count() * 1000)) {}
+        write_timeout_ms_(static_cast<int>(options.write_timeout.count() * 1000)),
+        min_bytes_per_s_(static_cast<double>(options.min_request_bytes_per_s)),
+        grace_(options.min_rate_grace) {}
 
   // Both cpp-httplib 0.11's interface and later ones (wait_readable, wait_writable,
   // duration) are provided; no `override`, so that each version finds its own.
@@ -147,18 +149,19 @@ class ConnectionStream final : public httplib::Stream {
   ssize_t read(char* ptr, size_t size) {
     if (c_.input_begin == c_.input_end) {
       // Whatever is gathered goes first: a client may wait for "100 Continue".
-      if (!Flush()) return -1;
+      if (!Flush() || TooSlow()) return Fail(-1);
       ssize_t n;
       do {
         n = ::recv(c_.fd, c_.input.data(), c_.input.size(), 0);
       } while (n < 0 && errno == EINTR);
-      if (n <= 0) return n == 0 ? 0 : -1;  // the peer closed; an error or a timeout
+      if (n <= 0) return Fail(n == 0 ? 0 : -1);  // the peer closed; an error or a timeout
       c_.input_begin = 0;
       c_.input_end = static_cast<std::size_t>(n);
     }
     const std::size_t k = std::min(size, c_.input_end - c_.input_begin);
     std::memcpy(ptr, c_.input.data() + c_.input_begin, k);
     c_.input_begin += k;
+    bytes_read_ += k;
     return static_cast<ssize_t>(k);
   }
 
@@ -194,11 +197,23 @@ class ConnectionStream final : public httplib::Stream {
     return sent;
   }
   // The response said "Connection: close" (a refused request whose body was never
-  // read, say): the connection ends once it is sent.
-  bool closes() const { return closes_; }
+  // read, say), or a read failed (the rest of a body may be on its way, and must
+  // never be read as a request): the connection ends once the response is sent.
+  bool closes() const { return closes_ || read_failed_; }
 
  private:
   static constexpr std::size_t kGatherBytes = 64 << 10;
+
+  ssize_t Fail(ssize_t result) {
+    read_failed_ = true;
+    return result;
+  }
+
+  // Past the grace period, the request has arrived slower than the minimum rate.
+  bool TooSlow() const {
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start_;
+    return elapsed > grace_ && static_cast<double>(bytes_read_) < min_bytes_per_s_ * elapsed.count();
+  }
 
   bool Wait(short events, int timeout_ms) const {
     pollfd p{c_.fd, events, 0};
@@ -226,9 +241,14 @@ class ConnectionStream final : public httplib::Stream {
   EventServer::Connection& c_;
   const bool may_wait_;
   const int read_timeout_ms_, write_timeout_ms_;
+  const double min_bytes_per_s_;
+  const std::chrono::seconds grace_;
+  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::size_t bytes_read_ = 0;
   std::string out_;
   bool head_written_ = false;
   bool closes_ = false;
+  bool read_failed_ = false;
 };
 
 }  // namespace

@@ -49,6 +49,11 @@ struct EventServerOptions {
   // A read or a write that waits longer than this ends the connection.
   std::chrono::seconds read_timeout{10};
   std::chrono::seconds write_timeout{10};
+  // Past its first min_rate_grace, a request (its body, for a worker) must have
+  // arrived at this average rate, or its connection ends: a client trickling a
+  // body would otherwise hold a worker for as long as it likes.
+  std::size_t min_request_bytes_per_s = 1024;
+  std::chrono::seconds min_rate_grace{10};
 };
 
 class EventServer : public httplib::Server {

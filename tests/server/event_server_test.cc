@@ -190,6 +190,23 @@ TEST_F(EventServerTest, AClientSlowToReadHoldsNoEventThread) {
   EXPECT_GT(reply.size(), 8000000u);
 }
 
+TEST_F(EventServerTest, ABodyTrickledBelowTheMinimumRateEndsItsConnection) {
+  Start({.min_request_bytes_per_s = 1000, .min_rate_grace = 1s});
+  RawConnection slow(port_);
+  ASSERT_TRUE(slow.Send("POST /echo HTTP/1.1\r\nHost: x\r\nContent-Type: text/plain\r\n"
+                        "Content-Length: 100000\r\n\r\n"));
+  // 100 bytes a second, for up to 5 s: well under the minimum.
+  for (int i = 0; i < 50 && slow.Send(std::string(10, 'a')); ++i) {
+    slow.ReadToClose(100ms);
+    if (slow.closed()) break;
+  }
+  EXPECT_TRUE(slow.closed());
+  // One sent at full speed meanwhile is served.
+  RawConnection fast(port_);
+  ASSERT_TRUE(fast.Send(Echo(std::string(100000, 'b'))));
+  EXPECT_EQ(RawConnection::CompleteResponses(fast.ReadResponses(1, 2s)), 1);
+}
+
 TEST_F(EventServerTest, StopAnswersTheRequestInFlightAndClosesIdleConnections) {
   Start({});
   RawConnection idle(port_);
