@@ -1,12 +1,6 @@
 // Routes of the imucal HTTP API.
 #include "api/http_api.h"
 
-#include <arpa/inet.h>
-#include <dirent.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-
 #include <algorithm>
 #include <charconv>
 #include <chrono>
@@ -242,59 +236,6 @@ std::optional<Refusal> RefuseBeforeBody(const httplib::Request& req) {
   return std::nullopt;
 }
 
-// The server's socket of the connection a request came on: the one whose peer is
-// the request's remote address and port; -1 when none is.
-int ConnectionSocket(const httplib::Request& req) {
-  DIR* fds = ::opendir("/proc/self/fd");
-  if (fds == nullptr) return -1;
-  int found = -1;
-  while (const dirent* entry = ::readdir(fds)) {
-    const int fd = std::atoi(entry->d_name);
-    sockaddr_storage peer{};
-    socklen_t size = sizeof peer;
-    if (fd <= 2 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &size) != 0) continue;
-    char host[INET6_ADDRSTRLEN] = {};
-    int port = 0;
-    if (peer.ss_family == AF_INET) {
-      const auto* a = reinterpret_cast<const sockaddr_in*>(&peer);
-      ::inet_ntop(AF_INET, &a->sin_addr, host, sizeof host);
-      port = ntohs(a->sin_port);
-    } else if (peer.ss_family == AF_INET6) {
-      const auto* a = reinterpret_cast<const sockaddr_in6*>(&peer);
-      ::inet_ntop(AF_INET6, &a->sin6_addr, host, sizeof host);
-      port = ntohs(a->sin6_port);
-    }
-    if (port == req.remote_port && req.remote_addr == host) {
-      found = fd;
-      break;
-    }
-  }
-  ::closedir(fds);
-  return found;
-}
-
-// Before answering a request whose body will not be read, the body is read and
-// dropped here, until the client pauses for 100 ms (at most 16 MB or 2 s): closing
-// with unread data would reset the connection and lose the response. The answer
-// says "Connection: close", and the server ends the connection once it is sent
-// (EventServer; cpp-httplib 0.11.4's own loop would read the rest of the body as
-// the next request).
-void DrainBody(const httplib::Request& req) {
-  const int fd = ConnectionSocket(req);
-  if (fd < 0) return;
-  constexpr std::size_t kMaxBytes = 16u << 20;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  char buffer[1 << 16];
-  std::size_t drained = 0;
-  while (drained < kMaxBytes && std::chrono::steady_clock::now() < deadline) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 100) <= 0) break;
-    const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
-    if (n <= 0) break;
-    drained += static_cast<std::size_t>(n);
-  }
-}
-
 }  // namespace
 
 HttpApi::HttpApi(Store& store, ApiOptions options) : store_(store), options_(std::move(options)) {}
@@ -366,16 +307,16 @@ void HttpApi::Install(httplib::Server* server) {
       server->Post(pattern, call);
     }
   }
-  // Refused on their headers (chunked or compressed bodies): the body is drained,
-  // the answer sent, and the connection ended, so that no byte of that body is ever
-  // taken for a request.
+  // Refused on their headers (chunked or compressed bodies, too many headers): the
+  // answer says "Connection: close", and the server ends the connection after it,
+  // reading and dropping what the client still sends (EventServer), so that no byte
+  // of that body is ever taken for a request.
   server->set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     t_request =
         RequestContext{true, std::chrono::steady_clock::now(), "unmatched", RequestId(req), {}};
     res.set_header("X-Request-Id", t_request.id);
     const std::optional<Refusal> refusal = RefuseBeforeBody(req);
     if (!refusal) return httplib::Server::HandlerResponse::Unhandled;
-    DrainBody(req);
     SetProblem(res, refusal->status, refusal->detail);
     res.set_header("Connection", "close");
     return httplib::Server::HandlerResponse::Handled;

@@ -26,8 +26,8 @@ struct EventServer::Connection {
   std::vector<char> input = std::vector<char>(16 << 10);  // received, [begin, end) unread
   std::size_t input_begin = 0, input_end = 0;
   std::size_t requests = 0;  // answered
-  // What an event thread could not send without waiting; a worker sends it, then
-  // ends the connection if close_after_output.
+  // What an event thread could not send without waiting; a worker sends it, then,
+  // if close_after_output, lingers (Linger) and ends the connection.
   std::string output;
   bool close_after_output = false;
   bool busy = false;  // taken by a thread: in no epoll wait, never closed for idleness
@@ -82,6 +82,31 @@ bool SendAll(int fd, const char* p, std::size_t n) {
     n -= static_cast<std::size_t>(k);
   }
   return true;
+}
+
+// After a response that ends the connection: the write side is shut, so that the
+// client sees the end, and what it still sends (a refused body) is read and dropped
+// until it pauses for 100 ms, at most 16 MB or 2 s. Closing with unread bytes would
+// reset the connection, and the client could lose the response.
+void Linger(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  constexpr std::size_t kMaxBytes = 16u << 20;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  char buffer[1 << 16];
+  for (std::size_t drained = 0;
+       drained < kMaxBytes && std::chrono::steady_clock::now() < deadline;) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) return;
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
+    if (n <= 0) return;
+    drained += static_cast<std::size_t>(n);
+  }
+}
+
+// Whether bytes have arrived that nothing has read yet.
+bool HasUnread(const EventServer::Connection& c) {
+  char byte;
+  return c.input_begin < c.input_end || ::recv(c.fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) > 0;
 }
 
 void SetTimeout(int fd, int option, std::chrono::seconds timeout) {
@@ -414,7 +439,8 @@ void EventServer::Dispatch(Connection& c) {
     }
     if (answered == kQuickPerWake || !IsQuick(c)) return HandToWorker(c);
     const bool keep = ServeOneRequest(c, /*may_wait=*/false);
-    if (!c.output.empty()) {  // the client is slow to read: a worker waits for it
+    // A worker waits for a client slow to read, or lingers for one still sending.
+    if (!c.output.empty() || (!keep && HasUnread(c))) {
       c.close_after_output = !keep;
       return HandToWorker(c);
     }
@@ -439,10 +465,10 @@ void EventServer::Work() {
       c = work_.front();
       work_.pop_front();
     }
-    // Handed either output to send or a request (its head whole, or longer than
-    // the buffer); then whatever whole requests follow.
+    // Handed either output to send and perhaps a connection to end, or a request
+    // (its head whole, or longer than the buffer); then whatever whole requests follow.
     bool keep = true;
-    if (!c->output.empty()) {
+    if (!c->output.empty() || c->close_after_output) {
       keep = SendAll(c->fd, c->output.data(), c->output.size()) && !c->close_after_output;
       c->output.clear();
     } else {
@@ -454,6 +480,7 @@ void EventServer::Work() {
     if (keep) {
       Return(*c);
     } else {
+      Linger(c->fd);
       Close(*c);
     }
   }
