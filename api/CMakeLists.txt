@@ -1,20 +1,45 @@
-# libimucal_api: HTTP routes, JSON mapping, problem documents, keys, request parsing.
-# It talks to storage only through store.h.
+# Two libraries. libimucal_json: JSON mapping of the core's results, the run kinds
+# (api/kinds/) and exports; no HTTP, no TLS, so the offline CLI links it alone.
+# libimucal_api: the HTTP API over a Store (routes, auth, framing), on cpp-httplib.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(OpenSSL REQUIRED)
 
-add_library(imucal_api
+add_library(imucal_json
   calibration_json.cc
   exports.cc
+  kinds/allan.cc
+  kinds/kind_fields.cc
+  kinds/multi_position.cc
+  kinds/rate_table.cc
+  kinds/six_position.cc
   noise_json.cc
-  calibration_request.cc
-  http_api.cc
-  keys.cc
-  metrics.cc
-  problem.cc
   rfc3339.cc
+  run_fields.cc
+  run_kind.cc
+)
+target_link_libraries(imucal_json PUBLIC imucal_core nlohmann_json::nlohmann_json)
+
+add_library(imucal_api
+  access_log.cc
+  auth.cc
+  drift.cc
+  http_api.cc
+  http_head.cc
+  keys.cc
+  log.cc
+  lookup.cc
+  metrics.cc
+  paging.cc
+  problem.cc
+  query.cc
+  router.cc
+  routes_devices.cc
+  routes_runs.cc
+  routes_service.cc
+  run_json.cc
+  upload_form.cc
 )
 target_link_libraries(imucal_api
-  PUBLIC imucal_core nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+  PUBLIC imucal_json PkgConfig::HTTPLIB
   PRIVATE OpenSSL::Crypto)

@@ -172,6 +172,17 @@ Result<ExportFormat> ParseExportFormat(std::string_view name) {
                               "' is not one of json, px4, ardupilot, kalibr, csv");
 }
 
+std::string_view Name(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kJson: return "json";
+    case ExportFormat::kPx4: return "px4";
+    case ExportFormat::kArduPilot: return "ardupilot";
+    case ExportFormat::kKalibr: return "kalibr";
+    case ExportFormat::kCsv: break;
+  }
+  return "csv";
+}
+
 json NoiseSummary(const json& allan) {
   json channels = json::object();
   for (const auto& [channel, c] : allan["channels"].items()) {

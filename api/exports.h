@@ -29,6 +29,7 @@ namespace imucal {
 
 enum class ExportFormat { kJson, kPx4, kArduPilot, kKalibr, kCsv };
 Result<ExportFormat> ParseExportFormat(std::string_view name);  // json, px4, ardupilot, kalibr, csv
+std::string_view Name(ExportFormat format);
 
 struct Exported {
   std::string body;

@@ -1,39 +1,26 @@
-// The HTTP API of DESIGN.md ("The service") over a Store: routes, auth, problem
-// documents, limits.
+// The HTTP API of DESIGN.md ("The service") over a Store: the route table, and the
+// three ways a request reaches a handler. Every request is routed and its key
+// checked before its body is read, and every answer leaves through one path that
+// adds the request id, the access-log line and the metrics.
+//  - On cpp-httplib (Install): routing, auth and Expect: 100-continue are decided
+//    in the library's hooks, then the handler runs on the body the library read.
+//  - From memory (AnswerFromMemory): a request the server may answer on its event
+//    threads, when everything its answer needs is cached; otherwise nullopt, and it
+//    goes to the library on a worker.
+//  - Refused on its head (Refusal): the server's framing refused it.
 #pragma once
 
-#include <cstddef>
-#include <functional>
-#include <map>
+#include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "api/http.h"
-
-#include "api/calibration_request.h"
-#include "api/exports.h"
-#include "api/metrics.h"
-#include "api/store.h"
-#include "api/versioned_cache.h"
+#include "api/routes.h"
 
 namespace imucal {
-
-struct ApiOptions {
-  bool anonymous_read = false;               // GETs without a key
-  std::size_t max_upload_bytes = 64u << 20;  // largest request body
-  int max_page_size = 100;                   // largest `limit` of a list
-  std::string openapi_json;                  // served at /openapi.json
-  // The dashboard's files (web/), by name: index.html is served at / and at each
-  // page's address, the others at /web/NAME.
-  std::map<std::string, std::string> web_files;
-  std::function<double()> now_unix_s;        // the clock; system time when empty
-  // Receives one JSON line per request (the access log); none when empty.
-  std::function<void(const std::string& line)> access_log;
-  // The HTTP server's gauges for /metrics; zeros when empty.
-  std::function<ServerGauges()> server_gauges;
-};
 
 // One route: method and path as the OpenAPI document writes them.
 struct RouteSpec {
@@ -44,97 +31,62 @@ struct RouteSpec {
 class HttpApi {
  public:
   HttpApi(Store& store, ApiOptions options);
+  ~HttpApi();
 
-  // Registers every route, the error and exception handlers and the body limit.
-  void Install(httplib::Server* server);
+  // Registers the hooks and a handler for every method on `server`.
+  void Install(httplib::Server& server);
 
-  // The routes Install registers.
-  static std::vector<RouteSpec> Routes();
+  // The answer to `head` (whose request has no body) from memory alone, with its
+  // access-log line and metrics recorded; nullopt when it needs a worker. `remote`
+  // is the client's address; `received`, when the head had arrived.
+  std::optional<Reply> AnswerFromMemory(const RequestHead& head, std::string_view remote,
+                                        std::chrono::steady_clock::time_point received);
 
-  // Around the requests a server answers on one thread in one batch, every one of
-  // them received before BeginBatch: the store's change version is read once for
-  // the batch, not once per request; each request still sees every change
-  // committed before it arrived.
+  // The answer to a request the server's framing refused (`refusal`, from
+  // ParseRequestHead or the body limit), logged and counted once. `head` when the
+  // head was read whole.
+  Reply Refusal(const Status& refusal, const RequestHead* head, std::string_view remote,
+                std::chrono::steady_clock::time_point received);
+
+  // Around the requests a server answers from memory in one batch on one thread,
+  // every one received before BeginBatch: the store's change version is read once
+  // for the batch; each request still sees every change committed before it arrived.
   void BeginBatch();
   void EndBatch();
 
-  // Requests answered from memory or one indexed read, quick enough for a server to
-  // answer on its event threads: the calibration lookup, /livez, /readyz, /metrics.
-  // `path` without its query.
-  static bool IsQuick(std::string_view method, std::string_view path);
+  // The routes, for the OpenAPI test.
+  static std::vector<RouteSpec> Routes();
+
+  struct Route;     // a route of the table (the .cc)
+  struct Admitted;  // a request routed and authorized
 
  private:
-  using Handler = void (HttpApi::*)(const httplib::Request&, httplib::Response&);
-  struct Route {
-    const char* method;
-    const char* path;
-    Handler handler;
-  };
-  static const std::vector<Route>& RouteTable();
-
-  void Livez(const httplib::Request&, httplib::Response&);
-  void MetricsText(const httplib::Request&, httplib::Response&);
-  void Readyz(const httplib::Request&, httplib::Response&);
-  void OpenApi(const httplib::Request&, httplib::Response&);
-  void Calibrate(const httplib::Request&, httplib::Response&);
-  void ListDevices(const httplib::Request&, httplib::Response&);
-  void GetDevice(const httplib::Request&, httplib::Response&);
-  void Upload(const httplib::Request&, httplib::Response&);
-  void ListRuns(const httplib::Request&, httplib::Response&);
-  void GetRun(const httplib::Request&, httplib::Response&);
-  void CurrentCalibration(const httplib::Request&, httplib::Response&);
-  void Release(const httplib::Request&, httplib::Response&);
-  void Reject(const httplib::Request&, httplib::Response&);
-  void Drift(const httplib::Request&, httplib::Response&);
-  void RunSamples(const httplib::Request&, httplib::Response&);
-  void DashboardPage(const httplib::Request&, httplib::Response&);
-  void WebAsset(const httplib::Request&, httplib::Response&);
-
-  // The run a release or reject names, after authorizing an admin and validating
-  // the serial and run id; nullopt after filling res with the error.
-  struct RunTarget {
-    std::string actor, serial;
-    std::int64_t run_id;
-  };
-  std::optional<RunTarget> AdminTarget(const httplib::Request& req, httplib::Response& res);
-  // The run a read names (after authorizing a reader and validating the serial and
-  // run id), or nullopt after filling res with the error (401, 403, 400, 404).
-  std::optional<StoredRun> ReadableRun(const httplib::Request& req, httplib::Response& res);
-  void SendRun(const RunTarget& target, httplib::Response& res);
-
-  // A device's calibration lookup in a format (the body, its ETag and type), or
-  // nullopt when the device has no run to serve.
-  struct Lookup {
-    std::string body, etag, content_type;
-  };
-  Result<std::optional<Lookup>> BuildLookup(const std::string& serial, ExportFormat format);
-  static Lookup Tagged(std::string body, std::string content_type);
-
-  // Parses the calibration inputs and runs the core on them; nullopt after filling
-  // res with the error (415, 400, or 422 for data that cannot be calibrated).
-  std::optional<ComputedCalibration> ParseAndCompute(const httplib::Request& req,
-                                                     httplib::Response& res,
-                                                     CalibrationRequest* request);
-
-  // The caller's key id ("anonymous" for allowed anonymous reads), or nullopt
-  // after filling res with 401 or 403.
-  std::optional<std::string> Authorize(const httplib::Request& req, httplib::Response& res,
-                                       Scope needed);
-  // The store's change version, read once per request: the caches' key.
-  Result<std::int64_t> ChangeVersion();
-  // The store's key, through a cache valid until anything stored changes.
-  Result<std::optional<ApiKey>> FindKey(const std::string& key_id);
-  double Now() const;
-
-  // After each response: metrics and the access log line.
-  void AfterResponse(const httplib::Request& req, const httplib::Response& res);
+  // Routes `method target`, reads its query and checks its key at `version`:
+  // the admitted request, or the reply that refuses it. With `from_memory`,
+  // nullopt when deciding would need the store.
+  std::optional<Admitted> Admit(std::string_view method, std::string_view target,
+                                const std::vector<HeaderField>& headers,
+                                std::optional<std::int64_t> version, bool from_memory,
+                                Reply* refusal);
+  // A cpp-httplib request admitted (once per request: by the Expect hook or the
+  // pre-routing hook), or the refusal written to `res`.
+  bool AdmitLibraryRequest(const httplib::Request& req, httplib::Response& res);
+  void Dispatch(const httplib::Request& req, httplib::Response& res);
+  // The request id and nosniff on every reply.
+  static void Decorate(Reply& reply, const std::string& request_id);
+  // Metrics and the access-log line of one answered request.
+  void Record(const std::string& request_id, std::string_view method, std::string_view path,
+              std::string_view route, int status, std::uint64_t bytes_in, std::uint64_t bytes_out,
+              std::string_view remote, std::chrono::steady_clock::time_point received);
 
   Store& store_;
   ApiOptions options_;
   Metrics metrics_;
-  // Lookups are what fleets poll; both caches are emptied when the store changes.
-  VersionedCache<std::shared_ptr<const Lookup>> lookups_{4096};  // shared, not copied
-  VersionedCache<ApiKey> keys_{1024};
+  Lookups lookups_;
+  Readiness readiness_;
+  Auth auth_;
+  ApiContext context_;
+  Router router_;
 };
 
 }  // namespace imucal

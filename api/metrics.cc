@@ -5,10 +5,22 @@
 
 namespace imucal {
 
+namespace {
+
+std::string_view MethodLabel(std::string_view method) {
+  for (std::string_view known :
+       {"GET", "HEAD", "POST", "PUT", "DELETE", "OPTIONS", "PATCH", "TRACE", "CONNECT"}) {
+    if (method == known) return known;
+  }
+  return "OTHER";
+}
+
+}  // namespace
+
 void Metrics::RecordRequest(std::string_view route, std::string_view method, int status,
                             double seconds) {
   // Keys are built before the lock is taken: many workers record at once.
-  std::tuple<std::string, std::string, int> key{route, method, status};
+  std::tuple<std::string, std::string, int> key{route, MethodLabel(method), status};
   const std::string route_name(route);
   std::lock_guard<std::mutex> lock(mutex_);
   ++requests_[std::move(key)];
@@ -30,7 +42,7 @@ void Metrics::RecordCalibrationFailure() {
   ++calibration_failures_;
 }
 
-std::string Metrics::Render(std::uint64_t db_busy_waits, const ServerGauges& server) const {
+std::string Metrics::Render(std::uint64_t db_write_waits, const ServerGauges& server) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out;
   char line[512];
@@ -76,7 +88,7 @@ std::string Metrics::Render(std::uint64_t db_busy_waits, const ServerGauges& ser
                 static_cast<unsigned long long>(uploads_created_),
                 static_cast<unsigned long long>(uploads_duplicate_),
                 static_cast<unsigned long long>(calibration_failures_),
-                static_cast<unsigned long long>(db_busy_waits));
+                static_cast<unsigned long long>(db_write_waits));
   out += line;
   std::snprintf(line, sizeof line,
                 "# HELP imucal_http_open_connections Client connections open now.\n"

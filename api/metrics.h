@@ -23,17 +23,20 @@ struct ServerGauges {
 
 class Metrics {
  public:
-  // `route` is the route's template ("/v1/devices/{serial}/runs"), never a path.
+  // `route` is the route's template ("/v1/devices/{serial}/runs"), "unmatched", or
+  // "unparsed" for a request refused on its head; never a path. A method other
+  // than the nine of RFC 9110 is counted as "OTHER", so no client makes new series.
   void RecordRequest(std::string_view route, std::string_view method, int status, double seconds);
   void RecordUpload(bool created);
   void RecordCalibrationFailure();
 
-  std::string Render(std::uint64_t db_busy_waits, const ServerGauges& server) const;
+  std::string Render(std::uint64_t db_write_waits, const ServerGauges& server) const;
 
  private:
-  static constexpr std::array<double, 14> kBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01,
-                                                      0.025,  0.05,  0.1,    0.25,  0.5,
-                                                      1,      2.5,   5,      10};
+  // From 50 µs: a lookup answered from memory takes about 0.1 ms.
+  static constexpr std::array<double, 17> kBuckets = {
+      0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
+      0.05,    0.1,    0.25,    0.5,    1,     2.5,    5,     10};
   struct Histogram {
     std::array<std::uint64_t, kBuckets.size()> counts{};  // per bucket, not cumulative
     std::uint64_t count = 0;

@@ -1,60 +1,106 @@
-// Problem documents.
+// Problem documents and the status map.
 #include "api/problem.h"
 
-#include <iostream>
-
-#include <nlohmann/json.hpp>
+#include "api/log.h"
 
 namespace imucal {
 
 int HttpStatus(StatusCode code) {
   switch (code) {
     case StatusCode::kOk: return 200;
-    case StatusCode::kInvalidInput: return 422;
+    case StatusCode::kMalformed: return 400;
+    case StatusCode::kUnauthenticated: return 401;
+    case StatusCode::kPermissionDenied: return 403;
     case StatusCode::kNotFound: return 404;
+    case StatusCode::kMethodNotAllowed: return 405;
+    case StatusCode::kTimeout: return 408;
     case StatusCode::kConflict: return 409;
-    case StatusCode::kInternal: break;
+    case StatusCode::kLengthRequired: return 411;
+    case StatusCode::kTooLarge: return 413;
+    case StatusCode::kTargetTooLong: return 414;
+    case StatusCode::kUnsupportedMedia: return 415;
+    case StatusCode::kExpectationFailed: return 417;
+    case StatusCode::kInvalidInput: return 422;
+    case StatusCode::kHeadTooLarge: return 431;
+    case StatusCode::kInternal: return 500;
+    case StatusCode::kNotImplemented: return 501;
+    case StatusCode::kUnavailable: return 503;
+    case StatusCode::kVersionNotSupported: return 505;
   }
   return 500;
 }
 
 const char* StatusTitle(int status) {
   switch (status) {
+    case 100: return "Continue";
+    case 200: return "OK";
+    case 201: return "Created";
+    case 304: return "Not Modified";
     case 400: return "Bad Request";
     case 401: return "Unauthorized";
     case 403: return "Forbidden";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
+    case 408: return "Request Timeout";
     case 409: return "Conflict";
     case 411: return "Length Required";
     case 413: return "Content Too Large";
+    case 414: return "URI Too Long";
     case 415: return "Unsupported Media Type";
+    case 417: return "Expectation Failed";
     case 422: return "Unprocessable Content";
     case 431: return "Request Header Fields Too Large";
+    case 501: return "Not Implemented";
     case 503: return "Service Unavailable";
+    case 505: return "HTTP Version Not Supported";
     default: break;
   }
   return status >= 500 ? "Internal Server Error" : "Error";
 }
 
-void SetProblem(httplib::Response& res, int status, const std::string& detail) {
-  res.status = status;
-  const nlohmann::json problem = {{"type", "about:blank"},
-                                  {"title", StatusTitle(status)},
-                                  {"status", status},
-                                  {"detail", detail}};
-  // Details quote what clients sent, which need not be UTF-8.
-  res.set_content(problem.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                  "application/problem+json");
+Reply Reply::Json(const nlohmann::json& body) {
+  return Reply{HttpStatus(StatusCode::kOk), "application/json", Dump(body), {}};
 }
 
-void SetProblem(httplib::Response& res, const Status& status) {
-  if (status.code() == StatusCode::kInternal) {
-    std::cerr << "imucald: internal error: " << status.message() << std::endl;
-    SetProblem(res, 500, "internal error; the server's log has the cause");
-    return;
+Reply Reply::Created(const nlohmann::json& body, std::string location) {
+  Reply r{201, "application/json", Dump(body), {}};
+  return std::move(r.Header("Location", std::move(location)));
+}
+
+Reply Reply::Content(std::string body, std::string content_type) {
+  return Reply{HttpStatus(StatusCode::kOk), std::move(content_type), std::move(body), {}};
+}
+
+Reply Reply::NotModified() { return Reply{304, "", "", {}}; }
+
+Reply& Reply::Header(std::string name, std::string value) {
+  headers.emplace_back(std::move(name), std::move(value));
+  return *this;
+}
+
+std::string_view Reply::HeaderValue(std::string_view name) const {
+  for (const auto& [n, v] : headers) {
+    if (n == name) return v;
   }
-  SetProblem(res, HttpStatus(status.code()), status.message());
+  return {};
+}
+
+Reply Problem(const Status& status) {
+  std::string detail = status.message();
+  if (status.code() == StatusCode::kInternal) {
+    Log(LogLevel::kError, "internal error", {{"cause", status.message()}});
+    detail = "internal error; the server's log has the cause";
+  }
+  const int code = HttpStatus(status.code());
+  const nlohmann::json problem = {
+      {"type", "about:blank"}, {"title", StatusTitle(code)}, {"status", code}, {"detail", detail}};
+  Reply r{code, "application/problem+json", Dump(problem), {}};
+  if (status.code() == StatusCode::kUnauthenticated) {
+    r.Header("WWW-Authenticate", "Bearer realm=\"imucal\"");
+  } else if (status.code() == StatusCode::kUnavailable) {
+    r.Header("Retry-After", "1");
+  }
+  return r;
 }
 
 }  // namespace imucal

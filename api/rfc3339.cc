@@ -77,16 +77,27 @@ Result<double> ParseRfc3339(std::string_view s) {
   return days * 86400 + hour * 3600 + minute * 60 + second + fraction - offset_s;
 }
 
-std::string FormatRfc3339(double unix_s) {
+std::string FormatRfc3339(double unix_s, int fraction_digits) {
   using namespace std::chrono;
-  const sys_seconds t{seconds(static_cast<long long>(std::floor(unix_s)))};
+  const double scale = fraction_digits == 3 ? 1e3 : 1;
+  const long long ticks = static_cast<long long>(std::floor(unix_s * scale));
+  const long long whole = ticks >= 0 ? ticks / static_cast<long long>(scale)
+                                     : -((-ticks + static_cast<long long>(scale) - 1) /
+                                         static_cast<long long>(scale));
+  const sys_seconds t{seconds(whole)};
   const sys_days day = floor<days>(t);
   const year_month_day date{day};
   const hh_mm_ss<seconds> time{t - day};
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02dZ", int(date.year()),
-                unsigned(date.month()), unsigned(date.day()), int(time.hours().count()),
-                int(time.minutes().count()), int(time.seconds().count()));
+  const int n = std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02d", int(date.year()),
+                              unsigned(date.month()), unsigned(date.day()),
+                              int(time.hours().count()), int(time.minutes().count()),
+                              int(time.seconds().count()));
+  if (fraction_digits == 3) {
+    std::snprintf(buf + n, sizeof buf - n, ".%03lldZ", ticks - whole * 1000);
+  } else {
+    std::snprintf(buf + n, sizeof buf - n, "Z");
+  }
   return buf;
 }
 

@@ -11,7 +11,8 @@ namespace imucal {
 // Seconds since 1970-01-01T00:00:00Z. Errors say what part of `text` is wrong.
 Result<double> ParseRfc3339(std::string_view text);
 
-// UTC, whole seconds: "2024-03-14T10:22:01Z".
-std::string FormatRfc3339(double unix_s);
+// UTC, whole seconds ("2024-03-14T10:22:01Z") or, with fraction_digits 3,
+// milliseconds ("2024-03-14T10:22:01.250Z"); other values mean 0.
+std::string FormatRfc3339(double unix_s, int fraction_digits = 0);
 
 }  // namespace imucal

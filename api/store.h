@@ -1,5 +1,6 @@
-// The storage the API needs, declared here and implemented in server/ (SQLite).
-// Narrow on purpose: a second backend (PostgreSQL) must fit behind it.
+// The storage the API needs, declared here and implemented in server/ (SQLite),
+// built in imucald's main from --db. Narrow on purpose: a second backend
+// (PostgreSQL) must fit behind it without the API changing.
 #pragma once
 
 #include <cstdint>
@@ -43,7 +44,7 @@ struct RawFile {  // an uploaded recording, kept so a run can be recomputed
 
 struct NewRun {
   std::string device;
-  std::string kind;            // "six_position", "rate_table", "allan"
+  std::string kind;            // a RunKind's name (api/run_kind.h)
   std::string mode;            // "standard", "seed"
   std::string content_sha256;  // of the inputs that determine the calibration
   double recorded_at_unix_s = 0;
@@ -83,10 +84,29 @@ struct RunCursor {
   std::int64_t run_id = 0;
 };
 
-class Store {
- public:
-  virtual ~Store() = default;
+// Rows in the tables that make up the store, for operators and tests.
+struct TableCounts {
+  std::int64_t devices = 0, runs = 0, calibrations = 0, positions = 0, raw_files = 0,
+               audit = 0, api_keys = 0;
+};
 
+// API keys: what `imucald keys` administers and the API checks.
+class KeyStore {
+ public:
+  virtual ~KeyStore() = default;
+  virtual Result<std::optional<ApiKey>> FindKey(const std::string& key_id) = 0;
+  // kConflict when a key with that id exists.
+  virtual Status AddKey(const ApiKey& key) = 0;
+  // Oldest first, revoked ones included.
+  virtual Result<std::vector<ApiKey>> ListKeys() = 0;
+  // kNotFound when there is no active key with that id.
+  virtual Status RevokeKey(const std::string& key_id, double now_unix_s) = 0;
+};
+
+// Every error may also be kUnavailable: the database cannot be reached or written
+// now (disk full, server down), and the same call may succeed later.
+class Store : public KeyStore {
+ public:
   // Stores the run, its calibration, positions, raw files and an audit row in one
   // transaction, creating the device on first use. When the device already has a
   // run with this content_sha256 nothing is written and that run is returned with
@@ -129,18 +149,26 @@ class Store {
                                                             std::int64_t run_id,
                                                             const std::string& name) = 0;
 
-  virtual Result<std::optional<ApiKey>> FindKey(const std::string& key_id) = 0;
-
-  // A number that grows whenever anything stored changed, by this process or
-  // another one (`imucald keys revoke` on the same file): what the API's caches
-  // are keyed on.
+  // A number that grows whenever anything stored changes, through this process or
+  // another (`imucald keys revoke` on the same database): what the API's caches
+  // are kept at. The API reads it once per request, or once per batch of requests
+  // answered from memory, so it must cost at most one trivial query (SQLite: PRAGMA
+  // data_version) and may cost none (a counter advanced by change notifications).
   virtual Result<std::int64_t> ChangeVersion() = 0;
 
-  // Ok when the database is open and its schema is current.
+  // Ok when the database is reachable, its schema current, and it can take writes
+  // (kUnavailable with the reason: disk full, server gone, ...). Cheap enough to
+  // call every second.
   virtual Status CheckReady() = 0;
 
   // How often a writer has had to wait for another (for /metrics).
-  virtual std::uint64_t BusyWaits() const = 0;
+  virtual std::uint64_t WriteWaits() const = 0;
+
+  virtual Result<TableCounts> Counts() = 0;
+
+  // A consistent copy of the whole store at `destination`, taken while the
+  // service runs. kInvalidInput where the engine has a tool of its own for it.
+  virtual Status Backup(const std::string& destination) = 0;
 };
 
 }  // namespace imucal

@@ -185,7 +185,36 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
                               norm_std, options.max_accel_norm_std_m_s2));
     }
   }
+  if (Status s = CheckSummary(summary, options); !s.ok()) return s;
   return summary;
+}
+
+Status CheckSummary(const PositionSummary& p, const SummaryOptions& options) {
+  for (int c = 0; c < kChannelCount; ++c) {
+    const ChannelSummary& ch = p.channels[c];
+    const std::string where = p.file + ": " + kChannelNames[c];
+    const double std_limit = c < 3 ? options.max_accel_norm_std_m_s2 : options.max_rate_rad_s;
+    if (!std::isfinite(ch.mean)) return Status::InvalidInput(where + ": the mean is not finite");
+    if (ch.std && !(*ch.std >= 0 && *ch.std <= std_limit)) {
+      return Status::InvalidInput(
+          where + Format(": a standard deviation of %.3g is not one of a still IMU (0 to %.3g)",
+                         *ch.std, std_limit));
+    }
+    if (ch.samples && *ch.samples < std::max<std::size_t>(options.min_samples, 2)) {
+      return Status::InvalidInput(where + ": " + std::to_string(*ch.samples) +
+                                  " samples; at least " + std::to_string(options.min_samples) +
+                                  " are needed");
+    }
+  }
+  const double rate = p.gyro_mean().norm();
+  if (!(rate <= options.max_rate_rad_s)) {
+    return Status::InvalidInput(
+        p.file + Format(": the gyroscope reads %.3g rad/s on average (limit %.3g rad/s): the IMU "
+                        "was turning, or the gyroscope was recorded in deg/s (set "
+                        "gyro_unit=deg/s)",
+                        rate, options.max_rate_rad_s));
+  }
+  return Status::Ok();
 }
 
 Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,

@@ -55,6 +55,15 @@ struct SummaryOptions {
 Result<PositionSummary> SummarizePosition(const Recording& recording,
                                           const SummaryOptions& options);
 
+// What every pose summary must be, from a recording or sent by a lab (the same
+// bounds for both): finite means; a gyroscope mean within max_rate_rad_s (a
+// static pose does not turn; a larger one is likely deg/s declared as rad/s);
+// standard deviations that are finite, not negative, and within what a still IMU
+// shows (max_accel_norm_std_m_s2 per accelerometer axis, max_rate_rad_s per
+// gyroscope axis); at least min_samples samples where a count is given. Errors
+// (kInvalidInput) name the file (or positions[i]) and the field.
+Status CheckSummary(const PositionSummary& summary, const SummaryOptions& options);
+
 // One recording's text as handed to core, with the pose a client says it is.
 struct RecordingText {
   std::string name;                  // for messages, and kept as PositionSummary::file

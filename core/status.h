@@ -8,11 +8,36 @@
 
 namespace imucal {
 
-// Why an operation failed. kInvalidInput: the data or options handed in are
-// wrong and the message says where; kNotFound: a named thing does not exist;
-// kConflict: the request contradicts the stored state; kInternal: a fault of
-// ours or of the environment (storage), with a message for the operator's log.
-enum class StatusCode { kOk, kInvalidInput, kNotFound, kConflict, kInternal };
+// Why an operation failed. The first five are what the core produces:
+// kInvalidInput: the data or options handed in are well-formed but wrong or
+// unusable, and the message says where; kNotFound: a named thing does not exist;
+// kConflict: the request contradicts the stored state; kUnavailable: storage (or
+// another dependency) cannot be used now and a retry may succeed; kInternal: a
+// fault of ours or of the environment, with a message for the operator's log.
+// The others are the service's: a request that is not well-formed (kMalformed),
+// credentials (kUnauthenticated, kPermissionDenied), and what its HTTP edge
+// refuses. api/problem.cc is the one place that maps a code to an HTTP status.
+enum class StatusCode {
+  kOk,
+  kInvalidInput,
+  kNotFound,
+  kConflict,
+  kUnavailable,
+  kInternal,
+  kMalformed,
+  kUnauthenticated,
+  kPermissionDenied,
+  kMethodNotAllowed,    // a known path, another method
+  kTimeout,             // the request did not arrive in time
+  kLengthRequired,      // a body without a Content-Length
+  kTooLarge,            // a body over the limit
+  kTargetTooLong,       // a request line over the limit
+  kUnsupportedMedia,    // a content type or encoding not accepted
+  kExpectationFailed,   // an Expect other than 100-continue
+  kHeadTooLarge,        // too many header fields, or too long ones
+  kNotImplemented,      // a method the server does not know
+  kVersionNotSupported, // an HTTP version other than 1.0 and 1.1
+};
 
 class [[nodiscard]] Status {
  public:
@@ -27,8 +52,19 @@ class [[nodiscard]] Status {
   static Status Conflict(std::string message) {
     return Status(StatusCode::kConflict, std::move(message));
   }
+  static Status Unavailable(std::string message) {
+    return Status(StatusCode::kUnavailable, std::move(message));
+  }
   static Status Internal(std::string message) {
     return Status(StatusCode::kInternal, std::move(message));
+  }
+  static Status Malformed(std::string message) {
+    return Status(StatusCode::kMalformed, std::move(message));
+  }
+  // Any code, for the service's own (HTTP edge, credentials).
+  static Status Of(StatusCode code, std::string message) {
+    assert(code != StatusCode::kOk);
+    return Status(code, std::move(message));
   }
 
   bool ok() const { return code_ == StatusCode::kOk; }

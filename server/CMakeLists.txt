@@ -29,6 +29,8 @@ endforeach()
 add_library(imucal_server
   config.cc
   event_server.cc
+  http_library.cc
+  open_store.cc
   service.cc
   sqlite_store.cc
   stderr_writer.cc

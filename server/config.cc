@@ -59,7 +59,7 @@ Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
   return out;
 }
 
-Result<ServiceConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env) {
+Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env) {
   Result<ParsedFlags> flags =
       ParseFlags(args, {"db", "listen", "max-upload-mb", "threads"}, {"anonymous-read"});
   if (!flags.ok()) return flags.status();
@@ -79,11 +79,14 @@ Result<ServiceConfig> ParseServeConfig(const std::vector<std::string>& args, con
     }
     return std::nullopt;
   };
-  ServiceConfig config;
+  ServeConfig serve;
+  ServiceConfig& config = serve.service;
   std::string what;
   if (auto v = get("db", "IMUCAL_DB", &what)) {
-    if (v->empty()) return Status::InvalidInput(what + " must name a database file");
-    config.db_path = *v;
+    if (v->empty()) {
+      return Status::InvalidInput(what + " must name a database: a file or a postgresql:// URI");
+    }
+    serve.db = *v;
   }
   if (auto v = get("listen", "IMUCAL_LISTEN", &what)) {
     const std::size_t colon = v->rfind(':');
@@ -111,7 +114,7 @@ Result<ServiceConfig> ParseServeConfig(const std::vector<std::string>& args, con
     if (!n.ok()) return n.status();
     config.threads = static_cast<int>(*n);
   }
-  return config;
+  return serve;
 }
 
 }  // namespace imucal

@@ -15,11 +15,16 @@ namespace imucal {
 // Looks up an environment variable; nullptr when unset.
 using Environment = std::function<const char*(const char*)>;
 
-// `serve` flags: --db PATH, --listen HOST:PORT, --anonymous-read, --max-upload-mb N,
+struct ServeConfig {
+  std::string db = "imucal.db";  // --db, IMUCAL_DB: a file path (SQLite) or a postgresql:// URI
+  ServiceConfig service;
+};
+
+// `serve` flags: --db DB, --listen HOST:PORT, --anonymous-read, --max-upload-mb N,
 // --threads N. Each may instead come from IMUCAL_DB, IMUCAL_LISTEN,
 // IMUCAL_ANONYMOUS_READ (1/true/yes or 0/false/no), IMUCAL_MAX_UPLOAD_MB,
 // IMUCAL_THREADS; a flag wins over its variable.
-Result<ServiceConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env);
+Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env);
 
 // Flags of the form --name VALUE or --name=VALUE (names in `with_value`), and
 // positional arguments. Unknown flags are errors.

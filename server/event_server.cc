@@ -1,7 +1,8 @@
-// The epoll-driven connection handling of EventServer.
+// The epoll-driven connections of EventServer, and the framing of each request.
 #include "server/event_server.h"
 
 #include <arpa/inet.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -11,108 +12,51 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <cstring>
-#include <string>
 
 namespace imucal {
+
+using Clock = std::chrono::steady_clock;
 
 struct EventServer::Connection {
   int fd = -1;
   Shard* shard = nullptr;  // the one whose event thread waits for it
   std::string remote_ip, local_ip;
   int remote_port = -1, local_port = -1;
-  std::vector<char> input = std::vector<char>(16 << 10);  // received, [begin, end) unread
+  std::vector<char> input = std::vector<char>(16u << 10);  // received; [begin, end) unread
   std::size_t input_begin = 0, input_end = 0;
   std::size_t requests = 0;  // answered
-  // What an event thread could not send without waiting; a worker sends it, then,
-  // if close_after_output, lingers (Linger) and ends the connection.
+  // What an event thread could not send without waiting; a worker sends it, then
+  // drains the connection if close_after_output.
   std::string output;
   bool close_after_output = false;
-  bool busy = false;  // taken by a thread: in no epoll wait, never closed for idleness
-  std::chrono::steady_clock::time_point idle_since;  // the last answer, or the accept
+  bool busy = false;      // taken by a thread: in no epoll wait, never swept
+  bool draining = false;  // answered for the last time; what still comes is dropped
+  std::size_t drained = 0;
+  Clock::time_point idle_since;  // the last answer, the accept, or the drain's start
 
   std::string_view Unread() const {
     return {input.data() + input_begin, input_end - input_begin};
+  }
+  void Consume(std::size_t n) {
+    input_begin += n;
+    if (input_begin == input_end) input_begin = input_end = 0;
   }
 };
 
 namespace {
 
-// Quick requests answered on an event thread per wake of one connection (pipelined
-// ones); the rest wait for the next wake, so one client cannot hold the thread.
-constexpr int kQuickPerWake = 8;
+// Requests answered from memory per wake of one connection (pipelined ones); the
+// rest wait for the next wake, so that one client cannot hold its event thread.
+constexpr int kFromMemoryPerWake = 8;
+constexpr std::size_t kDrainBytes = 16u << 20;
+constexpr std::chrono::seconds kDrainTime{2};
+// Writes gathered before a send, so that a response's head and a small body
+// leave in one.
+constexpr std::size_t kGatherBytes = 64u << 10;
 
-// Where the head of the request at the start of `bytes` ends (after its empty
-// line, CRLF or bare LF as the library accepts), or npos while it is incomplete.
-std::size_t HeadEnd(std::string_view bytes) {
-  const std::size_t crlf = bytes.find("\n\r\n");
-  const std::size_t lf = bytes.find("\n\n");
-  return std::min(crlf == std::string_view::npos ? crlf : crlf + 3,
-                  lf == std::string_view::npos ? lf : lf + 2);
-}
-
-bool StartsWithNoCase(std::string_view s, std::string_view prefix) {
-  return s.size() >= prefix.size() &&
-         std::equal(prefix.begin(), prefix.end(), s.begin(), [](char a, char b) {
-           return std::tolower(static_cast<unsigned char>(a)) == b;
-         });
-}
-
-// Whether a request head announces a body.
-bool HasBody(std::string_view head) {
-  for (std::size_t pos = head.find('\n'); pos != std::string_view::npos;
-       pos = head.find('\n', pos + 1)) {
-    const std::string_view line = head.substr(pos + 1);
-    if (StartsWithNoCase(line, "content-length:") || StartsWithNoCase(line, "transfer-encoding:")) {
-      return true;
-    }
-  }
-  return false;
-}
-
-// Blocking sends end at the socket's SO_SNDTIMEO.
-bool SendAll(int fd, const char* p, std::size_t n) {
-  while (n > 0) {
-    const ssize_t k = ::send(fd, p, n, MSG_NOSIGNAL);
-    if (k < 0 && errno == EINTR) continue;
-    if (k <= 0) return false;
-    p += k;
-    n -= static_cast<std::size_t>(k);
-  }
-  return true;
-}
-
-// After a response that ends the connection: the write side is shut, so that the
-// client sees the end, and what it still sends (a refused body) is read and dropped
-// until it pauses for 100 ms, at most 16 MB or 2 s. Closing with unread bytes would
-// reset the connection, and the client could lose the response.
-void Linger(int fd) {
-  ::shutdown(fd, SHUT_WR);
-  constexpr std::size_t kMaxBytes = 16u << 20;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  char buffer[1 << 16];
-  for (std::size_t drained = 0;
-       drained < kMaxBytes && std::chrono::steady_clock::now() < deadline;) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 100) <= 0) return;
-    const ssize_t n = ::recv(fd, buffer, sizeof buffer, MSG_DONTWAIT);
-    if (n <= 0) return;
-    drained += static_cast<std::size_t>(n);
-  }
-}
-
-// Whether bytes have arrived that nothing has read yet.
-bool HasUnread(const EventServer::Connection& c) {
-  char byte;
-  return c.input_begin < c.input_end || ::recv(c.fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) > 0;
-}
-
-void SetTimeout(int fd, int option, std::chrono::seconds timeout) {
-  const timeval tv{static_cast<time_t>(timeout.count()), 0};
-  ::setsockopt(fd, SOL_SOCKET, option, &tv, sizeof tv);
-}
+thread_local bool t_timed_out = false;
 
 void Address(const sockaddr_storage& a, std::string& ip, int& port) {
   char host[INET6_ADDRSTRLEN] = {};
@@ -128,14 +72,48 @@ void Address(const sockaddr_storage& a, std::string& ip, int& port) {
   ip = host;
 }
 
-// Reads what has arrived without waiting; false when the peer closed or failed.
-bool Receive(EventServer::Connection& c) {
+// Waits until `fd` is ready for `events`, the server is woken to stop (wake_fd;
+// -1: not waited for), or the timeout passes; true only in the first case.
+bool WaitFor(int fd, short events, int wake_fd, std::chrono::milliseconds timeout) {
+  pollfd p[2] = {{fd, events, 0}, {wake_fd, POLLIN, 0}};
+  int n;
+  do {
+    n = ::poll(p, 2, static_cast<int>(timeout.count()));
+  } while (n < 0 && errno == EINTR);
+  return n > 0 && (p[1].revents & POLLIN) == 0 && (p[0].revents & (events | POLLHUP | POLLERR)) != 0;
+}
+
+// Sends everything, waiting for the socket up to `timeout` at a time (also while
+// the server stops: a response in flight is finished).
+bool SendAll(int fd, const char* p, std::size_t n, std::chrono::milliseconds timeout) {
+  while (n > 0) {
+    const ssize_t k = ::send(fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (k > 0) {
+      p += k;
+      n -= static_cast<std::size_t>(k);
+    } else if (k < 0 && errno == EINTR) {
+      continue;
+    } else if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      if (!WaitFor(fd, POLLOUT, -1, timeout)) return false;
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Reads what has arrived without waiting, growing the buffer for a head up to
+// `max_buffer`; false when the peer closed or failed.
+bool Receive(EventServer::Connection& c, std::size_t max_buffer) {
   if (c.input_begin > 0) {
     std::memmove(c.input.data(), c.input.data() + c.input_begin, c.input_end - c.input_begin);
     c.input_end -= c.input_begin;
     c.input_begin = 0;
   }
-  if (c.input_end == c.input.size()) return true;  // full: the library reads the rest
+  if (c.input_end == c.input.size()) {
+    if (c.input.size() >= max_buffer) return true;  // the head reader refuses what is this long
+    c.input.resize(std::min(max_buffer, 2 * c.input.size()));
+  }
   const ssize_t n =
       ::recv(c.fd, c.input.data() + c.input_end, c.input.size() - c.input_end, MSG_DONTWAIT);
   if (n > 0) {
@@ -145,182 +123,235 @@ bool Receive(EventServer::Connection& c) {
   return n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR);
 }
 
-// The library's view of one request on a connection: reads come from the
-// connection's unread bytes, then from the socket; writes are gathered so that a
-// response's head and a small body leave in one send. On an event thread
-// (may_wait false) a send never waits: what the socket does not take at once is
-// kept in the connection's output for a worker.
-class ConnectionStream final : public httplib::Stream {
- public:
-  ConnectionStream(EventServer::Connection& c, const EventServerOptions& options, bool may_wait)
-      : c_(c),
-        may_wait_(may_wait),
-        read_timeout_ms_(static_cast<int>(options.read_timeout.count() * 1000)),
-        write_timeout_ms_(static_cast<int>(options.write_timeout.count() * 1000)),
-        min_bytes_per_s_(static_cast<double>(options.min_request_bytes_per_s)),
-        grace_(options.min_rate_grace) {}
-
-  // Both cpp-httplib 0.11's interface and later ones (wait_readable, wait_writable,
-  // duration) are provided; no `override`, so that each version finds its own.
-  bool is_readable() const {
-    return c_.input_begin < c_.input_end || Wait(POLLIN, read_timeout_ms_);
+// The wire form of a reply the server sends itself (from memory, or a refusal),
+// with the same fields cpp-httplib's responses have.
+std::string Serialize(const Reply& r, bool head_request, bool ends, const EventServerOptions& o) {
+  std::string out;
+  out.reserve(256 + r.body.size());
+  out += "HTTP/1.1 ";
+  out += std::to_string(r.status);
+  out += ' ';
+  out += StatusTitle(r.status);
+  out += "\r\n";
+  if (!r.content_type.empty()) {
+    out += "Content-Type: ";
+    out += r.content_type;
+    out += "\r\n";
   }
-  bool wait_readable() const { return is_readable(); }
-  bool is_writable() const { return Wait(POLLOUT, write_timeout_ms_); }
-  bool wait_writable() const { return is_writable(); }
-  time_t duration() const { return 0; }
-
-  // Blocking reads past the buffered bytes end at the socket's SO_RCVTIMEO.
-  ssize_t read(char* ptr, size_t size) {
-    if (c_.input_begin == c_.input_end) {
-      // Whatever is gathered goes first: a client may wait for "100 Continue".
-      if (!Flush() || TooSlow()) return Fail(-1);
-      ssize_t n;
-      do {
-        n = ::recv(c_.fd, c_.input.data(), c_.input.size(), 0);
-      } while (n < 0 && errno == EINTR);
-      if (n <= 0) return Fail(n == 0 ? 0 : -1);  // the peer closed; an error or a timeout
-      c_.input_begin = 0;
-      c_.input_end = static_cast<std::size_t>(n);
-    }
-    const std::size_t k = std::min(size, c_.input_end - c_.input_begin);
-    std::memcpy(ptr, c_.input.data() + c_.input_begin, k);
-    c_.input_begin += k;
-    bytes_read_ += k;
-    return static_cast<ssize_t>(k);
+  const bool not_modified = r.status == 304;  // no Content-Length (RFC 9110 §8.6)
+  if (!not_modified) {
+    out += "Content-Length: ";
+    out += std::to_string(r.body.size());
+    out += "\r\n";
   }
-
-  using httplib::Stream::write;
-  ssize_t write(const char* ptr, size_t size) {
-    const std::string_view bytes(ptr, size);
-    // The library writes a response's status line and headers in one piece.
-    if (!head_written_ && bytes.starts_with("HTTP/1.") && bytes.size() > 9 && bytes[9] != '1') {
-      head_written_ = true;
-      closes_ = bytes.find("\r\nConnection: close\r\n") != std::string_view::npos;
-    }
-    if (out_.size() + size > kGatherBytes) {
-      if (!Flush()) return -1;
-      if (size > kGatherBytes) return Send(ptr, size) ? static_cast<ssize_t>(size) : -1;
-    }
-    out_.append(ptr, size);
-    return static_cast<ssize_t>(size);
+  for (const auto& [name, value] : r.headers) {
+    out += name;
+    out += ": ";
+    out += value;
+    out += "\r\n";
   }
+  out += ends ? "Connection: close\r\n"
+              : "Keep-Alive: timeout=" + std::to_string(o.keep_alive_timeout.count()) +
+                    ", max=" + std::to_string(o.keep_alive_max_requests) + "\r\n";
+  out += "\r\n";
+  if (!head_request && !not_modified) out += r.body;
+  return out;
+}
 
-  void get_remote_ip_and_port(std::string& ip, int& port) const {
-    ip = c_.remote_ip;
-    port = c_.remote_port;
-  }
-  void get_local_ip_and_port(std::string& ip, int& port) const {
-    ip = c_.local_ip;
-    port = c_.local_port;
-  }
-  socket_t socket() const { return c_.fd; }
+Status TooLarge(std::uint64_t declared, std::uint64_t limit) {
+  return Status::Of(StatusCode::kTooLarge,
+                    "the request body (Content-Length " + std::to_string(declared) +
+                        ") is larger than the limit of " + std::to_string(limit >> 20) +
+                        " MB (imucald --max-upload-mb)");
+}
 
-  bool Flush() {
-    const bool sent = Send(out_.data(), out_.size());
-    out_.clear();
-    return sent;
-  }
-  // The response said "Connection: close" (a refused request whose body was never
-  // read, say), or a read failed (the rest of a body may be on its way, and must
-  // never be read as a request): the connection ends once the response is sent.
-  bool closes() const { return closes_ || read_failed_; }
-
- private:
-  static constexpr std::size_t kGatherBytes = 64 << 10;
-
-  ssize_t Fail(ssize_t result) {
-    read_failed_ = true;
-    return result;
-  }
-
-  // Past the grace period, the request has arrived slower than the minimum rate.
-  bool TooSlow() const {
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start_;
-    return elapsed > grace_ && static_cast<double>(bytes_read_) < min_bytes_per_s_ * elapsed.count();
-  }
-
-  bool Wait(short events, int timeout_ms) const {
-    pollfd p{c_.fd, events, 0};
-    int n;
-    do {
-      n = ::poll(&p, 1, timeout_ms);
-    } while (n < 0 && errno == EINTR);
-    return n > 0 && (p.revents & events) != 0;
-  }
-
-  bool Send(const char* p, std::size_t n) {
-    if (may_wait_) return SendAll(c_.fd, p, n);
-    while (n > 0 && c_.output.empty()) {
-      const ssize_t k = ::send(c_.fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT);
-      if (k < 0 && errno == EINTR) continue;
-      if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
-      if (k <= 0) return false;
-      p += k;
-      n -= static_cast<std::size_t>(k);
-    }
-    c_.output.append(p, n);
-    return true;
-  }
-
-  EventServer::Connection& c_;
-  const bool may_wait_;
-  const int read_timeout_ms_, write_timeout_ms_;
-  const double min_bytes_per_s_;
-  const std::chrono::seconds grace_;
-  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::size_t bytes_read_ = 0;
-  std::string out_;
-  bool head_written_ = false;
-  bool closes_ = false;
-  bool read_failed_ = false;
-};
+bool ReadsOnly(std::string_view method) { return method == "GET" || method == "HEAD"; }
 
 }  // namespace
 
-EventServer::EventServer(EventServerOptions options) : options_(std::move(options)) {
-  // The library's accept loop hands each socket to this pool, which only adds it
-  // to the epoll set.
-  new_task_queue = [] { return new httplib::ThreadPool(1); };
-  // What the library says in its Keep-Alive header.
-  set_keep_alive_timeout(options_.keep_alive_timeout.count());
-  set_keep_alive_max_count(options_.keep_alive_max_requests);
+// A request's bytes for the library on a worker: the head and body from the
+// connection's buffer, then from the socket, never past the body's end. Writes
+// are gathered and sent waiting up to write_timeout.
+class EventServer::Channel final : public RequestChannel {
+ public:
+  Channel(EventServer& server, Connection& c, const RequestHead& head)
+      : server_(server),
+        c_(c),
+        left_(head.size - head.begin + head.content_length),
+        close_requested_(head.close) {}
+
+  ssize_t Read(char* data, std::size_t size) override {
+    if (left_ == 0) return 0;
+    if (c_.input_begin == c_.input_end && !Fill()) return -1;
+    const std::size_t k = std::min({size, left_, c_.input_end - c_.input_begin});
+    std::memcpy(data, c_.input.data() + c_.input_begin, k);
+    c_.Consume(k);
+    left_ -= k;
+    read_ += k;
+    return static_cast<ssize_t>(k);
+  }
+
+  ssize_t Write(const char* data, std::size_t size) override {
+    if (out_.size() + size > kGatherBytes) {
+      if (!Flush()) return -1;
+      if (size > kGatherBytes) return SendNow(data, size) ? static_cast<ssize_t>(size) : -1;
+    }
+    out_.append(data, size);
+    return static_cast<ssize_t>(size);
+  }
+
+  bool EndsAfterResponse() override {
+    if (!ends_) {
+      ends_ = close_requested_ || c_.requests + 1 >= server_.options_.keep_alive_max_requests ||
+              server_.stopping_ || left_ > 0;
+    }
+    return *ends_;
+  }
+
+  const std::string& remote_ip() const override { return c_.remote_ip; }
+  int remote_port() const override { return c_.remote_port; }
+  const std::string& local_ip() const override { return c_.local_ip; }
+  int local_port() const override { return c_.local_port; }
+  int socket() const override { return c_.fd; }
+
+  bool Flush() {
+    const bool sent = SendNow(out_.data(), out_.size());
+    out_.clear();
+    return sent;
+  }
+  // Whether the connection must end after this request: the response said so,
+  // or none was written.
+  bool ends() const { return !ends_ || *ends_; }
+
+ private:
+  bool SendNow(const char* p, std::size_t n) {
+    return SendAll(c_.fd, p, n,
+                   std::chrono::duration_cast<std::chrono::milliseconds>(server_.options_.write_timeout));
+  }
+
+  // Waits for more of the request (the buffer is empty), within the read timeout
+  // and the minimum rate; anything gathered goes first (a client may wait for
+  // "100 Continue").
+  bool Fill() {
+    if (!Flush()) return false;
+    const EventServerOptions& o = server_.options_;
+    const std::chrono::duration<double> elapsed = Clock::now() - start_;
+    if (elapsed > o.min_rate_grace &&
+        static_cast<double>(read_) < static_cast<double>(o.min_request_bytes_per_s) * elapsed.count()) {
+      t_timed_out = true;
+      return false;
+    }
+    if (!WaitFor(c_.fd, POLLIN, server_.wake_fd_,
+                 std::chrono::duration_cast<std::chrono::milliseconds>(o.read_timeout))) {
+      t_timed_out = !server_.stopping_;
+      return false;
+    }
+    ssize_t n;
+    do {
+      n = ::recv(c_.fd, c_.input.data(), c_.input.size(), MSG_DONTWAIT);
+    } while (n < 0 && errno == EINTR);
+    if (n <= 0) return false;
+    c_.input_begin = 0;
+    c_.input_end = static_cast<std::size_t>(n);
+    return true;
+  }
+
+  EventServer& server_;
+  Connection& c_;
+  std::size_t left_;  // of the request's head and body, still to be read
+  const bool close_requested_;
+  std::optional<bool> ends_;
+  const Clock::time_point start_ = Clock::now();
+  std::size_t read_ = 0;
+  std::string out_;
+};
+
+EventServer::EventServer(EventServerOptions options, EventHandlers handlers, HttpLibrary& library)
+    : options_(std::move(options)),
+      handlers_(std::move(handlers)),
+      library_(library),
+      wake_fd_(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK)) {}
+
+EventServer::~EventServer() {
+  if (listen_fd_ >= 0) ::close(listen_fd_);
+  if (wake_fd_ >= 0) ::close(wake_fd_);
 }
 
-EventServer::~EventServer() = default;
+bool EventServer::RequestTimedOut() { return t_timed_out; }
 
-bool EventServer::Serve() {
+Result<int> EventServer::Listen(const std::string& host, int port) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  const std::string where = host + ":" + std::to_string(port);
+  if (const int rc = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found);
+      rc != 0) {
+    return Status::Unavailable("cannot listen on " + where + ": " + ::gai_strerror(rc));
+  }
+  const int fd = ::socket(found->ai_family, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  int yes = 1;
+  // SO_REUSEADDR lets a restarted server bind past connections in TIME_WAIT; it
+  // never lets two listen on one port (SO_REUSEPORT would, and split the traffic).
+  const bool bound = fd >= 0 && ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes) == 0 &&
+                     ::bind(fd, found->ai_addr, found->ai_addrlen) == 0;
+  const int error = errno;
+  ::freeaddrinfo(found);
+  if (!bound) {
+    if (fd >= 0) ::close(fd);
+    return Status::Unavailable("cannot listen on " + where + ": " +
+                               (error == EADDRINUSE ? "address already in use (another imucald, or "
+                                                      "another program, listens there)"
+                                                    : std::strerror(error)));
+  }
+  sockaddr_storage a{};
+  socklen_t size = sizeof a;
+  if (::listen(fd, SOMAXCONN) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size) != 0) {
+    ::close(fd);
+    return Status::Unavailable("cannot listen on " + where + ": " + std::strerror(errno));
+  }
+  std::string ip;
+  int chosen = 0;
+  Address(a, ip, chosen);
+  listen_fd_ = fd;
+  return chosen;
+}
+
+void EventServer::Serve() {
+  if (listen_fd_ < 0 || wake_fd_ < 0 || stopping_) return;
   const int event_threads = options_.event_threads > 0
                                 ? options_.event_threads
                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  bool ready = wake_fd_ >= 0;
+  bool ready = true;
   for (int i = 0; ready && i < event_threads; ++i) {
     auto shard = std::make_unique<Shard>();
     shard->epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
     // Level-triggered: once written, every event thread's wait returns it.
     epoll_event wake{EPOLLIN, {.ptr = nullptr}};
-    ready = shard->epoll_fd >= 0 &&
-            ::epoll_ctl(shard->epoll_fd, EPOLL_CTL_ADD, wake_fd_, &wake) == 0;
+    ready = shard->epoll_fd >= 0 && ::epoll_ctl(shard->epoll_fd, EPOLL_CTL_ADD, wake_fd_, &wake) == 0;
     shards_.push_back(std::move(shard));
   }
-  stopping_ = false;
-  bool served = false;
   if (ready) {
-    for (auto& shard : shards_) {
-      event_threads_.emplace_back([this, s = shard.get()] { WaitForEvents(*s); });
-    }
+    for (auto& shard : shards_) event_threads_.emplace_back([this, s = shard.get()] { WaitForEvents(*s); });
     for (int i = 0; i < std::max(1, options_.workers); ++i) workers_.emplace_back([this] { Work(); });
-    served = listen_after_bind();  // returns after stop()
+    running_ = true;
+    while (!stopping_) {
+      if (!WaitFor(listen_fd_, POLLIN, wake_fd_, std::chrono::milliseconds(-1))) continue;
+      const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (fd >= 0) {
+        Accept(fd);
+      } else if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));  // until a descriptor frees
+      }
+    }
   }
-
+  ::close(listen_fd_);  // new clients are refused from here on
+  listen_fd_ = -1;
   // Event threads first (they may still hand requests to workers), then the
   // workers, which answer every request handed to them before they end.
-  stopping_ = true;
-  if (wake_fd_ >= 0) {
-    const std::uint64_t one = 1;
-    [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);  // cannot overflow
-  }
+  Stop();
   for (std::thread& t : event_threads_) t.join();
   {
     std::lock_guard<std::mutex> lock(work_mutex_);  // no worker between its check and its wait
@@ -335,8 +366,13 @@ bool EventServer::Serve() {
     if (shard->epoll_fd >= 0) ::close(shard->epoll_fd);
   }
   shards_.clear();
-  if (wake_fd_ >= 0) ::close(wake_fd_);
-  return served;
+  running_ = false;
+}
+
+void EventServer::Stop() {
+  stopping_ = true;
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);  // cannot overflow
 }
 
 std::size_t EventServer::OpenConnections() {
@@ -353,46 +389,32 @@ std::size_t EventServer::WaitingForWorker() {
   return work_.size();
 }
 
-bool EventServer::process_and_close_socket(socket_t sock) {
-  if (shards_.empty()) {  // listen_after_bind called without Serve: nothing to serve with
-    ::close(sock);
-    return false;
-  }
+void EventServer::Accept(int fd) {
   int yes = 1;
-  ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
-  SetTimeout(sock, SO_RCVTIMEO, options_.read_timeout);
-  SetTimeout(sock, SO_SNDTIMEO, options_.write_timeout);
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   auto owned = std::make_unique<Connection>();
   Connection& c = *owned;
-  c.fd = sock;
+  c.fd = fd;
   sockaddr_storage a{};
   socklen_t size = sizeof a;
-  if (::getpeername(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
-    Address(a, c.remote_ip, c.remote_port);
-  }
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, c.remote_ip, c.remote_port);
   size = sizeof a;
-  if (::getsockname(sock, reinterpret_cast<sockaddr*>(&a), &size) == 0) {
-    Address(a, c.local_ip, c.local_port);
-  }
-  c.idle_since = std::chrono::steady_clock::now();
-
+  if (::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, c.local_ip, c.local_port);
+  c.idle_since = Clock::now();
   Shard& shard = *shards_[next_shard_++ % shards_.size()];  // only the accept loop calls this
   c.shard = &shard;
   std::lock_guard<std::mutex> lock(shard.mutex);
   shard.connections.emplace(&c, std::move(owned));
   epoll_event ev{EPOLLIN | EPOLLONESHOT, {.ptr = &c}};
-  if (::epoll_ctl(shard.epoll_fd, EPOLL_CTL_ADD, sock, &ev) != 0) {
-    CloseLocked(shard, c);
-    return false;
-  }
-  return true;
+  if (::epoll_ctl(shard.epoll_fd, EPOLL_CTL_ADD, fd, &ev) != 0) CloseLocked(shard, c);
 }
 
 void EventServer::WaitForEvents(Shard& shard) {
   constexpr int kMaxEvents = 64;
   epoll_event events[kMaxEvents];
   Connection* ready[kMaxEvents];
-  auto last_sweep = std::chrono::steady_clock::now();
+  auto last_sweep = Clock::now();
+  const std::size_t max_buffer = options_.head_limits.max_head_bytes + 1;
   for (bool woken = false; !woken;) {
     const int n = ::epoll_wait(shard.epoll_fd, events, kMaxEvents, 1000);
     if (n < 0 && errno != EINTR) return;
@@ -409,20 +431,22 @@ void EventServer::WaitForEvents(Shard& shard) {
         std::lock_guard<std::mutex> lock(shard.mutex);
         c->busy = true;
       }
-      if (Receive(*c)) {
+      if (c->draining) {
+        Drain(*c);
+      } else if (Receive(*c, max_buffer)) {
         ready[count++] = c;
       } else {
         Close(*c);
       }
     }
     if (count > 0) {
-      if (options_.begin_batch) options_.begin_batch();
+      if (handlers_.begin_batch) handlers_.begin_batch();
       for (int i = 0; i < count; ++i) Dispatch(*ready[i]);
-      if (options_.end_batch) options_.end_batch();
+      if (handlers_.end_batch) handlers_.end_batch();
     }
-    const auto now = std::chrono::steady_clock::now();
+    const auto now = Clock::now();
     if (now - last_sweep >= std::chrono::seconds(1)) {
-      CloseIdleConnections(shard);
+      Sweep(shard);
       last_sweep = now;
     }
   }
@@ -430,29 +454,115 @@ void EventServer::WaitForEvents(Shard& shard) {
 
 void EventServer::Dispatch(Connection& c) {
   for (int answered = 0;; ++answered) {
-    const std::string_view unread = c.Unread();
-    const std::size_t head_end = HeadEnd(unread);
-    if (head_end == std::string_view::npos) {
-      // A head longer than the buffer: the library reads it, and refuses it or not.
-      if (unread.size() == c.input.size()) return HandToWorker(c);
-      return Return(c);  // the rest of the head is still to come
+    const HeadParse p = ParseRequestHead(c.Unread(), options_.head_limits);
+    if (p.outcome == HeadParse::kIncomplete) return Return(c);  // the rest is still to come
+    const Clock::time_point received = Clock::now();
+    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, nullptr, false);
+    const RequestHead& head = p.head;
+    if (head.content_length > options_.max_body_bytes) {
+      return Refuse(c, TooLarge(head.content_length, options_.max_body_bytes), &head, false);
     }
-    if (answered == kQuickPerWake || !IsQuick(c)) return HandToWorker(c);
-    const bool keep = ServeOneRequest(c, /*may_wait=*/false);
-    // A worker waits for a client slow to read, or lingers for one still sending.
-    if (!c.output.empty() || (!keep && HasUnread(c))) {
-      c.close_after_output = !keep;
+    if (answered == kFromMemoryPerWake || head.content_length > 0 || !ReadsOnly(head.method)) {
       return HandToWorker(c);
     }
-    if (!keep) return Close(c);
+    const std::optional<Reply> reply = handlers_.from_memory(head, c.remote_ip, received);
+    if (!reply) return HandToWorker(c);
+    const bool ends = head.close || c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
+    std::string bytes = Serialize(*reply, head.method == "HEAD", ends, options_);
+    c.Consume(head.size);
+    ++c.requests;
+    c.idle_since = received;
+    Send(c, std::move(bytes), false);
+    if (!c.output.empty()) {  // a client slow to read: a worker waits for it
+      c.close_after_output = ends;
+      return HandToWorker(c);
+    }
+    if (ends) return Drain(c);
   }
 }
 
-bool EventServer::IsQuick(const Connection& c) const {
-  const std::string_view head = c.Unread().substr(0, HeadEnd(c.Unread()));
-  if (!options_.quick || !head.starts_with("GET ") || HasBody(head)) return false;
-  const std::string_view target = head.substr(4, head.find_first_of(" \r\n", 4) - 4);
-  return options_.quick("GET", target.substr(0, target.find('?')));
+void EventServer::ServeOnWorker(Connection& c) {
+  // The request handed over, and while the server runs, those pipelined after it.
+  for (bool first = true; first || !stopping_; first = false) {
+    const HeadParse p = ParseRequestHead(c.Unread(), options_.head_limits);
+    if (p.outcome == HeadParse::kIncomplete) return Return(c);
+    const Clock::time_point received = Clock::now();
+    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, nullptr, true);
+    const RequestHead& head = p.head;
+    if (head.content_length > options_.max_body_bytes) {
+      return Refuse(c, TooLarge(head.content_length, options_.max_body_bytes), &head, true);
+    }
+    c.Consume(head.begin);  // empty lines before the request line
+    t_timed_out = false;
+    Channel channel(*this, c, head);
+    const bool answered = library_.Serve(channel, head);
+    const bool sent = channel.Flush();
+    ++c.requests;
+    c.idle_since = received;
+    if (!answered || !sent || channel.ends()) return Drain(c);
+  }
+  Close(c);
+}
+
+void EventServer::Refuse(Connection& c, const Status& refusal, const RequestHead* head,
+                         bool may_wait) {
+  const Reply reply = handlers_.refuse(refusal, head, c.remote_ip, Clock::now());
+  c.input_begin = c.input_end = 0;  // nothing after a refused head is ever a request
+  if (!Send(c, Serialize(reply, false, true, options_), may_wait)) return Close(c);
+  if (!c.output.empty()) {
+    c.close_after_output = true;
+    return HandToWorker(c);
+  }
+  Drain(c);
+}
+
+bool EventServer::Send(Connection& c, std::string bytes, bool may_wait) {
+  if (may_wait) {
+    const auto timeout = std::chrono::duration_cast<std::chrono::milliseconds>(options_.write_timeout);
+    const bool sent = SendAll(c.fd, c.output.data(), c.output.size(), timeout) &&
+                      SendAll(c.fd, bytes.data(), bytes.size(), timeout);
+    c.output.clear();
+    return sent;
+  }
+  std::size_t offset = 0;
+  while (c.output.empty() && offset < bytes.size()) {
+    const ssize_t k = ::send(c.fd, bytes.data() + offset, bytes.size() - offset,
+                             MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (k > 0) {
+      offset += static_cast<std::size_t>(k);
+    } else if (k < 0 && errno == EINTR) {
+      continue;
+    } else if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      break;
+    } else {
+      return false;
+    }
+  }
+  c.output.append(bytes, offset);
+  return true;
+}
+
+void EventServer::Drain(Connection& c) {
+  if (!c.draining) {
+    ::shutdown(c.fd, SHUT_WR);
+    c.draining = true;
+    c.drained = 0;
+    c.idle_since = Clock::now();
+  }
+  char buffer[16u << 10];
+  for (;;) {
+    const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, MSG_DONTWAIT);
+    if (n > 0) {
+      c.drained += static_cast<std::size_t>(n);
+      if (c.drained > kDrainBytes) return Close(c);
+    } else if (n < 0 && errno == EINTR) {
+      continue;
+    } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      return Return(c);
+    } else {
+      return Close(c);  // the client closed: done
+    }
+  }
 }
 
 void EventServer::Work() {
@@ -465,49 +575,20 @@ void EventServer::Work() {
       c = work_.front();
       work_.pop_front();
     }
-    // Handed either output to send and perhaps a connection to end, or a request
-    // (its head whole, or longer than the buffer); then whatever whole requests follow.
-    bool keep = true;
+    // Handed either output to send (and perhaps a connection to end), or a request.
     if (!c->output.empty() || c->close_after_output) {
-      keep = SendAll(c->fd, c->output.data(), c->output.size()) && !c->close_after_output;
-      c->output.clear();
-    } else {
-      keep = ServeOneRequest(*c, /*may_wait=*/true);
+      const bool sent = Send(*c, "", true);
+      if (!sent) {
+        Close(*c);
+        continue;
+      }
+      if (c->close_after_output) {
+        Drain(*c);
+        continue;
+      }
     }
-    while (keep && HeadEnd(c->Unread()) != std::string_view::npos && !stopping_) {
-      keep = ServeOneRequest(*c, /*may_wait=*/true);
-    }
-    if (keep) {
-      Return(*c);
-    } else {
-      Linger(c->fd);
-      Close(*c);
-    }
+    ServeOnWorker(*c);
   }
-}
-
-bool EventServer::ServeOneRequest(Connection& c, bool may_wait) {
-  ConnectionStream strm(c, options_, may_wait);
-  const bool close_connection = c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
-  bool connection_closed = false;
-  // cpp-httplib 0.11 takes the request's stream alone; later versions also take the
-  // peer's and the local address. (A generic lambda: only the branch that compiles
-  // against the installed version is instantiated.)
-  const auto process = [&](auto& server) {
-    if constexpr (requires {
-                    server.process_request(strm, close_connection, connection_closed, nullptr);
-                  }) {
-      return server.process_request(strm, close_connection, connection_closed, nullptr);
-    } else {
-      return server.process_request(strm, c.remote_ip, c.remote_port, c.local_ip, c.local_port,
-                                    close_connection, connection_closed, nullptr);
-    }
-  };
-  const bool answered = process(*this);
-  const bool sent = strm.Flush();
-  ++c.requests;
-  c.idle_since = std::chrono::steady_clock::now();
-  return answered && sent && !connection_closed && !close_connection && !strm.closes();
 }
 
 void EventServer::Return(Connection& c) {
@@ -535,19 +616,20 @@ void EventServer::Close(Connection& c) {
 
 void EventServer::CloseLocked(Shard& shard, Connection& c) {
   ::epoll_ctl(shard.epoll_fd, EPOLL_CTL_DEL, c.fd, nullptr);
-  ::shutdown(c.fd, SHUT_RDWR);
   ::close(c.fd);
   shard.connections.erase(&c);  // frees c
 }
 
-void EventServer::CloseIdleConnections(Shard& shard) {
-  const auto limit = std::chrono::steady_clock::now() - options_.keep_alive_timeout;
+void EventServer::Sweep(Shard& shard) {
+  const auto now = Clock::now();
   std::lock_guard<std::mutex> lock(shard.mutex);
-  std::vector<Connection*> idle;
+  std::vector<Connection*> expired;
   for (const auto& [c, owned] : shard.connections) {
-    if (!c->busy && c->idle_since < limit) idle.push_back(c);
+    if (!c->busy && now - c->idle_since > (c->draining ? kDrainTime : options_.keep_alive_timeout)) {
+      expired.push_back(c);
+    }
   }
-  for (Connection* c : idle) CloseLocked(shard, *c);
+  for (Connection* c : expired) CloseLocked(shard, *c);
 }
 
 }  // namespace imucal

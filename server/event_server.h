@@ -1,13 +1,13 @@
-// An httplib::Server whose open connections wait in one epoll set, not in a thread
-// each. cpp-httplib 0.11.4 gives every connection a worker for as long as it stays
-// open, so each request on a keep-alive connection costs a thread wake-up and a
-// context switch, and idle connections hold workers. Here event threads (one per
-// core) gather each request's head as it arrives; quick requests are answered on
-// the event thread, in batches, the others by a worker. Either way the library's
-// own request handling (parsing, routing, limits, error pages) answers them.
+// imucald's HTTP/1.1 connections. It listens on a socket of its own (SO_REUSEADDR
+// only: a second server on a port in use fails to start instead of taking half of
+// its connections). Open connections wait in epoll sets, one per event thread,
+// and no event thread ever waits for a client. Every request's head is read whole
+// and passes ParseRequestHead (api/http_head.h) before anything serves it, and no
+// body is read past its Content-Length: what is a request, and where it ends, is
+// decided here and only here. A request without a body that the application can
+// answer from memory is answered on its event thread; the others by a worker,
+// through cpp-httplib (server/http_library.h).
 #pragma once
-
-#include <sys/types.h>
 
 #include <atomic>
 #include <chrono>
@@ -18,91 +18,123 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
 #include <vector>
 
-#include <httplib.h>
+#include "api/http_head.h"
+#include "api/problem.h"
+#include "server/http_library.h"
 
 namespace imucal {
 
 struct EventServerOptions {
   // Requests processed at once by workers. An idle connection holds no worker; a
-  // request holds one until it is answered (reading a slow upload included).
+  // request holds one until it is answered (reading its body included).
   int workers = 64;
-  // Threads waiting on the epoll set; 0: one per core.
+  // Threads waiting on the epoll sets; 0: one per core.
   int event_threads = 0;
-  // Requests answered on an event thread: a GET without a body whose method and
-  // path (no query) this accepts. They must be quick, since the other connections
-  // of that thread wait meanwhile. Nothing is answered there when empty.
-  std::function<bool(std::string_view method, std::string_view path)> quick = nullptr;
-  // Called on an event thread before and after it answers the quick requests of
-  // one wake (up to 64 connections). Every one of those requests was received
-  // before begin_batch runs, so what it reads then is recent enough for all.
-  std::function<void()> begin_batch = nullptr, end_batch = nullptr;
   // An idle keep-alive connection is closed after this long; so is one whose next
-  // request's head has not arrived within it.
+  // request's head has not arrived whole within it.
   std::chrono::seconds keep_alive_timeout{5};
   // Requests on one connection; the last is answered with "Connection: close".
   std::size_t keep_alive_max_requests = 1000;
-  // A read or a write that waits longer than this ends the connection.
+  // A worker's wait for more of a body, or for the client to take a response.
   std::chrono::seconds read_timeout{10};
   std::chrono::seconds write_timeout{10};
-  // Past its first min_rate_grace, a request (its body, for a worker) must have
-  // arrived at this average rate, or its connection ends: a client trickling a
-  // body would otherwise hold a worker for as long as it likes.
+  // Past its first min_rate_grace, a body must arrive at this average rate, or the
+  // request fails (408): a trickled body would otherwise hold a worker.
   std::size_t min_request_bytes_per_s = 1024;
   std::chrono::seconds min_rate_grace{10};
+  // A request declaring a larger body is refused (413) before any of it is read.
+  std::uint64_t max_body_bytes = 64u << 20;
+  HeadLimits head_limits;
 };
 
-class EventServer : public httplib::Server {
- public:
-  explicit EventServer(EventServerOptions options);
-  ~EventServer() override;
+// What the server asks of the application, besides cpp-httplib's handling.
+struct EventHandlers {
+  using Clock = std::chrono::steady_clock;
+  // The answer to `head` (no body) from memory alone, or nullopt.
+  std::function<std::optional<Reply>(const RequestHead& head, std::string_view remote,
+                                     Clock::time_point received)>
+      from_memory;
+  // The answer to a request refused on its head or its declared size; `head` when
+  // the head was read whole.
+  std::function<Reply(const Status& refusal, const RequestHead* head, std::string_view remote,
+                      Clock::time_point received)>
+      refuse;
+  // Around the requests answered from memory in one wake of an event thread.
+  std::function<void()> begin_batch, end_batch;
+};
 
-  // Serves the bound socket (bind_to_port / bind_to_any_port) until stop(); returns
-  // once the requests in flight are answered and every connection is closed.
-  // False when the server could not start (no epoll set, no bound socket).
-  bool Serve();
+class EventServer {
+ public:
+  EventServer(EventServerOptions options, EventHandlers handlers, HttpLibrary& library);
+  ~EventServer();
+
+  // Binds `host:port` (port 0: any free one) and listens; the port. kUnavailable
+  // when the address is in use, naming it.
+  Result<int> Listen(const std::string& host, int port);
+
+  // Serves the listening socket until Stop(); returns once the requests handed
+  // to workers are answered and every connection is closed.
+  void Serve();
+  // From any thread: the listener closes, reads still waiting for a client end.
+  void Stop();
+  bool running() const { return running_; }
 
   // Connections open now, and requests received that wait for a worker.
   std::size_t OpenConnections();
   std::size_t WaitingForWorker();
 
+  // Whether the request the calling worker serves failed to arrive in time (its
+  // body stalled past read_timeout, or came slower than the minimum rate).
+  static bool RequestTimedOut();
+
   struct Connection;  // a socket, its unread bytes and its state; in the .cc
 
  private:
   // The connections one event thread waits for, in its own epoll set: only that
-  // thread takes their events, so none is ever taken twice or after its close.
+  // thread takes their events, so none is taken twice or after its close.
   struct Shard {
     int epoll_fd = -1;
     std::mutex mutex;  // guards connections and each one's `busy`
     std::unordered_map<Connection*, std::unique_ptr<Connection>> connections;
   };
+  class Channel;  // a RequestChannel over a connection, for a worker
 
-  // Called by the library's accept loop for each new connection: the socket joins
-  // a shard instead of being served on the calling thread.
-  bool process_and_close_socket(socket_t sock) override;
-
+  void Accept(int fd);
   void WaitForEvents(Shard& shard);  // an event thread
-  void Work();                       // a worker: answers the requests handed to it
-  // Answers or hands on the complete requests received on `c`.
+  void Work();                       // a worker
+  // On an event thread: answers what can be answered from memory, hands the rest on.
   void Dispatch(Connection& c);
-  // One request, its head in c's buffer; false when the connection must end.
-  // Without may_wait (on an event thread), sends never wait (Connection::output).
-  bool ServeOneRequest(Connection& c, bool may_wait);
-  bool IsQuick(const Connection& c) const;
+  // On a worker: the requests whose heads are in c's buffer, through the library.
+  void ServeOnWorker(Connection& c);
+  // The refusal of a request; the connection then drains and ends.
+  void Refuse(Connection& c, const Status& refusal, const RequestHead* head, bool may_wait);
+  // Sends a whole response: without waiting on an event thread (what the socket
+  // does not take stays in c.output for a worker), or waiting up to write_timeout.
+  bool Send(Connection& c, std::string bytes, bool may_wait);
+  // Shuts the write side and reads and drops what the client still sends until it
+  // closes (at most 16 MB or 2 s) on an event thread: closing with unread bytes
+  // would reset the connection, and the client could lose the response.
+  void Drain(Connection& c);
   void Return(Connection& c);  // back into its shard's epoll set
   void HandToWorker(Connection& c);
   void Close(Connection& c);
-  // Those of the shard idle past keep_alive_timeout; on its event thread.
-  void CloseIdleConnections(Shard& shard);
+  void Sweep(Shard& shard);  // idle, unfinished and drained connections past their time
   static void CloseLocked(Shard& shard, Connection& c);  // shard.mutex held
 
   const EventServerOptions options_;
-  int wake_fd_ = -1;  // an eventfd that, once written, wakes every event thread to stop
+  const EventHandlers handlers_;
+  HttpLibrary& library_;
+  int listen_fd_ = -1;
+  int wake_fd_ = -1;  // an eventfd that, once written, wakes every waiting thread to stop
   std::atomic<bool> stopping_{false};
+  std::atomic<bool> running_{false};
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t next_shard_ = 0;  // the accept loop's round robin
   std::mutex work_mutex_;       // guards work_

@@ -2,6 +2,7 @@
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cstdio>
@@ -10,21 +11,25 @@
 #include <thread>
 
 #include "api/keys.h"
+#include "api/log.h"
 #include "api/rfc3339.h"
 #include "server/config.h"
+#include "server/open_store.h"
 #include "server/service.h"
+#include "server/stderr_writer.h"
 
 namespace imucal {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucald serve [--db PATH] [--listen HOST:PORT] [--anonymous-read]\n"
+    "usage: imucald serve [--db DB] [--listen HOST:PORT] [--anonymous-read]\n"
     "                     [--max-upload-mb N] [--threads N]\n"
-    "       imucald keys add --db PATH --scope read|write|admin [--name NAME]\n"
-    "       imucald keys list --db PATH\n"
-    "       imucald keys revoke --db PATH KEY_ID\n"
-    "       imucald backup --db PATH OUT   (a consistent copy, while the server runs)\n"
+    "       imucald keys add --db DB --scope read|write|admin [--name NAME]\n"
+    "       imucald keys list --db DB\n"
+    "       imucald keys revoke --db DB KEY_ID\n"
+    "       imucald backup --db FILE OUT   (a consistent copy, while the server runs)\n"
     "       imucald healthcheck [--listen HOST:PORT]   (exit 0 when /readyz answers 200)\n"
+    "DB is an SQLite file path or a postgresql:// URI.\n"
     "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
     "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080\n"
     "--max-upload-mb 64 --threads 64";
@@ -39,6 +44,15 @@ double Now() {
       .count();
 }
 
+// The soft limit on open files raised to the hard one: each client connection is one.
+void RaiseOpenFileLimit() {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    ::setrlimit(RLIMIT_NOFILE, &limit);
+  }
+}
+
 int Serve(const std::vector<std::string>& args) {
   // Each of the many HTTP workers would otherwise get a malloc arena of its own,
   // which keeps the memory of the uploads it served. Upload bodies (megabytes) are
@@ -46,8 +60,15 @@ int Serve(const std::vector<std::string>& args) {
   // large free, after which such buffers stay in the arenas.
   mallopt(M_ARENA_MAX, 2);
   mallopt(M_MMAP_THRESHOLD, 256 << 10);
-  Result<ServiceConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
+  Result<ServeConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
   if (!config.ok()) return Fail(config.status().message() + "\n" + kUsage, 2);
+  // From here on every line is a JSON object, written by a thread of its own.
+  SetLogSink([](std::string_view line) { StderrWriter::Get().Append(line); });
+  const auto failed = [](const Status& s) {
+    Log(LogLevel::kError, "imucald did not start", {{"cause", s.message()}});
+    return 1;
+  };
+  RaiseOpenFileLimit();
   // SIGTERM and SIGINT are taken by one thread with sigwait, which stops the
   // server cleanly: the listener closes and in-flight requests finish.
   sigset_t signals;
@@ -56,30 +77,34 @@ int Serve(const std::vector<std::string>& args) {
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  Result<std::unique_ptr<Service>> service = Service::Create(*config);
-  if (!service.ok()) return Fail(service.status().message());
-  Result<int> port = (*service)->Bind();
-  if (!port.ok()) return Fail(port.status().message());
+  Result<std::unique_ptr<Store>> store =
+      OpenStore(config->db, {.connections = std::clamp(config->service.threads, 2, 8)});
+  if (!store.ok()) return failed(store.status());
+  Service service(**store, config->service);
+  Result<int> port = service.Bind();
+  if (!port.ok()) return failed(port.status());
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);
-    std::cerr << "imucald: stopping on signal " << signal << std::endl;
-    (*service)->Stop();
+    Log(LogLevel::kInfo, "stopping", {{"signal", signal}});
+    service.Stop();
   });
-  std::cerr << "imucald: serving " << config->db_path << " on http://" << config->host << ":"
-            << *port << std::endl;
-  (*service)->Run();
+  Log(LogLevel::kInfo, "serving",
+      {{"db", DescribeStore(config->db)},
+       {"address", "http://" + config->service.host + ":" + std::to_string(*port)}});
+  service.Run();
   // Run returns after Stop; a Run that ended by itself needs the stopper woken.
   pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
+  Log(LogLevel::kInfo, "stopped");
   return 0;
 }
 
-// The store of --db, for the commands that work on the file (keys, backup).
-Result<std::unique_ptr<SqliteStore>> OpenDb(const ParsedFlags& flags) {
+// The store of --db, for the commands that work on it (keys, backup).
+Result<std::unique_ptr<Store>> OpenDb(const ParsedFlags& flags) {
   auto db = flags.values.find("db");
-  if (db == flags.values.end()) return Status::InvalidInput("--db PATH is required");
-  return SqliteStore::Open({db->second, 1, 5000});
+  if (db == flags.values.end()) return Status::InvalidInput("--db is required (a file or a postgresql:// URI)");
+  return OpenStore(db->second, {.connections = 1});
 }
 
 int Keys(const std::vector<std::string>& args) {
@@ -93,7 +118,7 @@ int Keys(const std::vector<std::string>& args) {
     if (scope_flag == flags->values.end()) return Fail("keys add needs --scope read|write|admin", 2);
     Result<Scope> scope = ParseScope(scope_flag->second);
     if (!scope.ok()) return Fail(scope.status().message(), 2);
-    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
+    Result<std::unique_ptr<Store>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     const std::string name = flags->values.count("name") ? flags->values["name"] : "";
     Result<GeneratedKey> key = GenerateKey(*scope, name, Now());
@@ -105,7 +130,7 @@ int Keys(const std::vector<std::string>& args) {
     return 0;
   }
   if (verb == "list") {
-    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
+    Result<std::unique_ptr<Store>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     Result<std::vector<ApiKey>> keys = (*store)->ListKeys();
     if (!keys.ok()) return Fail(keys.status().message());
@@ -120,7 +145,7 @@ int Keys(const std::vector<std::string>& args) {
   }
   if (verb == "revoke") {
     if (flags->positional.size() != 1) return Fail("keys revoke needs one KEY_ID", 2);
-    Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
+    Result<std::unique_ptr<Store>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     if (Status s = (*store)->RevokeKey(flags->positional[0], Now()); !s.ok()) {
       return Fail(s.message());
@@ -135,7 +160,7 @@ int Backup(const std::vector<std::string>& args) {
   Result<ParsedFlags> flags = ParseFlags(args, {"db"}, {});
   if (!flags.ok()) return Fail(flags.status().message() + "\n" + kUsage, 2);
   if (flags->positional.size() != 1) return Fail("backup needs --db PATH and one OUT file", 2);
-  Result<std::unique_ptr<SqliteStore>> store = OpenDb(*flags);
+  Result<std::unique_ptr<Store>> store = OpenDb(*flags);
   if (!store.ok()) return Fail(store.status().message());
   if (Status s = (*store)->Backup(flags->positional[0]); !s.ok()) return Fail(s.message());
   std::cerr << "imucald: backed up to " << flags->positional[0] << "\n";
@@ -146,16 +171,17 @@ int Backup(const std::vector<std::string>& args) {
 // that --listen (or IMUCAL_LISTEN) names, on loopback when it listens on all
 // addresses.
 int Healthcheck(const std::vector<std::string>& args) {
-  Result<ServiceConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
-  if (!config.ok()) return Fail(config.status().message(), 2);
-  const std::string host = config->host == "0.0.0.0" ? "127.0.0.1"
-                           : config->host == "::"    ? "::1"
-                                                     : config->host;
-  httplib::Client client(host, config->port);
+  Result<ServeConfig> serve = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
+  if (!serve.ok()) return Fail(serve.status().message(), 2);
+  const ServiceConfig& config = serve->service;
+  const std::string host = config.host == "0.0.0.0" ? "127.0.0.1"
+                           : config.host == "::"    ? "::1"
+                                                    : config.host;
+  httplib::Client client(host, config.port);
   client.set_connection_timeout(2);
   client.set_read_timeout(2);
   const httplib::Result r = client.Get("/readyz");
-  if (!r) return Fail("healthcheck: no answer from " + host + ":" + std::to_string(config->port));
+  if (!r) return Fail("healthcheck: no answer from " + host + ":" + std::to_string(config.port));
   if (r->status != 200) return Fail("healthcheck: /readyz answered " + std::to_string(r->status));
   return 0;
 }

@@ -1,12 +1,10 @@
 // Wiring of the service.
 #include "server/service.h"
 
-#include <sys/socket.h>
-
-#include <algorithm>
 #include <map>
 #include <string>
 
+#include "api/log.h"
 #include "server/embedded.h"
 #include "server/stderr_writer.h"
 
@@ -24,42 +22,7 @@ std::map<std::string, std::string> WebFiles() {
   return files;
 }
 
-}  // namespace
-
-Result<std::unique_ptr<Service>> Service::Create(const ServiceConfig& config) {
-  Result<std::unique_ptr<SqliteStore>> store =
-      SqliteStore::Open({config.db_path, std::clamp(config.threads, 2, 8), 5000});
-  if (!store.ok()) return store.status();
-  return std::unique_ptr<Service>(new Service(config, std::move(store.value())));
-}
-
-Service::Service(ServiceConfig config, std::unique_ptr<SqliteStore> store)
-    : config_(std::move(config)),
-      store_(std::move(store)),
-      api_(*store_, ApiOptions{config_.anonymous_read, config_.max_upload_mb << 20, 100,
-                               std::string(kOpenApi.front().content), WebFiles(), {},
-                               config_.access_log,
-                               [this] {
-                                 return ServerGauges{server_.OpenConnections(),
-                                                     server_.WaitingForWorker()};
-                               }}),
-      server_(EventServerOptions{.workers = config_.threads,
-                                 .quick = &HttpApi::IsQuick,
-                                 .begin_batch = [this] { BeginBatch(); },
-                                 .end_batch = [this] { EndBatch(); }}) {
-  // 0.11.4 listens with a backlog of 5: 32 clients connecting at once overflow it,
-  // and the dropped handshakes cost their requests 200 ms to 1 s of retransmission.
-  // The socket is kept here so that Bind can listen again with a full backlog.
-  server_.set_socket_options([this](socket_t sock) {
-    httplib::default_socket_options(sock);
-    listen_socket_ = sock;
-  });
-  api_.Install(&server_);
-}
-
-Service::~Service() { Stop(); }
-
-void ServiceConfig::StderrLine(const std::string& line) {
+void StderrLine(const std::string& line) {
   if (t_batching_log) {
     t_log_lines += line;
     t_log_lines += '\n';
@@ -67,6 +30,49 @@ void ServiceConfig::StderrLine(const std::string& line) {
     StderrWriter::Get().Append(line + '\n');
   }
 }
+
+constexpr std::chrono::seconds kKeepAliveTimeout{5};
+constexpr std::size_t kKeepAliveMaxRequests = 1000;
+
+}  // namespace
+
+Service::Service(Store& store, const ServiceConfig& config)
+    : config_(config),
+      store_(store),
+      api_(store_, ApiOptions{.anonymous_read = config_.anonymous_read,
+                              .max_upload_bytes = config_.max_upload_mb << 20,
+                              .openapi_json = std::string(kOpenApi.front().content),
+                              .web_files = WebFiles(),
+                              .access_log = config_.access_log ? config_.access_log : StderrLine,
+                              .server_gauges =
+                                  [this] {
+                                    return ServerGauges{server_.OpenConnections(),
+                                                        server_.WaitingForWorker()};
+                                  },
+                              .request_timed_out = &EventServer::RequestTimedOut}),
+      library_(static_cast<int>(kKeepAliveTimeout.count()), kKeepAliveMaxRequests),
+      server_(EventServerOptions{.workers = config_.threads,
+                                 .keep_alive_timeout = kKeepAliveTimeout,
+                                 .keep_alive_max_requests = kKeepAliveMaxRequests,
+                                 .max_body_bytes = config_.max_upload_mb << 20},
+              EventHandlers{.from_memory =
+                                [this](const RequestHead& head, std::string_view remote,
+                                       EventHandlers::Clock::time_point received) {
+                                  return api_.AnswerFromMemory(head, remote, received);
+                                },
+                            .refuse =
+                                [this](const Status& refusal, const RequestHead* head,
+                                       std::string_view remote,
+                                       EventHandlers::Clock::time_point received) {
+                                  return api_.Refusal(refusal, head, remote, received);
+                                },
+                            .begin_batch = [this] { BeginBatch(); },
+                            .end_batch = [this] { EndBatch(); }},
+              library_) {
+  api_.Install(library_.server());
+}
+
+Service::~Service() { Stop(); }
 
 void Service::BeginBatch() {
   api_.BeginBatch();
@@ -80,23 +86,10 @@ void Service::EndBatch() {
   t_log_lines.clear();
 }
 
-Result<int> Service::Bind() {
-  int port = config_.port;
-  if (port == 0) {
-    port = server_.bind_to_any_port(config_.host);
-    if (port < 0) return Status::Internal("cannot listen on " + config_.host);
-  } else if (!server_.bind_to_port(config_.host, port)) {
-    return Status::Internal("cannot listen on " + config_.host + ":" + std::to_string(port) +
-                            " (in use, or not an address here)");
-  }
-  if (::listen(listen_socket_, SOMAXCONN) != 0) {
-    return Status::Internal("cannot set the listen backlog on " + config_.host);
-  }
-  return port;
-}
+Result<int> Service::Bind() { return server_.Listen(config_.host, config_.port); }
 
 void Service::Run() { server_.Serve(); }
 
-void Service::Stop() { server_.stop(); }
+void Service::Stop() { server_.Stop(); }
 
 }  // namespace imucal

@@ -1,5 +1,6 @@
-// imucald's service: the SQLite store, the HTTP API and the HTTP server, wired
-// together and configured. Used by main and by the integration tests.
+// imucald's service: the HTTP API over a store, served by the event server
+// through cpp-httplib, wired together and configured. Used by main and by the
+// integration tests.
 #pragma once
 
 #include <cstddef>
@@ -9,52 +10,49 @@
 
 #include "api/http_api.h"
 #include "server/event_server.h"
-#include "server/sqlite_store.h"
+#include "server/http_library.h"
 
 namespace imucal {
 
 struct ServiceConfig {
-  std::string db_path = "imucal.db";  // --db, IMUCAL_DB
-  std::string host = "127.0.0.1";     // --listen HOST:PORT, IMUCAL_LISTEN
-  int port = 8080;                    // 0: any free port
-  bool anonymous_read = false;        // --anonymous-read, IMUCAL_ANONYMOUS_READ
-  std::size_t max_upload_mb = 64;     // --max-upload-mb, IMUCAL_MAX_UPLOAD_MB
+  std::string host = "127.0.0.1";  // --listen HOST:PORT, IMUCAL_LISTEN
+  int port = 8080;                 // 0: any free port
+  bool anonymous_read = false;     // --anonymous-read, IMUCAL_ANONYMOUS_READ
+  std::size_t max_upload_mb = 64;  // --max-upload-mb, IMUCAL_MAX_UPLOAD_MB
   // --threads, IMUCAL_THREADS: HTTP workers, the requests processed at once. Open
   // connections wait for their next request without holding one (EventServer).
   int threads = 64;
-  // One JSON line per request; to stderr unless replaced (by StderrWriter's
-  // thread, the lines of a batch of quick requests together), none when empty.
-  std::function<void(const std::string& line)> access_log = StderrLine;
-
-  static void StderrLine(const std::string& line);
+  // One JSON line per request, without its newline; to stderr (by StderrWriter's
+  // thread, a batch's lines together) when empty.
+  std::function<void(const std::string& line)> access_log;
 };
 
 class Service {
  public:
-  // Opens the database (applying migrations) and sets up the routes.
-  static Result<std::unique_ptr<Service>> Create(const ServiceConfig& config);
+  // Over `store`, which must outlive the service.
+  Service(Store& store, const ServiceConfig& config);
   ~Service();
 
   // Binds the listening socket; returns the port (the chosen one when port is 0).
+  // kUnavailable when the address is in use.
   Result<int> Bind();
   // Serves until Stop(); in-flight requests finish first.
   void Run();
   void Stop();
-  bool running() const { return server_.is_running(); }
+  bool running() const { return server_.running(); }
 
-  SqliteStore& store() { return *store_; }
+  Store& store() { return store_; }
 
  private:
-  Service(ServiceConfig config, std::unique_ptr<SqliteStore> store);
-  // Around a batch of quick requests on an event thread (EventServerOptions).
+  // Around a batch of requests answered from memory on an event thread.
   void BeginBatch();
   void EndBatch();
 
-  ServiceConfig config_;
-  std::unique_ptr<SqliteStore> store_;
+  const ServiceConfig config_;
+  Store& store_;
   HttpApi api_;
+  HttpLibrary library_;
   EventServer server_;
-  int listen_socket_ = -1;  // the server's listening socket, once created
 };
 
 }  // namespace imucal

@@ -4,8 +4,11 @@
 #include <sqlite3.h>
 #include <zlib.h>
 
+#include <sys/statvfs.h>
+
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <thread>
 #include <string>
@@ -15,8 +18,24 @@
 namespace imucal {
 namespace {
 
+// What a failed write says when the disk is full: CheckReady looks for it.
+constexpr std::string_view kDiskFull = "the database's disk is full";
+
+// A full disk or a writer that waited past the busy timeout may pass: kUnavailable
+// (503 with Retry-After); anything else is a fault.
+Status SqlStatus(int code, const std::string& message) {
+  switch (code & 0xff) {
+    case SQLITE_FULL: return Status::Unavailable(std::string(kDiskFull) + " (" + message + ")");
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      return Status::Unavailable("the database is busy with other writers: " + message);
+    default: break;
+  }
+  return Status::Internal("sqlite: " + message);
+}
+
 Status SqlError(sqlite3* db, const std::string& what) {
-  return Status::Internal("sqlite: " + what + ": " + sqlite3_errmsg(db));
+  return SqlStatus(sqlite3_errcode(db), what + ": " + sqlite3_errmsg(db));
 }
 
 // A prepared statement with positional binding (1-based) and column reads (0-based).
@@ -76,10 +95,10 @@ class Statement {
 
 Status Exec(sqlite3* db, const char* sql) {
   char* error = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+  if (const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error); rc != SQLITE_OK) {
     const std::string message = error ? error : sqlite3_errmsg(db);
     sqlite3_free(error);
-    return Status::Internal(std::string("sqlite: ") + message);
+    return SqlStatus(rc, message);
   }
   return Status::Ok();
 }
@@ -278,13 +297,13 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
     }
   }
   return std::unique_ptr<SqliteStore>(
-      new SqliteStore(std::move(connections), options.busy_timeout_ms));
+      new SqliteStore(options, std::move(connections)));
 }
 
-SqliteStore::SqliteStore(std::vector<sqlite3*> connections, int busy_timeout_ms)
+SqliteStore::SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections)
     : idle_(connections.begin(), connections.end() - kVersionReaders),
       all_(std::move(connections)),
-      busy_timeout_ms_(busy_timeout_ms) {
+      options_(options) {
   for (sqlite3* db : all_) sqlite3_busy_handler(db, &SqliteStore::OnBusy, this);
   for (int i = 0; i < kVersionReaders; ++i) {
     VersionReader& r = version_readers_[i];
@@ -302,9 +321,9 @@ int SqliteStore::OnBusy(void* arg, int attempt) {
   auto* store = static_cast<SqliteStore*>(arg);
   int waited = 0;
   for (int i = 0; i < attempt; ++i) waited += kDelaysMs[std::min(i, kSteps - 1)];
-  if (waited >= store->busy_timeout_ms_) return 0;
+  if (waited >= store->options_.busy_timeout_ms) return 0;
   ++store->busy_waits_;
-  const int delay = std::min(kDelaysMs[std::min(attempt, kSteps - 1)], store->busy_timeout_ms_ - waited);
+  const int delay = std::min(kDelaysMs[std::min(attempt, kSteps - 1)], store->options_.busy_timeout_ms - waited);
   std::this_thread::sleep_for(std::chrono::milliseconds(delay));
   return 1;
 }
@@ -330,7 +349,21 @@ void SqliteStore::Return(sqlite3* db) {
   available_.notify_one();
 }
 
+void SqliteStore::NoteWrite(const Status& status) {
+  if (status.ok()) {
+    disk_full_ = false;
+  } else if (status.message().starts_with(kDiskFull)) {
+    disk_full_ = true;
+  }
+}
+
 Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
+  Result<Inserted> inserted = Insert(run);
+  NoteWrite(inserted.ok() ? Status::Ok() : inserted.status());
+  return inserted;
+}
+
+Result<Store::Inserted> SqliteStore::Insert(const NewRun& run) {
   // Compressed before the write lock is taken: it is most of an upload's storing.
   std::vector<std::string> compressed;
   for (const RawFile& f : run.raw_files) {
@@ -490,6 +523,20 @@ Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
 
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
+  Status s = ReleaseLocked(device, run_id, actor);
+  NoteWrite(s);
+  return s;
+}
+
+Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
+                           const std::string& reason, const std::string& actor) {
+  Status s = RejectLocked(device, run_id, reason, actor);
+  NoteWrite(s);
+  return s;
+}
+
+Status SqliteStore::ReleaseLocked(const std::string& device, std::int64_t run_id,
+                                  const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
@@ -510,8 +557,8 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
   return tx.Commit();
 }
 
-Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
-                           const std::string& reason, const std::string& actor) {
+Status SqliteStore::RejectLocked(const std::string& device, std::int64_t run_id,
+                                 const std::string& reason, const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
@@ -594,12 +641,29 @@ Result<std::int64_t> SqliteStore::ChangeVersion() {
 }
 
 Status SqliteStore::CheckReady() {
-  Connection c = Acquire();
-  Statement s(c.get(), "PRAGMA user_version");
-  if (s.Step() != SQLITE_ROW) return s.status("reading the schema version");
-  if (s.Int(0) != SchemaVersion()) {
-    return Status::Internal("schema version " + std::to_string(s.Int(0)) + ", expected " +
-                            std::to_string(SchemaVersion()));
+  {
+    Connection c = Acquire();
+    Statement s(c.get(), "PRAGMA user_version");
+    if (s.Step() != SQLITE_ROW) return s.status("reading the schema version");
+    if (s.Int(0) != SchemaVersion()) {
+      return Status::Unavailable("schema version " + std::to_string(s.Int(0)) + ", expected " +
+                                 std::to_string(SchemaVersion()));
+    }
+  }
+  const std::filesystem::path file = std::filesystem::absolute(options_.path);
+  struct statvfs fs{};
+  if (::statvfs(file.parent_path().c_str(), &fs) == 0) {
+    const std::uint64_t free_bytes = static_cast<std::uint64_t>(fs.f_bavail) * fs.f_frsize;
+    if (free_bytes < options_.min_free_bytes) {
+      return Status::Unavailable(std::string(kDiskFull) + ": " + std::to_string(free_bytes >> 10) +
+                                 " KB free on the file system of " + file.string() +
+                                 ", less than the " + std::to_string(options_.min_free_bytes >> 20) +
+                                 " MB an upload may need");
+    }
+  }
+  if (disk_full_) {
+    return Status::Unavailable(std::string(kDiskFull) + ": the last write failed for it, and "
+                               "none has succeeded since");
   }
   return Status::Ok();
 }
@@ -611,7 +675,11 @@ Status SqliteStore::AddKey(const ApiKey& key) {
                        "VALUES (?, ?, ?, ?, ?)");
   s.Bind(1, key.key_id).Bind(2, key.name).Bind(3, std::string(Name(key.scope)))
       .Bind(4, key.secret_sha256).Bind(5, key.created_at_unix_s);
-  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("storing the key");
+  if (s.Step() == SQLITE_DONE) return Status::Ok();
+  if ((sqlite3_errcode(c.get()) & 0xff) == SQLITE_CONSTRAINT) {
+    return Status::Conflict("a key with id " + key.key_id + " exists");
+  }
+  return s.status("storing the key");
 }
 
 Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
@@ -654,15 +722,15 @@ Result<TableCounts> SqliteStore::Counts() {
   return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6)};
 }
 
-Status SqliteStore::Backup(const std::string& out_path) {
-  if (std::FILE* existing = std::fopen(out_path.c_str(), "rb")) {
+Status SqliteStore::Backup(const std::string& destination) {
+  if (std::FILE* existing = std::fopen(destination.c_str(), "rb")) {
     std::fclose(existing);
-    return Status::InvalidInput(out_path + " exists; a backup never overwrites a file");
+    return Status::InvalidInput(destination + " exists; a backup never overwrites a file");
   }
   Connection c = Acquire();
   Statement s(c.get(), "VACUUM INTO ?");
-  s.Bind(1, out_path);
-  if (s.Step() != SQLITE_DONE) return s.status("backing up to " + out_path);
+  s.Bind(1, destination);
+  if (s.Step() != SQLITE_DONE) return s.status("backing up to " + destination);
   return Status::Ok();
 }
 

@@ -21,12 +21,9 @@ struct SqliteOptions {
   std::string path;            // the database file, created when missing
   int connections = 4;         // pooled connections (readers run concurrently under WAL)
   int busy_timeout_ms = 5000;  // how long a writer waits for another one
-};
-
-// Rows in the tables that make up runs, for operators and tests.
-struct TableCounts {
-  std::int64_t devices = 0, runs = 0, calibrations = 0, positions = 0, raw_files = 0,
-               audit = 0, api_keys = 0;
+  // CheckReady fails while the database's file system has less free than this:
+  // an upload would fail to be stored.
+  std::uint64_t min_free_bytes = 16u << 20;
 };
 
 class SqliteStore : public Store {
@@ -57,30 +54,38 @@ class SqliteStore : public Store {
                                                     std::int64_t run_id,
                                                     const std::string& name) override;
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
+  // PRAGMA data_version, read on one of a few connections kept for it.
   Result<std::int64_t> ChangeVersion() override;
+  // The schema version, the free space of the database's file system, and whether
+  // a write failed for a full disk since the last one that succeeded.
   Status CheckReady() override;
-  std::uint64_t BusyWaits() const override { return busy_waits_; }
+  std::uint64_t WriteWaits() const override { return busy_waits_; }
 
-  // Key management, for `imucald keys`.
-  Status AddKey(const ApiKey& key);
-  Result<std::vector<ApiKey>> ListKeys();
-  Status RevokeKey(const std::string& key_id, double now_unix_s);
+  Status AddKey(const ApiKey& key) override;
+  Result<std::vector<ApiKey>> ListKeys() override;
+  Status RevokeKey(const std::string& key_id, double now_unix_s) override;
 
-  Result<TableCounts> Counts();
+  Result<TableCounts> Counts() override;
 
-  // Writes a consistent copy of the database to `out_path` (VACUUM INTO), while
-  // the server keeps running; refuses to overwrite an existing file.
-  Status Backup(const std::string& out_path);
+  // Writes a consistent copy of the database to the file `destination` (VACUUM
+  // INTO) while the server keeps running; refuses to overwrite an existing file.
+  Status Backup(const std::string& destination) override;
 
   // PRAGMA integrity_check: Ok, or what it found.
   Status IntegrityCheck();
 
  private:
   class Connection;  // a pooled sqlite3*, returned to the pool when released
-  SqliteStore(std::vector<sqlite3*> connections, int busy_timeout_ms);
+  SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections);
   Connection Acquire();
   void Return(sqlite3* db);
   static int OnBusy(void* store, int attempt);
+  // The writes, under write_mutex_; their callers note a full disk (NoteWrite).
+  Result<Inserted> Insert(const NewRun& run);
+  Status ReleaseLocked(const std::string& device, std::int64_t run_id, const std::string& actor);
+  Status RejectLocked(const std::string& device, std::int64_t run_id, const std::string& reason,
+                      const std::string& actor);
+  void NoteWrite(const Status& status);
 
   // SQLite has one writer at a time; writers of this process queue here rather
   // than in SQLite's busy handler, whose polling can starve one of them under a
@@ -91,8 +96,10 @@ class SqliteStore : public Store {
   std::condition_variable available_;
   std::vector<sqlite3*> idle_;
   std::vector<sqlite3*> all_;
-  int busy_timeout_ms_;
+  const SqliteOptions options_;
   std::atomic<std::uint64_t> busy_waits_{0};
+  // A write failed with SQLITE_FULL, and none has succeeded since.
+  std::atomic<bool> disk_full_{false};
 
   // Connections that only read PRAGMA data_version, which changes on a connection
   // when any other connection commits; change_version_ counts the changes they see.

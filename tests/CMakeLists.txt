@@ -28,6 +28,7 @@ gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 add_executable(api_tests
   api/calibration_json_test.cc
   api/exports_test.cc
+  api/http_head_test.cc
   api/rfc3339_test.cc
   api/versioned_cache_test.cc
 )

@@ -31,6 +31,12 @@ TEST(Rfc3339Test, FormatsUtcWholeSeconds) {
   EXPECT_EQ(FormatRfc3339(951782400), "2000-02-29T00:00:00Z");
 }
 
+TEST(Rfc3339Test, FormatsMilliseconds) {
+  EXPECT_EQ(FormatRfc3339(1710411721.25, 3), "2024-03-14T10:22:01.250Z");
+  EXPECT_EQ(FormatRfc3339(1710411721.9999, 3), "2024-03-14T10:22:01.999Z");
+  EXPECT_EQ(FormatRfc3339(-0.001, 3), "1969-12-31T23:59:59.999Z");
+}
+
 TEST(Rfc3339Test, RefusesMalformedTimesSayingWhy) {
   const struct {
     const char* text;

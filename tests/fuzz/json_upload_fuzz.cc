@@ -1,14 +1,14 @@
 // libFuzzer target: any bytes as the JSON body of an upload (pose summaries and
-// fields), and when it parses, the calibration computed from it.
+// fields), and when it reads, the run computed from it.
 #include <cstddef>
 #include <cstdint>
-#include <string>
+#include <string_view>
 
-#include "api/calibration_request.h"
+#include "api/upload_form.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string body(reinterpret_cast<const char*>(data), size);
-  imucal::Result<imucal::CalibrationRequest> request = imucal::ParseJsonRequest(body);
-  if (request.ok()) (void)imucal::Compute(*request);
+  const std::string_view body(reinterpret_cast<const char*>(data), size);
+  imucal::Result<imucal::UploadRequest> request = imucal::ReadJsonUpload(body);
+  if (request.ok()) (void)imucal::ComputeUpload(*request);
   return 0;
 }

@@ -16,12 +16,12 @@ Environment Env(std::map<std::string, std::string> vars) {
 }
 
 TEST(ConfigTest, DefaultsAreALocalFileOnLoopback) {
-  Result<ServiceConfig> c = ParseServeConfig({}, Env({}));
+  Result<ServeConfig> c = ParseServeConfig({}, Env({}));
   ASSERT_TRUE(c.ok());
-  EXPECT_EQ(c->db_path, "imucal.db");
-  EXPECT_EQ(c->host, "127.0.0.1");
-  EXPECT_EQ(c->port, 8080);
-  EXPECT_FALSE(c->anonymous_read);
+  EXPECT_EQ(c->db, "imucal.db");
+  EXPECT_EQ(c->service.host, "127.0.0.1");
+  EXPECT_EQ(c->service.port, 8080);
+  EXPECT_FALSE(c->service.anonymous_read);
 }
 
 TEST(ConfigTest, VariablesApplyAndFlagsWin) {
@@ -29,14 +29,14 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
                                {"IMUCAL_LISTEN", "0.0.0.0:9000"},
                                {"IMUCAL_ANONYMOUS_READ", "true"},
                                {"IMUCAL_MAX_UPLOAD_MB", "16"}});
-  Result<ServiceConfig> c = ParseServeConfig({"--listen", "127.0.0.1:7000", "--threads=3"}, env);
+  Result<ServeConfig> c = ParseServeConfig({"--listen", "127.0.0.1:7000", "--threads=3"}, env);
   ASSERT_TRUE(c.ok()) << c.status().message();
-  EXPECT_EQ(c->db_path, "/data/a.db");
-  EXPECT_EQ(c->host, "127.0.0.1");
-  EXPECT_EQ(c->port, 7000);
-  EXPECT_TRUE(c->anonymous_read);
-  EXPECT_EQ(c->max_upload_mb, 16u);
-  EXPECT_EQ(c->threads, 3);
+  EXPECT_EQ(c->db, "/data/a.db");
+  EXPECT_EQ(c->service.host, "127.0.0.1");
+  EXPECT_EQ(c->service.port, 7000);
+  EXPECT_TRUE(c->service.anonymous_read);
+  EXPECT_EQ(c->service.max_upload_mb, 16u);
+  EXPECT_EQ(c->service.threads, 3);
 }
 
 TEST(ConfigTest, BadValuesNameTheirSource) {
@@ -53,7 +53,7 @@ TEST(ConfigTest, BadValuesNameTheirSource) {
       {{"--db"}, {}, "flag --db needs a value"},
   };
   for (const auto& c : cases) {
-    Result<ServiceConfig> r = ParseServeConfig(c.args, Env(c.env));
+    Result<ServeConfig> r = ParseServeConfig(c.args, Env(c.env));
     ASSERT_FALSE(r.ok()) << c.expected;
     EXPECT_NE(r.status().message().find(c.expected), std::string::npos) << r.status().message();
   }

@@ -27,30 +27,38 @@ std::string Echo(const std::string& body) {
          std::to_string(body.size()) + "\r\n\r\n" + body;
 }
 
-// Routes: GET /quick (answered on an event thread; ?size=N: N bytes), GET /held (by a worker, once
-// the test releases it), POST /echo (by a worker, the body sent back).
+// GET /quick is answered from memory (on an event thread; ?size=N: N bytes), GET
+// /held by a worker once the test releases it, POST /echo by a worker, the body
+// sent back.
 class EventServerTest : public ::testing::Test {
  protected:
   void Start(EventServerOptions options) {
-    options.quick = [](std::string_view, std::string_view path) { return path == "/quick"; };
-    server_ = std::make_unique<EventServer>(std::move(options));
-    server_->Get("/quick", [](const httplib::Request& req, httplib::Response& res) {
-      const std::string size = req.get_param_value("size");
-      res.set_content(size.empty() ? "quick" : std::string(std::stoul(size), 'q'), "text/plain");
-    });
-    server_->Get("/held", [this](const httplib::Request&, httplib::Response& res) {
+    library_.server().Get("/held", [this](const httplib::Request&, httplib::Response& res) {
       entered_.set_value();
       released_.wait();
       res.set_content("held", "text/plain");
     });
-    server_->Post("/echo", [](const httplib::Request& req, httplib::Response& res) {
+    library_.server().Post("/echo", [](const httplib::Request& req, httplib::Response& res) {
       res.set_content(req.body, "text/plain");
     });
-    port_ = server_->bind_to_any_port("127.0.0.1");
-    ASSERT_GT(port_, 0);
-    thread_ = std::thread([this] { served_ = server_->Serve(); });
-    for (int i = 0; i < 1000 && !server_->is_running(); ++i) std::this_thread::sleep_for(1ms);
-    ASSERT_TRUE(server_->is_running());
+    EventHandlers handlers;
+    handlers.from_memory = [](const RequestHead& head, std::string_view,
+                              EventHandlers::Clock::time_point) -> std::optional<Reply> {
+      if (head.path != "/quick") return std::nullopt;
+      const std::size_t size = head.query.starts_with("size=")
+                                   ? std::stoul(std::string(head.query.substr(5)))
+                                   : 0;
+      return Reply::Content(size == 0 ? "quick" : std::string(size, 'q'), "text/plain");
+    };
+    handlers.refuse = [](const Status& refusal, const RequestHead*, std::string_view,
+                         EventHandlers::Clock::time_point) { return Problem(refusal); };
+    server_ = std::make_unique<EventServer>(std::move(options), std::move(handlers), library_);
+    Result<int> port = server_->Listen("127.0.0.1", 0);
+    ASSERT_TRUE(port.ok()) << port.status().message();
+    port_ = *port;
+    thread_ = std::thread([this] { server_->Serve(); });
+    for (int i = 0; i < 1000 && !server_->running(); ++i) std::this_thread::sleep_for(1ms);
+    ASSERT_TRUE(server_->running());
   }
 
   void Release() {
@@ -61,15 +69,15 @@ class EventServerTest : public ::testing::Test {
   void TearDown() override {
     Release();
     if (server_) {
-      server_->stop();
+      server_->Stop();
       thread_.join();
     }
   }
 
+  HttpLibrary library_{5, 1000};
   std::unique_ptr<EventServer> server_;
   int port_ = -1;
   std::thread thread_;
-  bool served_ = false;
   std::promise<void> entered_;  // set when GET /held has begun
   std::promise<void> release_;
   std::shared_future<void> released_ = release_.get_future().share();
@@ -215,13 +223,12 @@ TEST_F(EventServerTest, StopAnswersTheRequestInFlightAndClosesIdleConnections) {
   RawConnection held(port_);
   ASSERT_TRUE(held.Send("GET /held HTTP/1.1\r\nHost: x\r\n\r\n"));
   ASSERT_EQ(entered_.get_future().wait_for(2s), std::future_status::ready);
-  server_->stop();
+  server_->Stop();
   Release();
   const std::string reply = held.ReadResponses(1, 2s);
   EXPECT_NE(reply.find("\r\n\r\nheld"), std::string::npos) << reply;
   thread_.join();
   server_.reset();
-  EXPECT_TRUE(served_);
   idle.ReadToClose(2s);
   EXPECT_TRUE(idle.closed());
 }

@@ -15,6 +15,7 @@
 #include "api/keys.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
+#include "server/open_store.h"
 #include "server/service.h"
 
 namespace imucal::testing {
@@ -46,7 +47,7 @@ class ServiceTest : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
-    config_.db_path = (dir_ / "imucal.db").string();
+    db_path_ = (dir_ / "imucal.db").string();
     config_.port = 0;
     config_.max_upload_mb = 8;
     config_.access_log = [this](const std::string& line) {
@@ -60,11 +61,13 @@ class ServiceTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  // Starts the service on the current config; keys are made on first start.
+  // Starts the service on the current config over the database at db_path_; keys
+  // are made on first start.
   void StartService() {
-    Result<std::unique_ptr<Service>> service = Service::Create(config_);
-    ASSERT_TRUE(service.ok()) << service.status().message();
-    service_ = std::move(service.value());
+    Result<std::unique_ptr<Store>> store = OpenStore(db_path_, {});
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    store_ = std::move(store.value());
+    service_ = std::make_unique<Service>(*store_, config_);
     Result<int> port = service_->Bind();
     ASSERT_TRUE(port.ok()) << port.status().message();
     port_ = *port;
@@ -85,6 +88,7 @@ class ServiceTest : public ::testing::Test {
     service_->Stop();
     thread_.join();
     service_.reset();
+    store_.reset();
   }
 
   std::string AddKey(Scope scope) {
@@ -137,7 +141,9 @@ class ServiceTest : public ::testing::Test {
   }
 
   std::filesystem::path dir_;
+  std::string db_path_;
   ServiceConfig config_;
+  std::unique_ptr<Store> store_;
   std::unique_ptr<Service> service_;
   std::thread thread_;
   int port_ = 0;

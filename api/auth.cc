@@ -1,0 +1,89 @@
+// Keys, scopes and the key cache.
+#include "api/auth.h"
+
+#include "api/http_head.h"
+#include "api/keys.h"
+
+namespace imucal {
+namespace {
+
+Status NeedsKey(Scope needed) {
+  return Status::Of(StatusCode::kUnauthenticated,
+                    "this request needs an API key with scope " + std::string(Name(needed)) +
+                        ": send Authorization: Bearer <key>");
+}
+
+Status InvalidKey(const std::string& why) {
+  return Status::Of(StatusCode::kUnauthenticated, why);
+}
+
+// The token of "Bearer <token>": the scheme in any case, then one or more spaces.
+std::optional<std::string_view> BearerToken(std::string_view header) {
+  constexpr std::string_view kScheme = "Bearer";
+  if (header.size() <= kScheme.size() || !EqualsNoCase(header.substr(0, kScheme.size()), kScheme) ||
+      header[kScheme.size()] != ' ') {
+    return std::nullopt;
+  }
+  const std::size_t token = header.find_first_not_of(' ', kScheme.size());
+  if (token == std::string_view::npos) return std::nullopt;
+  return header.substr(token);
+}
+
+}  // namespace
+
+Result<std::string> Auth::Check(const ApiKey* key, const std::string& secret, Scope needed) {
+  if (key == nullptr || key->revoked_at_unix_s || !SecretMatches(*key, secret)) {
+    return InvalidKey("the API key is not valid: unknown, revoked, or mistyped");
+  }
+  if (static_cast<int>(key->scope) < static_cast<int>(needed)) {
+    return Status::Of(StatusCode::kPermissionDenied,
+                      "key " + key->key_id + " has scope " + std::string(Name(key->scope)) +
+                          "; this request needs " + std::string(Name(needed)));
+  }
+  return key->key_id;
+}
+
+std::optional<Result<std::string>> Auth::AuthorizeFromMemory(
+    std::optional<std::string_view> authorization, Scope needed, bool get_route,
+    std::int64_t version) {
+  if (!authorization) {
+    if (get_route && needed == Scope::kRead && anonymous_read_) return Result<std::string>("anonymous");
+    return Result<std::string>(NeedsKey(needed));
+  }
+  const std::optional<std::string_view> bearer = BearerToken(*authorization);
+  if (!bearer) return Result<std::string>(InvalidKey("the Authorization header must be 'Bearer <key>'"));
+  const std::optional<KeyToken> token = ParseKeyToken(*bearer);
+  if (!token) {
+    return Result<std::string>(
+        InvalidKey("the API key is malformed (keys look like imk_<id>_<secret>)"));
+  }
+  const std::optional<ApiKey> cached = cache_.Get(version, token->key_id);
+  if (!cached) return std::nullopt;
+  return Check(&*cached, token->secret, needed);
+}
+
+Result<std::string> Auth::Authorize(std::optional<std::string_view> authorization, Scope needed,
+                                    bool get_route, std::int64_t version) {
+  if (std::optional<Result<std::string>> known =
+          AuthorizeFromMemory(authorization, needed, get_route, version)) {
+    return std::move(*known);
+  }
+  // A well-formed key that is not cached.
+  const std::optional<KeyToken> token = ParseKeyToken(*BearerToken(*authorization));
+  Result<std::optional<ApiKey>> key = keys_.FindKey(token->key_id);
+  if (!key.ok()) return key.status();
+  if (*key) cache_.Put(version, token->key_id, **key);
+  return Check(key->has_value() ? &**key : nullptr, token->secret, needed);
+}
+
+Reply Auth::Refusal(const Status& status, bool key_sent) {
+  Reply r = Problem(status);
+  if (status.code() == StatusCode::kUnauthenticated && key_sent) {
+    for (auto& [name, value] : r.headers) {
+      if (name == "WWW-Authenticate") value += ", error=\"invalid_token\"";
+    }
+  }
+  return r;
+}
+
+}  // namespace imucal

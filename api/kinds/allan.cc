@@ -1,0 +1,70 @@
+// Kind allan: the Allan deviation and IEEE 952 noise terms of one long static
+// recording (core/allan.h).
+#include "api/exports.h"
+#include "api/kinds/kind_fields.h"
+#include "api/noise_json.h"
+#include "api/run_kind.h"
+#include "core/allan.h"
+#include "core/xsens_reader.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+class Allan final : public RunKind {
+ public:
+  std::string_view name() const override { return "allan"; }
+  std::string_view description() const override { return "Allan-deviation"; }
+
+  const std::vector<FieldSpec>& fields() const override {
+    static const std::vector<FieldSpec> fields = {
+        // When the file's header has no update rate.
+        {.name = "rate_hz", .type = FieldSpec::Type::kNumber, .min = 0.001, .max = 100000},
+        kinds::GyroUnitField(false),
+        kinds::AccelUnitField(false),
+    };
+    return fields;
+  }
+
+  Result<ComputedRun> Compute(const RunInputs& in) const override {
+    if (in.recordings.size() != 1) {
+      return Status::InvalidInput("kind allan takes one recording (a long static one); got " +
+                                  std::to_string(in.recordings.size()));
+    }
+    const InputUnits units = kinds::ReadUnits(in.fields);
+    const RecordingText& text = in.recordings[0];
+    Result<Recording> recording = ReadXsensText(text.text, text.name, units);
+    if (!recording.ok()) return recording.status();
+    const std::optional<double> rate_hz = in.fields.Number("rate_hz");
+    Result<double> tau0 = rate_hz ? Result<double>(1 / *rate_hz) : SampleInterval(*recording);
+    if (!tau0.ok()) return tau0.status().WithContext("field rate_hz is missing");
+    Result<RecordingAllan> allan = AnalyzeRecordingAllan(*recording, *tau0);
+    if (!allan.ok()) return allan.status();
+    ComputedRun out;
+    out.device_id = recording->device_id;
+    out.document = ToJson(*allan);
+    out.document["mode"] = "standard";
+    // The site and threshold do not enter an Allan analysis; they are kept in the
+    // options for the content hash's sake (its form is older than kinds as modules).
+    out.options = kinds::CanonicalOptions(name(), "standard", kinds::ReadSite(in.fields), units, 2.5);
+    out.options["rate_hz"] = rate_hz ? json(*rate_hz) : json(nullptr);
+    return out;
+  }
+
+  std::optional<json> LookupPart(Part part, const json& doc) const override {
+    if (part != Part::kNoise) return std::nullopt;
+    return NoiseSummary(doc);
+  }
+
+  int rank(Part part) const override { return part == Part::kNoise ? 1 : 0; }
+};
+
+}  // namespace
+
+const RunKind& AllanKind() {
+  static const Allan kind;
+  return kind;
+}
+
+}  // namespace imucal

@@ -1,0 +1,72 @@
+// Fields and options shared by kinds.
+#include "api/kinds/kind_fields.h"
+
+#include "core/six_position.h"
+
+namespace imucal::kinds {
+
+using FieldType = FieldSpec::Type;
+using nlohmann::json;
+
+FieldSpec LatitudeField() {
+  return {.name = "latitude_deg", .type = FieldType::kNumber, .min = -90, .max = 90};
+}
+FieldSpec HeightField() {
+  return {.name = "height_m", .type = FieldType::kNumber, .min = -1000, .max = 10000};
+}
+FieldSpec GravityField() {
+  return {.name = "gravity_m_s2", .type = FieldType::kNumber, .min = 9.7, .max = 9.9};
+}
+FieldSpec OutlierThresholdField() {
+  return {.name = "outlier_threshold", .type = FieldType::kNumber, .min = 0, .max = 100};
+}
+FieldSpec AccelUnitField(bool counts) {
+  FieldSpec f{.name = "accel_unit", .type = FieldType::kChoice, .choices = {"m/s2", "g"}};
+  if (counts) f.choices.push_back("counts");
+  return f;
+}
+FieldSpec GyroUnitField(bool counts) {
+  FieldSpec f{.name = "gyro_unit", .type = FieldType::kChoice, .choices = {"rad/s", "deg/s"}};
+  if (counts) f.choices.push_back("counts");
+  return f;
+}
+
+Site ReadSite(const RunFields& fields) {
+  Site site;
+  const std::optional<double> latitude = fields.Number("latitude_deg");
+  site.latitude_deg = latitude.value_or(kSeedLatitude_deg);
+  site.latitude_source = latitude ? "given" : "default";
+  site.height_m = fields.Number("height_m").value_or(0);
+  site.gravity_m_s2 = fields.Number("gravity_m_s2");
+  return site;
+}
+
+InputUnits ReadUnits(const RunFields& fields) {
+  InputUnits units;
+  if (fields.Text("accel_unit") == "g") units.accel = AccelUnit::kG;
+  if (fields.Text("gyro_unit") == "deg/s") units.gyro = GyroUnit::kDegPerSecond;
+  return units;
+}
+
+json CanonicalOptions(std::string_view kind, std::string_view mode, const Site& site,
+                      const InputUnits& units, double outlier_threshold) {
+  return {{"kind", kind},
+          {"mode", mode},
+          {"latitude_deg", site.latitude_deg},
+          {"height_m", site.height_m},
+          {"gravity_m_s2", site.gravity_m_s2 ? json(*site.gravity_m_s2) : json(nullptr)},
+          {"gyro_unit", Name(units.gyro)},
+          {"accel_unit", Name(units.accel)},
+          {"outlier_threshold", outlier_threshold}};
+}
+
+void NoteSite(const Site& site, json* document) {
+  (*document)["latitude_source"] = site.latitude_source;
+  if (site.latitude_source == "default") {
+    (*document)["warnings"].push_back(
+        "latitude_deg was not given: the seed's 52.239 deg was used; local gravity (and the "
+        "Earth rate) depend on it, by up to 0.5 % between the equator and the poles");
+  }
+}
+
+}  // namespace imucal::kinds

@@ -1,0 +1,162 @@
+// Kind rate_table: gyroscope calibration from rate-table recordings named by a
+// manifest (core/rate_table.h).
+#include <algorithm>
+#include <cmath>
+
+#include "api/kinds/kind_fields.h"
+#include "api/noise_json.h"
+#include "api/run_kind.h"
+#include "core/rate_table.h"
+#include "core/text_scan.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+// The commanded rates a manifest may name, deg/s.
+constexpr double kMaxTableRate_deg_s = 10000;
+
+struct ManifestEntry {
+  std::string file;
+  Orientation axis;
+  double rate_deg_s = 0;
+};
+
+Result<std::vector<ManifestEntry>> ParseManifest(const std::string& manifest_json) {
+  const json doc = json::parse(manifest_json, nullptr, false);
+  if (doc.is_discarded() || !doc.is_array() || doc.empty()) {
+    return Status::Malformed("field manifest must be a non-empty JSON array of {\"file\", "
+                             "\"axis\", \"rate_deg_s\"}");
+  }
+  std::vector<ManifestEntry> entries;
+  for (std::size_t i = 0; i < doc.size(); ++i) {
+    const json& e = doc[i];
+    const std::string where = "field manifest[" + std::to_string(i) + "]";
+    if (!e.is_object() || !e.contains("file") || !e["file"].is_string()) {
+      return Status::Malformed(where + ".file must name an uploaded recording");
+    }
+    ManifestEntry entry;
+    entry.file = e["file"].get<std::string>();
+    const std::optional<Orientation> axis =
+        e.contains("axis") && e["axis"].is_string() ? ParseOrientation(e["axis"].get<std::string>())
+                                                    : std::nullopt;
+    if (!axis) {
+      return Status::Malformed(where + ".axis must be one of +x -x +y -y +z -z (the IMU axis "
+                               "pointing up along the table axis)");
+    }
+    entry.axis = *axis;
+    if (!e.contains("rate_deg_s") || !e["rate_deg_s"].is_number()) {
+      return Status::Malformed(where + ".rate_deg_s must be a number (the commanded rate, "
+                               "counterclockwise seen from above)");
+    }
+    entry.rate_deg_s = e["rate_deg_s"].get<double>();
+    if (!(std::abs(entry.rate_deg_s) <= kMaxTableRate_deg_s)) {
+      return Status::InvalidInput(where + ".rate_deg_s: " + text::Format("%g", entry.rate_deg_s) +
+                                  " is outside -10000 to 10000");
+    }
+    if (std::any_of(entries.begin(), entries.end(),
+                    [&](const ManifestEntry& other) { return other.file == entry.file; })) {
+      return Status::Malformed(where + ": file " + text::Quote(entry.file) + " is listed twice");
+    }
+    entries.push_back(std::move(entry));
+  }
+  return entries;
+}
+
+class RateTable final : public RunKind {
+ public:
+  std::string_view name() const override { return "rate_table"; }
+  std::string_view description() const override { return "rate-table"; }
+
+  const std::vector<FieldSpec>& fields() const override {
+    static const std::vector<FieldSpec> fields = {
+        {.name = "manifest", .type = FieldSpec::Type::kText, .max_bytes = 1u << 20},
+        kinds::LatitudeField(),
+        kinds::GyroUnitField(false),
+        kinds::AccelUnitField(false),
+        kinds::OutlierThresholdField(),
+    };
+    return fields;
+  }
+
+  Result<ComputedRun> Compute(const RunInputs& in) const override {
+    const std::optional<std::string> manifest_text = in.fields.Text("manifest");
+    if (!manifest_text) {
+      return Status::Malformed("kind rate_table needs the field manifest: a JSON array of "
+                               "{\"file\": ..., \"axis\": \"+z\", \"rate_deg_s\": 30}, one per "
+                               "recording");
+    }
+    Result<std::vector<ManifestEntry>> manifest = ParseManifest(*manifest_text);
+    if (!manifest.ok()) return manifest.status();
+    // Every recording is in the manifest and every manifest entry was uploaded.
+    std::vector<const ManifestEntry*> entries;
+    for (const RecordingText& t : in.recordings) {
+      const auto it = std::find_if(manifest->begin(), manifest->end(),
+                                   [&](const ManifestEntry& e) { return e.file == t.name; });
+      if (it == manifest->end()) {
+        return Status::InvalidInput("recording " + text::Quote(t.name) +
+                                    " is not in the manifest: give its axis and rate");
+      }
+      entries.push_back(&*it);
+    }
+    for (const ManifestEntry& e : *manifest) {
+      if (std::none_of(in.recordings.begin(), in.recordings.end(),
+                       [&](const RecordingText& t) { return t.name == e.file; })) {
+        return Status::InvalidInput("the manifest names " + text::Quote(e.file) +
+                                    ", which was not uploaded");
+      }
+    }
+    const InputUnits units = kinds::ReadUnits(in.fields);
+    SummaryOptions summary;
+    summary.outlier_threshold =
+        in.fields.Number("outlier_threshold").value_or(summary.outlier_threshold);
+    Result<std::vector<PositionSummary>> summaries =
+        SummarizeRecordings(in.recordings, units, RateStepSummaryOptions(summary));
+    if (!summaries.ok()) return summaries.status();
+    ComputedRun out;
+    std::vector<RateStep> steps;
+    for (std::size_t i = 0; i < in.recordings.size(); ++i) {
+      if (out.device_id.empty()) out.device_id = (*summaries)[i].device_id;
+      steps.push_back({(*summaries)[i], entries[i]->axis, entries[i]->rate_deg_s * kRadPerDeg});
+    }
+    const kinds::Site site = kinds::ReadSite(in.fields);
+    RateTableOptions options;
+    options.latitude_deg = site.latitude_deg;
+    Result<RateTableCalibration> cal = CalibrateRateTable(steps, options);
+    if (!cal.ok()) return cal.status();
+    out.document = ToJson(*cal, options.latitude_deg);
+    out.document["mode"] = "standard";
+    kinds::NoteSite(site, &out.document);
+    out.options = kinds::CanonicalOptions(name(), "standard", site, units, summary.outlier_threshold);
+    json listed = json::array();
+    for (const ManifestEntry& e : *manifest) {
+      listed.push_back({{"file", e.file}, {"axis", Name(e.axis)}, {"rate_deg_s", e.rate_deg_s}});
+    }
+    out.options["manifest"] = listed;
+    return out;
+  }
+
+  std::optional<json> LookupPart(Part part, const json& doc) const override {
+    if (part != Part::kGyroscope || !doc["gyroscope"].is_object()) return std::nullopt;
+    const json& g = doc["gyroscope"];
+    return json{{"unit", g.value("unit", "rad/s")},
+                {"bias", g["bias"]},
+                {"scale_factor", g["scale_factor"]},
+                {"scale_factor_observable", true},
+                {"misalignment", g.value("misalignment", json(nullptr))},
+                {"correction", g["correction"]}};
+  }
+
+  // A rate table observes the gyroscope's scale factor against reference rates.
+  int rank(Part part) const override { return part == Part::kGyroscope ? 3 : 0; }
+};
+
+}  // namespace
+
+const RunKind& RateTableKind() {
+  static const RateTable kind;
+  return kind;
+}
+
+}  // namespace imucal

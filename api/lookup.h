@@ -1,0 +1,58 @@
+// What a device applies now (GET /v1/devices/{serial}/calibration): each part,
+// accelerometer, gyroscope and noise, from the current run of the kinds that
+// supply it (RunKind::LookupPart, rank); composed once per format and kept until
+// the store changes; its ETag, and If-None-Match.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "api/exports.h"
+#include "api/store.h"
+#include "api/versioned_cache.h"
+
+namespace imucal {
+
+struct Lookup {
+  std::string body, etag, content_type;
+};
+
+// The lookup document: {device, run_id, source, recorded_at, mode, gravity_m_s2
+// (of the accelerometer's run), accelerometer, gyroscope, noise (null without an
+// Allan run), sources {part: {run_id, kind, source, recorded_at}}}. Current run of
+// a kind: its released run, else its latest accepted one. Among kinds supplying a
+// part the highest rank wins, then a released run, then the most recent.
+// nullopt when no run supplies the accelerometer.
+Result<std::optional<nlohmann::json>> ComposeLookup(Store& store, const std::string& serial);
+
+class Lookups {
+ public:
+  explicit Lookups(Store& store) : store_(store) {}
+
+  // The lookup in `format` as cached at `version`, or nullptr: what may be served
+  // without touching the store.
+  std::shared_ptr<const Lookup> Cached(const std::string& serial, ExportFormat format,
+                                       std::int64_t version);
+
+  // Cached, or built and cached. kNotFound when the device has nothing to serve;
+  // kInvalidInput when the format cannot hold what it has (an export's refusal).
+  Result<std::shared_ptr<const Lookup>> Get(const std::string& serial, ExportFormat format,
+                                            std::int64_t version);
+
+ private:
+  Result<Lookup> Build(const std::string& serial, ExportFormat format);
+
+  Store& store_;
+  VersionedCache<std::shared_ptr<const Lookup>> cache_{4096};  // shared, never copied
+};
+
+// Whether an If-None-Match header matches `etag` (weak comparison, RFC 9110
+// §13.1.2): "*", or one of a comma-separated list, W/ prefixes ignored.
+bool IfNoneMatch(std::string_view header, std::string_view etag);
+
+}  // namespace imucal

@@ -1,0 +1,111 @@
+// The API's handlers, one per route of api/openapi.json, and what each is given:
+// the service's parts (ApiContext) and the request as admitted (Call). Handlers
+// return a Reply; they never see the HTTP library.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "api/auth.h"
+#include "api/http_head.h"
+#include "api/lookup.h"
+#include "api/metrics.h"
+#include "api/problem.h"
+#include "api/query.h"
+#include "api/router.h"
+#include "api/store.h"
+#include "api/upload_form.h"
+
+namespace imucal {
+
+struct ApiOptions {
+  bool anonymous_read = false;               // GETs without a key
+  std::size_t max_upload_bytes = 64u << 20;  // largest request body
+  int max_page_size = 100;                   // largest `limit` of a list
+  std::string openapi_json;                  // served at /openapi.json
+  // The dashboard's files (web/), by name: index.html is served at / and at each
+  // page's address, the others at /web/NAME.
+  std::map<std::string, std::string> web_files;
+  std::function<double()> now_unix_s;  // the clock; system time when empty
+  // Receives one JSON line per request (the access log), without its newline;
+  // WriteLogLine (api/log.h) when empty.
+  std::function<void(const std::string& line)> access_log;
+  // The HTTP server's gauges for /metrics; zeros when empty.
+  std::function<ServerGauges()> server_gauges;
+  // Whether the request this thread answers did not arrive in time (its body
+  // stalled or trickled): the server's to say, for a 408 instead of a 400.
+  std::function<bool()> request_timed_out;
+};
+
+// Readiness as last checked (Store::CheckReady), kept for a second so that the
+// answer to /readyz can come from memory.
+struct Readiness {
+  std::mutex mutex;
+  std::chrono::steady_clock::time_point checked{};
+  Status status = Status::Unavailable("not checked yet");
+};
+
+struct ApiContext {
+  Store& store;
+  const ApiOptions& options;
+  Metrics& metrics;
+  Lookups& lookups;
+  Readiness& readiness;
+  double Now() const;
+};
+
+struct Call {
+  std::string_view method;  // "GET", "HEAD" or "POST"
+  const PathParams& params;
+  const QueryParams& query;
+  const std::vector<HeaderField>& headers;
+  std::string_view body;                // a JSON body as received
+  const std::vector<FormPart>& parts;   // a multipart body's parts
+  const std::string& actor;             // the caller's key id, or "anonymous"
+  std::int64_t version;                 // the store's change version this request reads at
+
+  std::optional<std::string_view> Header(std::string_view name) const;
+};
+
+using Handler = Reply (*)(ApiContext&, const Call&);
+// A handler that answers from memory alone, or nullopt when it would need the store.
+using MemoryHandler = std::optional<Reply> (*)(ApiContext&, const Call&);
+
+namespace routes {
+
+// The service (routes_service.cc).
+Reply Livez(ApiContext&, const Call&);
+Reply Readyz(ApiContext&, const Call&);
+std::optional<Reply> ReadyzFromMemory(ApiContext&, const Call&);
+Reply MetricsText(ApiContext&, const Call&);
+Reply OpenApi(ApiContext&, const Call&);
+Reply DashboardPage(ApiContext&, const Call&);
+Reply WebAsset(ApiContext&, const Call&);
+
+// Devices (routes_devices.cc).
+Reply ListDevices(ApiContext&, const Call&);
+Reply GetDevice(ApiContext&, const Call&);
+Reply CurrentCalibration(ApiContext&, const Call&);
+std::optional<Reply> CurrentCalibrationFromMemory(ApiContext&, const Call&);
+Reply Drift(ApiContext&, const Call&);
+
+// Runs (routes_runs.cc).
+Reply Upload(ApiContext&, const Call&);
+Reply Calibrate(ApiContext&, const Call&);
+Reply ListRuns(ApiContext&, const Call&);
+Reply GetRun(ApiContext&, const Call&);
+Reply Release(ApiContext&, const Call&);
+Reply Reject(ApiContext&, const Call&);
+Reply RunSamples(ApiContext&, const Call&);
+
+// The serial in the path: 1 to 64 letters, digits, '.', '_' or '-', and not only
+// dots (".", ".." name no device); kMalformed otherwise.
+Result<std::string> Serial(const Call& call);
+
+}  // namespace routes
+}  // namespace imucal

@@ -1,0 +1,218 @@
+// Runs: uploads and calibrations, a device's history, one run, release and
+// reject, and a run's recorded samples.
+#include <cmath>
+
+#include "api/paging.h"
+#include "api/routes.h"
+#include "api/run_json.h"
+#include "core/outliers.h"
+#include "core/text_scan.h"
+#include "core/units.h"
+#include "core/xsens_reader.h"
+
+namespace imucal::routes {
+namespace {
+
+using nlohmann::json;
+
+bool ContentTypeIs(const Call& call, std::string_view type) {
+  const std::string_view value = call.Header("Content-Type").value_or("");
+  return value.size() >= type.size() && EqualsNoCase(value.substr(0, type.size()), type) &&
+         (value.size() == type.size() || value[type.size()] == ';' || value[type.size()] == ' ');
+}
+
+Result<UploadRequest> ReadUpload(const Call& call) {
+  if (ContentTypeIs(call, "multipart/form-data")) return ReadMultipartUpload(call.parts);
+  if (ContentTypeIs(call, "application/json")) return ReadJsonUpload(call.body);
+  return Status::Of(StatusCode::kUnsupportedMedia,
+                    "Content-Type " + text::Quote(call.Header("Content-Type").value_or("")) +
+                        " is not accepted: send the recordings as multipart/form-data, or pose "
+                        "summaries as application/json");
+}
+
+Result<ComputedUpload> ReadAndCompute(ApiContext& c, const Call& call, UploadRequest* request) {
+  Result<UploadRequest> read = ReadUpload(call);
+  if (!read.ok()) return read.status();
+  *request = std::move(read.value());
+  Result<ComputedUpload> computed = ComputeUpload(*request);
+  if (!computed.ok()) c.metrics.RecordCalibrationFailure();
+  return computed;
+}
+
+// The run a path names: its serial and run id checked, kNotFound when there is none.
+Result<StoredRun> NamedRun(ApiContext& c, const Call& call) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return serial.status();
+  const std::string& id_text = call.params["run_id"];
+  const std::optional<std::int64_t> id = ParseRunId(id_text);
+  const auto missing = [&] {
+    return Status::NotFound("device " + *serial + " has no run " + text::Quote(id_text));
+  };
+  if (!id) return missing();
+  Result<std::optional<StoredRun>> run = c.store.GetRun(*serial, *id);
+  if (!run.ok()) return run.status();
+  if (!*run) return missing();
+  return std::move(**run);
+}
+
+// The run after a release or reject changed it.
+Reply Changed(ApiContext& c, const StoredRun& before) {
+  Result<std::optional<StoredRun>> run = c.store.GetRun(before.device, before.run_id);
+  if (!run.ok()) return Problem(run.status());
+  if (!*run) return Problem(Status::Internal("a run vanished after a change"));
+  return Reply::Json(RunJson(**run, true));
+}
+
+}  // namespace
+
+Reply Upload(ApiContext& c, const Call& call) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return Problem(serial.status());
+  UploadRequest request;
+  Result<ComputedUpload> computed = ReadAndCompute(c, call, &request);
+  if (!computed.ok()) return Problem(computed.status());
+  const ComputedRun& run = computed->run;
+  if (!run.device_id.empty() && run.device_id != *serial) {
+    return Problem(Status::InvalidInput("the recordings' DeviceId " + run.device_id +
+                                        " is not the device in the path, " + *serial +
+                                        ": upload them to /v1/devices/" + run.device_id +
+                                        "/runs, or check the files"));
+  }
+  const double now = c.Now();
+  NewRun stored;
+  stored.device = *serial;
+  stored.kind = std::string(request.kind->name());
+  stored.mode = run.document.value("mode", "standard");
+  stored.content_sha256 = computed->content_sha256;
+  stored.recorded_at_unix_s = request.fields.Time("recorded_at").value_or(now);
+  stored.uploaded_at_unix_s = now;
+  stored.operator_name = request.fields.Text("operator").value_or("");
+  stored.rig = request.fields.Text("rig").value_or("");
+  stored.notes = request.fields.Text("notes").value_or("");
+  stored.inputs_json = Dump(computed->inputs);
+  stored.calibration_json = Dump(run.document);
+  stored.positions = run.positions;
+  stored.raw_files = std::move(request.files);
+  stored.actor = call.actor;
+  Result<Store::Inserted> inserted = c.store.InsertRun(stored);
+  if (!inserted.ok()) return Problem(inserted.status());
+  c.metrics.RecordUpload(inserted->created);
+  const json body = RunJson(inserted->run, true);
+  if (inserted->created) return Reply::Created(body, RunPath(inserted->run));
+  return std::move(Reply::Json(body).Header("Location", RunPath(inserted->run)));
+}
+
+Reply Calibrate(ApiContext& c, const Call& call) {
+  UploadRequest request;
+  Result<ComputedUpload> computed = ReadAndCompute(c, call, &request);
+  if (!computed.ok()) return Problem(computed.status());
+  json body = computed->run.document;
+  body["content_sha256"] = computed->content_sha256;
+  body["inputs"] = computed->inputs;
+  return Reply::Json(body);
+}
+
+Reply ListRuns(ApiContext& c, const Call& call) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return Problem(serial.status());
+  Result<PageRequest> page = ReadPage(call.query, c.options.max_page_size);
+  if (!page.ok()) return Problem(page.status());
+  std::optional<RunCursor> cursor;
+  if (page->cursor) {
+    Result<RunCursor> decoded = DecodeRunCursor(*page->cursor);
+    if (!decoded.ok()) return Problem(decoded.status());
+    cursor = *decoded;
+  }
+  Result<std::vector<StoredRun>> runs = c.store.ListRuns(*serial, page->limit, cursor);
+  if (!runs.ok()) return Problem(runs.status());
+  json list = json::array();
+  for (const StoredRun& r : *runs) list.push_back(RunJson(r, false));
+  const bool full = static_cast<int>(runs->size()) == page->limit;
+  return Reply::Json({{"device", *serial},
+                      {"runs", list},
+                      {"next_cursor", full ? json(EncodeRunCursor(runs->back())) : json(nullptr)}});
+}
+
+Reply GetRun(ApiContext& c, const Call& call) {
+  Result<StoredRun> run = NamedRun(c, call);
+  if (!run.ok()) return Problem(run.status());
+  return Reply::Json(RunJson(*run, true));
+}
+
+Reply Release(ApiContext& c, const Call& call) {
+  Result<StoredRun> run = NamedRun(c, call);
+  if (!run.ok()) return Problem(run.status());
+  if (Status s = c.store.Release(run->device, run->run_id, call.actor); !s.ok()) return Problem(s);
+  return Changed(c, *run);
+}
+
+Reply Reject(ApiContext& c, const Call& call) {
+  Result<StoredRun> run = NamedRun(c, call);
+  if (!run.ok()) return Problem(run.status());
+  const json body = json::parse(call.body, nullptr, false);
+  if (body.is_discarded() || !body.is_object() || !body.contains("reason") ||
+      !body["reason"].is_string() || text::Trim(body["reason"].get<std::string>()).empty()) {
+    return Problem(Status::Malformed("a reject needs a JSON body {\"reason\": \"...\"} saying why"));
+  }
+  const std::string reason = body["reason"];
+  if (reason.size() > 4096) {
+    return Problem(Status::InvalidInput("the reason is " + std::to_string(reason.size()) +
+                                        " bytes long; at most 4096 are accepted"));
+  }
+  if (Status s = c.store.Reject(run->device, run->run_id, reason, call.actor); !s.ok()) {
+    return Problem(s);
+  }
+  return Changed(c, *run);
+}
+
+// A run's uploaded recording, each channel before and after the seed's outlier
+// filter (the report's Figure 1), at most kMaxPoints samples per channel.
+Reply RunSamples(ApiContext& c, const Call& call) {
+  Result<StoredRun> run = NamedRun(c, call);
+  if (!run.ok()) return Problem(run.status());
+  const std::string id_text = std::to_string(run->run_id);
+  const auto file_param = call.query.find("file");
+  if (file_param == call.query.end()) {
+    return Problem(Status::Malformed("query parameter file is missing: give one of the run's "
+                                     "recordings (inputs.files[].name)"));
+  }
+  const std::string& file = file_param->second;
+  const RunKind* kind = FindKind(run->kind);
+  if (kind == nullptr || !kind->has_xsens_recordings()) {
+    return Problem(Status::InvalidInput("samples are shown for Xsens recordings; run " + id_text +
+                                        " is a " + run->kind + " run of other files"));
+  }
+  Result<std::optional<std::string>> content = c.store.RawFileContent(run->device, run->run_id, file);
+  if (!content.ok()) return Problem(content.status());
+  if (!*content) return Problem(Status::NotFound("run " + id_text + " has no recording " + text::Quote(file)));
+  const json options = json::parse(run->inputs_json)["options"];
+  InputUnits units;
+  // The units the run was computed with (stored, so valid).
+  if (Result<AccelUnit> a = ParseAccelUnit(options.value("accel_unit", "m/s2")); a.ok()) units.accel = *a;
+  if (Result<GyroUnit> g = ParseGyroUnit(options.value("gyro_unit", "rad/s")); g.ok()) units.gyro = *g;
+  const double threshold = options.value("outlier_threshold", 2.5);
+  Result<Recording> recording = ReadXsensText(**content, file, units);
+  if (!recording.ok()) return Problem(Status::Internal(recording.status().message()));
+  constexpr std::size_t kMaxPoints = 20000;
+  const std::size_t n = recording->size();
+  const std::size_t stride = (n + kMaxPoints - 1) / kMaxPoints;
+  json channels = json::object();
+  for (int ch = 0; ch < kChannelCount; ++ch) {
+    std::vector<std::uint8_t> kept;
+    double mean = 0;
+    const std::size_t dropped = ZScoreFilter(recording->channels[ch], threshold, &kept, &mean);
+    json values = json::array(), keep = json::array();
+    for (std::size_t i = 0; i < n; i += stride) {
+      const double v = recording->channels[ch][i];
+      values.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+      keep.push_back(kept[i] != 0);
+    }
+    channels[kChannelNames[ch]] = {{"unit", ch < 3 ? "m/s2" : "rad/s"}, {"outliers", dropped},
+                                   {"mean", mean},  {"values", values},
+                                   {"kept", keep}};
+  }
+  return Reply::Json({{"run_id", id_text}, {"file", file}, {"samples", n}, {"stride", stride},
+                      {"threshold", threshold}, {"channels", channels}});
+}
+
+}  // namespace imucal::routes

@@ -1,0 +1,120 @@
+// Reading and bounding the option fields of an upload.
+#include "api/run_fields.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "api/rfc3339.h"
+#include "core/text_scan.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+using Type = FieldSpec::Type;
+
+std::string Shortest(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string Names(const std::vector<const FieldSpec*>& specs) {
+  std::string list;
+  for (const FieldSpec* f : specs) list += (list.empty() ? "" : ", ") + std::string(f->name);
+  return list;
+}
+
+}  // namespace
+
+const std::vector<FieldSpec>& CommonFields() {
+  static const std::vector<FieldSpec> fields = {
+      {.name = "kind", .type = Type::kText, .max_bytes = 64},
+      {.name = "recorded_at", .type = Type::kTime},
+      {.name = "operator", .type = Type::kText, .max_bytes = 256},
+      {.name = "rig", .type = Type::kText, .max_bytes = 256},
+      {.name = "notes", .type = Type::kText, .max_bytes = 4096},
+  };
+  return fields;
+}
+
+Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, bool text_form,
+                                  std::string_view kind, const std::vector<FieldSpec>& kind_fields) {
+  std::vector<const FieldSpec*> specs;
+  for (const FieldSpec& f : CommonFields()) specs.push_back(&f);
+  for (const FieldSpec& f : kind_fields) specs.push_back(&f);
+  RunFields out;
+  for (const auto& [name, value] : values) {
+    const auto spec = std::find_if(specs.begin(), specs.end(),
+                                   [&](const FieldSpec* f) { return f->name == name; });
+    if (spec == specs.end()) {
+      return Status::Malformed(
+          (text_form ? "part " + text::Quote(name) +
+                           " is neither a recording (a part with a filename, as curl -F "
+                           "'name=@file.txt' sends) nor a field of kind "
+                     : "field " + text::Quote(name) + " is not one of kind ") +
+          std::string(kind) + " (" + Names(specs) + ")");
+    }
+    const FieldSpec& f = **spec;
+    const std::string where = "field " + std::string(f.name);
+    if (value.is_null()) continue;
+    if (f.type == Type::kNumber) {
+      double v = 0;
+      if (text_form) {
+        const std::string& s = value.get_ref<const std::string&>();
+        if (!text::ParseDouble(text::Trim(s), &v) || !std::isfinite(v)) {
+          return Status::Malformed(where + ": " + text::Quote(s) + " is not a number");
+        }
+      } else if (!value.is_number()) {
+        return Status::Malformed(where + " must be a number");
+      } else {
+        v = value.get<double>();
+      }
+      if (!(v >= f.min && v <= f.max)) {
+        return Status::InvalidInput(where + ": " + Shortest(v) + " is outside " + Shortest(f.min) +
+                                    " to " + Shortest(f.max));
+      }
+      out.values_[std::string(f.name)] = v;
+      continue;
+    }
+    if (!value.is_string()) return Status::Malformed(where + " must be a string");
+    const std::string& s = value.get_ref<const std::string&>();
+    if (f.type == Type::kChoice) {
+      if (std::find(f.choices.begin(), f.choices.end(), s) == f.choices.end()) {
+        std::string list;
+        for (std::string_view c : f.choices) list += (list.empty() ? "" : ", ") + std::string(c);
+        return Status::Malformed(where + ": " + text::Quote(s) + " is not one of " + list);
+      }
+    } else if (f.type == Type::kTime) {
+      Result<double> t = ParseRfc3339(s);
+      if (!t.ok()) return Status::Malformed(where + ": " + t.status().message());
+      out.times_[std::string(f.name)] = *t;
+    } else if (s.size() > f.max_bytes) {
+      return Status::InvalidInput(where + " is " + std::to_string(s.size()) +
+                                  " bytes long; at most " + std::to_string(f.max_bytes) +
+                                  " are accepted");
+    }
+    out.values_[std::string(f.name)] = s;
+  }
+  return out;
+}
+
+std::optional<double> RunFields::Number(std::string_view name) const {
+  const auto it = values_.find(name);
+  if (it == values_.end() || !it->second.is_number()) return std::nullopt;
+  return it->second.get<double>();
+}
+
+std::optional<std::string> RunFields::Text(std::string_view name) const {
+  const auto it = values_.find(name);
+  if (it == values_.end() || !it->second.is_string()) return std::nullopt;
+  return it->second.get<std::string>();
+}
+
+std::optional<double> RunFields::Time(std::string_view name) const {
+  const auto it = times_.find(name);
+  if (it == times_.end()) return std::nullopt;
+  return it->second;
+}
+
+}  // namespace imucal

@@ -1,0 +1,167 @@
+// cpp-httplib's request processing over a RequestChannel.
+#include "server/http_library.h"
+
+#include <algorithm>
+#include <functional>
+#include <string_view>
+#include <type_traits>
+
+namespace imucal {
+namespace {
+
+// The versions whose process_request and Stream this adapter was read against
+// (the notes in ../shared/notes/cpp-httplib-0.11.md; 0.18.7's httplib.h). Another
+// version may parse, route or write differently: read its process_request and
+// write_response_core, then add it here.
+constexpr std::string_view kVersion = CPPHTTPLIB_VERSION;
+static_assert(kVersion == "0.11.4" || kVersion == "0.18.7",
+              "cpp-httplib version not checked against server/http_library.cc");
+
+// The Stream interface this adapter implements, member by member.
+static_assert(std::is_same_v<decltype(&httplib::Stream::is_readable),
+                             bool (httplib::Stream::*)() const>);
+static_assert(std::is_same_v<decltype(&httplib::Stream::is_writable),
+                             bool (httplib::Stream::*)() const>);
+static_assert(std::is_same_v<decltype(&httplib::Stream::read),
+                             ssize_t (httplib::Stream::*)(char*, size_t)>);
+static_assert(std::is_same_v<decltype(&httplib::Stream::get_remote_ip_and_port),
+                             void (httplib::Stream::*)(std::string&, int&) const>);
+static_assert(std::is_same_v<decltype(&httplib::Stream::get_local_ip_and_port),
+                             void (httplib::Stream::*)(std::string&, int&) const>);
+static_assert(std::is_same_v<decltype(&httplib::Stream::socket), socket_t (httplib::Stream::*)() const>);
+constexpr auto kStreamWrite =
+    static_cast<ssize_t (httplib::Stream::*)(const char*, size_t)>(&httplib::Stream::write);
+
+bool StartsWithNoCase(std::string_view line, std::string_view prefix) {
+  return line.size() >= prefix.size() && EqualsNoCase(line.substr(0, prefix.size()), prefix);
+}
+
+}  // namespace
+
+// The library's server with its protected request processing reachable. 0.11
+// takes the stream alone; 0.18 also the peer's and the local address.
+class HttpLibrary::Server final : public httplib::Server {
+ public:
+  bool Process(httplib::Stream& strm, RequestChannel& channel,
+               const std::function<void(httplib::Request&)>& setup) {
+    bool connection_closed = false;  // the library's view; the channel decides
+    // Only the branch that compiles against the installed version is instantiated.
+    const auto process = [&](auto& self) {
+      if constexpr (requires { self.process_request(strm, false, connection_closed, setup); }) {
+        return self.process_request(strm, false, connection_closed, setup);
+      } else {
+        return self.process_request(strm, channel.remote_ip(), channel.remote_port(),
+                                    channel.local_ip(), channel.local_port(), false,
+                                    connection_closed, setup);
+      }
+    };
+    return process(*this);
+  }
+
+  using Setup = const std::function<void(httplib::Request&)>&;
+  static_assert(
+      std::is_same_v<decltype(&Server::process_request),
+                     bool (httplib::Server::*)(httplib::Stream&, bool, bool&, Setup)> ||
+          std::is_same_v<decltype(&Server::process_request),
+                         bool (httplib::Server::*)(httplib::Stream&, const std::string&, int,
+                                                   const std::string&, int, bool, bool&, Setup)>,
+      "cpp-httplib's Server::process_request is neither 0.11's nor 0.18's");
+};
+
+// What the library reads and writes. Reads are the channel's. The head of each
+// response is gathered whole and has its connection fields replaced; the rest
+// passes through.
+class HttpLibrary::Stream final : public httplib::Stream {
+ public:
+  Stream(RequestChannel& channel, std::string keep_alive)
+      : channel_(channel), keep_alive_(std::move(keep_alive)) {}
+
+  // The channel's reads wait (and time out) themselves.
+  bool is_readable() const override { return true; }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override { return channel_.Read(ptr, size); }
+
+  using httplib::Stream::write;
+  ssize_t write(const char* ptr, size_t size) override {
+    if (in_body_) return channel_.Write(ptr, size);
+    head_.append(ptr, size);
+    const std::size_t end = head_.find("\r\n\r\n");
+    if (end == std::string::npos) return static_cast<ssize_t>(size);
+    std::string rest = head_.substr(end + 4);
+    std::string head = Rewritten(std::string_view(head_).substr(0, end + 2));
+    head_.clear();
+    if (channel_.Write(head.data(), head.size()) < 0) return -1;
+    if (!rest.empty() && channel_.Write(rest.data(), rest.size()) < 0) return -1;
+    return static_cast<ssize_t>(size);
+  }
+
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    ip = channel_.remote_ip();
+    port = channel_.remote_port();
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    ip = channel_.local_ip();
+    port = channel_.local_port();
+  }
+  // Not the connection's descriptor: 0.11.4's process_request answers 500 to any
+  // whose number is FD_SETSIZE (1024) or more (Debian's build has no
+  // CPPHTTPLIB_USE_POLL), and nothing else used here needs one.
+  socket_t socket() const override { return INVALID_SOCKET; }
+
+ private:
+  // A response head (status line and fields, each line with its CRLF) as sent:
+  // an interim 1xx unchanged; a final one with the channel's Connection or
+  // Keep-Alive field, and no Content-Length on a 304 (RFC 9110 §8.6).
+  std::string Rewritten(std::string_view head) {
+    const bool interim = head.size() > 9 && head[9] == '1';
+    if (interim) return std::string(head) + "\r\n";
+    in_body_ = true;
+    const bool not_modified = head.substr(9, 3) == "304";
+    std::string out;
+    for (std::size_t pos = 0; pos < head.size();) {
+      const std::size_t eol = head.find("\r\n", pos) + 2;
+      const std::string_view line = head.substr(pos, eol - pos);
+      pos = eol;
+      if (StartsWithNoCase(line, "Connection:") || StartsWithNoCase(line, "Keep-Alive:") ||
+          (not_modified && StartsWithNoCase(line, "Content-Length:"))) {
+        continue;
+      }
+      out += line;
+    }
+    out += channel_.EndsAfterResponse() ? "Connection: close\r\n" : keep_alive_;
+    return out + "\r\n";
+  }
+
+  RequestChannel& channel_;
+  const std::string keep_alive_;
+  std::string head_;  // of the response being written, until it is whole
+  bool in_body_ = false;
+};
+
+HttpLibrary::HttpLibrary(int keep_alive_timeout_s, std::size_t keep_alive_max_requests)
+    : server_(std::make_unique<Server>()),
+      keep_alive_timeout_s_(keep_alive_timeout_s),
+      keep_alive_max_requests_(keep_alive_max_requests) {
+  (void)kStreamWrite;
+}
+
+HttpLibrary::~HttpLibrary() = default;
+
+httplib::Server& HttpLibrary::server() { return *server_; }
+
+bool HttpLibrary::Serve(RequestChannel& channel, const RequestHead& head) {
+  Stream strm(channel, "Keep-Alive: timeout=" + std::to_string(keep_alive_timeout_s_) +
+                           ", max=" + std::to_string(keep_alive_max_requests_) + "\r\n");
+  const auto setup = [&head](httplib::Request& req) {
+    // The fields as sent: the library percent-decodes values, which would make it
+    // read a field otherwise than the head's reader did.
+    req.headers.clear();
+    for (const HeaderField& f : head.fields) req.headers.emplace(f.name, f.value);
+    // The library compares Expect case-sensitively.
+    if (head.expect_continue) req.headers.erase("Expect"), req.headers.emplace("Expect", "100-continue");
+    req.ranges.clear();  // served whole: the API has no partial content
+  };
+  return server_->Process(strm, channel, setup);
+}
+
+}  // namespace imucal

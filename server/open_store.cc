@@ -1,0 +1,29 @@
+// Which store a --db value names.
+#include "server/open_store.h"
+
+#include "server/sqlite_store.h"
+
+namespace imucal {
+
+Result<std::unique_ptr<Store>> OpenStore(const std::string& db, const StoreSettings& settings) {
+  if (db.empty()) return Status::InvalidInput("--db is empty: give a file path or a postgresql:// URI");
+  if (db.starts_with("postgresql://") || db.starts_with("postgres://")) {
+    return Status::InvalidInput("--db " + db.substr(0, db.find(':')) +
+                                "://...: this imucald has no PostgreSQL store yet");
+  }
+  Result<std::unique_ptr<SqliteStore>> store =
+      SqliteStore::Open({.path = db, .connections = settings.connections});
+  if (!store.ok()) return store.status();
+  return std::unique_ptr<Store>(std::move(store.value()));
+}
+
+std::string DescribeStore(const std::string& db) {
+  const std::size_t scheme = db.find("://");
+  if (scheme == std::string::npos) return db;
+  const std::size_t at = db.find('@', scheme);
+  const std::size_t colon = db.find(':', scheme + 3);
+  if (at == std::string::npos || colon == std::string::npos || colon > at) return db;
+  return db.substr(0, colon) + ":***" + db.substr(at);
+}
+
+}  // namespace imucal
