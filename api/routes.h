@@ -27,19 +27,19 @@ struct ApiOptions {
   bool anonymous_read = false;               // GETs without a key
   std::size_t max_upload_bytes = 64u << 20;  // largest request body
   int max_page_size = 100;                   // largest `limit` of a list
-  std::string openapi_json;                  // served at /openapi.json
+  std::string openapi_json = {};             // served at /openapi.json
   // The dashboard's files (web/), by name: index.html is served at / and at each
   // page's address, the others at /web/NAME.
-  std::map<std::string, std::string> web_files;
-  std::function<double()> now_unix_s;  // the clock; system time when empty
+  std::map<std::string, std::string> web_files = {};
+  std::function<double()> now_unix_s = nullptr;  // the clock; system time when empty
   // Receives one JSON line per request (the access log), without its newline;
   // WriteLogLine (api/log.h) when empty.
-  std::function<void(const std::string& line)> access_log;
+  std::function<void(const std::string& line)> access_log = nullptr;
   // The HTTP server's gauges for /metrics; zeros when empty.
-  std::function<ServerGauges()> server_gauges;
+  std::function<ServerGauges()> server_gauges = nullptr;
   // Whether the request this thread answers did not arrive in time (its body
   // stalled or trickled): the server's to say, for a 408 instead of a 400.
-  std::function<bool()> request_timed_out;
+  std::function<bool()> request_timed_out = nullptr;
 };
 
 // Readiness as last checked (Store::CheckReady), kept for a second so that the

@@ -465,20 +465,33 @@ void EventServer::Dispatch(Connection& c) {
     if (answered == kFromMemoryPerWake || head.content_length > 0 || !ReadsOnly(head.method)) {
       return HandToWorker(c);
     }
-    const std::optional<Reply> reply = handlers_.from_memory(head, c.remote_ip, received);
-    if (!reply) return HandToWorker(c);
-    const bool ends = head.close || c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
-    std::string bytes = Serialize(*reply, head.method == "HEAD", ends, options_);
-    c.Consume(head.size);
-    ++c.requests;
-    c.idle_since = received;
-    Send(c, std::move(bytes), false);
-    if (!c.output.empty()) {  // a client slow to read: a worker waits for it
-      c.close_after_output = ends;
-      return HandToWorker(c);
-    }
-    if (ends) return Drain(c);
+    const Answered answered_here = FromMemory(c, head, received, false);
+    if (answered_here == Answered::kNo) return HandToWorker(c);
+    if (answered_here == Answered::kDone) return;
   }
+}
+
+EventServer::Answered EventServer::FromMemory(Connection& c, const RequestHead& head,
+                                              Clock::time_point received, bool may_wait) {
+  const std::optional<Reply> reply = handlers_.from_memory(head, c.remote_ip, received);
+  if (!reply) return Answered::kNo;
+  const bool ends = head.close || c.requests + 1 >= options_.keep_alive_max_requests || stopping_;
+  std::string bytes = Serialize(*reply, head.method == "HEAD", ends, options_);
+  c.Consume(head.size);
+  ++c.requests;
+  c.idle_since = received;
+  if (!Send(c, std::move(bytes), may_wait)) {
+    Close(c);
+    return Answered::kDone;
+  }
+  if (!c.output.empty()) {  // a client slow to read: a worker waits for it
+    c.close_after_output = ends;
+    HandToWorker(c);
+    return Answered::kDone;
+  }
+  if (!ends) return Answered::kContinue;
+  Drain(c);
+  return Answered::kDone;
 }
 
 void EventServer::ServeOnWorker(Connection& c) {
@@ -491,6 +504,14 @@ void EventServer::ServeOnWorker(Connection& c) {
     const RequestHead& head = p.head;
     if (head.content_length > options_.max_body_bytes) {
       return Refuse(c, TooLarge(head.content_length, options_.max_body_bytes), &head, true);
+    }
+    if (head.content_length == 0 && ReadsOnly(head.method)) {
+      // A batch of one: what may be answered from memory is, here too.
+      if (handlers_.begin_batch) handlers_.begin_batch();
+      const Answered answered = FromMemory(c, head, received, true);
+      if (handlers_.end_batch) handlers_.end_batch();
+      if (answered == Answered::kDone) return;
+      if (answered == Answered::kContinue) continue;
     }
     c.Consume(head.begin);  // empty lines before the request line
     t_timed_out = false;

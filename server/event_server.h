@@ -51,7 +51,7 @@ struct EventServerOptions {
   std::chrono::seconds min_rate_grace{10};
   // A request declaring a larger body is refused (413) before any of it is read.
   std::uint64_t max_body_bytes = 64u << 20;
-  HeadLimits head_limits;
+  HeadLimits head_limits = {};
 };
 
 // What the server asks of the application, besides cpp-httplib's handling.
@@ -113,6 +113,12 @@ class EventServer {
   void Dispatch(Connection& c);
   // On a worker: the requests whose heads are in c's buffer, through the library.
   void ServeOnWorker(Connection& c);
+  // Answers `head` (a request without a body) from memory when the application
+  // can, and sends the answer: kNo (not answered), kContinue (the connection goes
+  // on), kDone (it was handed to a worker, drained or closed).
+  enum class Answered { kNo, kContinue, kDone };
+  Answered FromMemory(Connection& c, const RequestHead& head,
+                      std::chrono::steady_clock::time_point received, bool may_wait);
   // The refusal of a request; the connection then drains and ends.
   void Refuse(Connection& c, const Status& refusal, const RequestHead* head, bool may_wait);
   // Sends a whole response: without waiting on an event thread (what the socket

@@ -54,8 +54,10 @@ TEST_F(ServiceTest, BadRequestsGetTheirStatusAndADetailAndStoreNothing) {
 
   RunFiles five = good;
   five.files.pop_back();
-  RunFiles twice = good;
-  twice.files[1] = twice.files[0];
+  RunFiles twice = good;  // the +x pose's file, again under the -x pose's name
+  twice.files[1].second = twice.files[0].second;
+  RunFiles same_name = good;
+  same_name.files[1].first = same_name.files[0].first;
   RunFiles big = good;
   big.files[0].second += std::string(3u << 20, '#');
   const RunFiles other_device = SimulatedRunFiles(2, "OTHER001");
@@ -94,6 +96,8 @@ TEST_F(ServiceTest, BadRequestsGetTheirStatusAndADetailAndStoreNothing) {
        },
        422, "pose4.txt: the IMU moved"},
       {"a pose twice", [&] { return Upload("SIM00001", twice); }, 422, "is up in both"},
+      {"two files with one name", [&] { return Upload("SIM00001", same_name); }, 400,
+       "two recordings are named 'pose0.txt'"},
       {"bad serial", [&] { return Upload("bad%20serial!", good); }, 400,
        "device serial 'bad serial!' is not valid"},
       {"overlong serial", [&] { return Upload(std::string(65, 'a'), good); }, 400,
@@ -101,14 +105,14 @@ TEST_F(ServiceTest, BadRequestsGetTheirStatusAndADetailAndStoreNothing) {
       {"serial mismatch", [&] { return Upload("SIM00001", other_device); }, 422,
        "the recordings' DeviceId OTHER001 is not the device in the path, SIM00001"},
       {"latitude out of range", [&] { return Upload("SIM00001", good, {{"latitude_deg", "95"}}); },
-       422, "latitude_deg 95 is outside -90..90"},
+       422, "field latitude_deg: 95 is outside -90 to 90"},
       {"latitude not a number",
        [&] { return Upload("SIM00001", good, {{"latitude_deg", "north"}}); }, 400,
        "field latitude_deg: 'north' is not a number"},
       {"unknown field", [&] { return Upload("SIM00001", good, {{"lattitude_deg", "52"}}); }, 400,
        "part 'lattitude_deg' is neither a recording"},
       {"unknown mode", [&] { return Upload("SIM00001", good, {{"mode", "fast"}}); }, 400,
-       "field mode: mode 'fast' is not one of standard, seed"},
+       "field mode: 'fast' is not one of standard, seed"},
       {"unsupported kind", [&] { return Upload("SIM00001", good, {{"kind", "magnetometer"}}); },
        400, "field kind: 'magnetometer' is not one of six_position, allan"},
       {"bad recorded_at", [&] { return Upload("SIM00001", good, {{"recorded_at", "yesterday"}}); },
@@ -133,10 +137,11 @@ TEST_F(ServiceTest, BadRequestsGetTheirStatusAndADetailAndStoreNothing) {
       {"run id not a number", [&] { return Get("/v1/devices/SIM00001/runs/abc", reader_); }, 404,
        "has no run 'abc'"},
       {"unknown device", [&] { return Get("/v1/devices/NOPE/calibration", reader_); }, 404,
-       "device NOPE has no accepted six-position or multi-position run"},
+       "device NOPE has no accepted run that calibrates its accelerometer (six_position or "
+       "multi_position)"},
       {"release an unknown run",
        [&] { return PostJson("/v1/devices/SIM00001/runs/999/release", "", admin_); }, 404,
-       "device SIM00001 has no run 999"},
+       "device SIM00001 has no run '999'"},
       {"reject without a reason", [&] { return PostJson(run + "/reject", "{}", admin_); }, 400,
        "a reject needs a JSON body {\"reason\": \"...\"}"},
       {"bad limit", [&] { return Get("/v1/devices/SIM00001/runs?limit=0", reader_); }, 400,

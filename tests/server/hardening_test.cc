@@ -95,17 +95,20 @@ TEST_F(ServiceTest, ARequestHiddenInTheBodyOfARefusedOneNeverRuns) {
 
 TEST_F(ServiceTest, OverlongAndNumerousHeadersAreRefused) {
   StartService();
-  // A 16 MB header line: the library answers 400 and stops reading.
+  // A 16 MB header line: refused once it passes 8 KB, and the rest is never read
+  // as a request.
   const std::string long_line = Exchange(
       port_, "GET /v1/devices HTTP/1.1\r\nHost: x\r\nX-Long: " + std::string(16u << 20, 'a') +
-                 "\r\n\r\n");
-  EXPECT_EQ(long_line.rfind("HTTP/1.1 400", 0), 0u) << long_line.substr(0, 100);
+                 "\r\n\r\n" + HiddenGet(reader_));
+  EXPECT_EQ(long_line.rfind("HTTP/1.1 431", 0), 0u) << long_line.substr(0, 100);
+  EXPECT_NE(long_line.find("header line 2 is longer than 8192 bytes"), std::string::npos);
+  EXPECT_EQ(Responses(long_line), 1);
   // 5000 headers: refused, and the connection ends.
   std::string many = "GET /v1/devices HTTP/1.1\r\nHost: x\r\n";
   for (int i = 0; i < 5000; ++i) many += "X-H" + std::to_string(i) + ": v\r\n";
   const std::string reply = Exchange(port_, many + "\r\n" + HiddenGet(reader_));
   EXPECT_EQ(reply.rfind("HTTP/1.1 431", 0), 0u) << reply.substr(0, 100);
-  EXPECT_NE(reply.find("at most 100 are accepted"), std::string::npos);
+  EXPECT_NE(reply.find("more than 100 header fields"), std::string::npos);
   EXPECT_EQ(Responses(reply), 1);
   EXPECT_EQ(Get("/v1/devices", reader_)->status, 200);
 }

@@ -64,7 +64,7 @@ class ImucaldProcessTest : public ::testing::Test {
               static_cast<char*>(nullptr));
       std::_Exit(127);
     }
-    const std::regex serving("on http://127\\.0\\.0\\.1:([0-9]+)");
+    const std::regex serving("\"address\":\"http://127\\.0\\.0\\.1:([0-9]+)\"");
     for (int i = 0; i < 400; ++i) {
       std::smatch m;
       const std::string text = Slurp(log);

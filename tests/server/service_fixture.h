@@ -25,18 +25,25 @@ struct RunFiles {
   std::vector<std::pair<std::string, std::string>> files;  // name, content
 };
 
-inline RunFiles SimulatedRunFiles(std::uint64_t seed, const std::string& device = "SIM00001",
-                                  double seconds = 20) {
+// A six-position run of the IMU `imu`, its noise drawn from `seed`.
+inline RunFiles SimulatedRunFilesOf(const ImuErrorModel& imu, std::uint64_t seed,
+                                    const std::string& device = "SIM00001", double seconds = 20) {
   SixPositionSimulation sim;
   sim.seed = seed;
   sim.seconds = seconds;
   sim.device_id = device;
   RunFiles run;
   int i = 0;
-  for (const SimulatedPose& p : SimulateSixPosition(RandomErrorModel(ImuGrade::kMems, seed), sim)) {
+  for (const SimulatedPose& p : SimulateSixPosition(imu, sim)) {
     run.files.push_back({"pose" + std::to_string(i++) + ".txt", WriteXsensText(p.table, {})});
   }
   return run;
+}
+
+// A six-position run of a MEMS IMU whose errors, like its noise, come from `seed`.
+inline RunFiles SimulatedRunFiles(std::uint64_t seed, const std::string& device = "SIM00001",
+                                  double seconds = 20) {
+  return SimulatedRunFilesOf(RandomErrorModel(ImuGrade::kMems, seed), seed, device, seconds);
 }
 
 class ServiceTest : public ::testing::Test {

@@ -17,6 +17,7 @@ namespace {
 using imucal::testing::RunFiles;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
+using imucal::testing::SimulatedRunFilesOf;
 using nlohmann::json;
 
 // The core's calibration of the same files, as the service must return it.
@@ -141,30 +142,77 @@ TEST_F(ServiceTest, ReleaseAndRejectChangeWhatIsServed) {
   EXPECT_EQ(served()["run_id"], fourth);
 }
 
-TEST_F(ServiceTest, DriftOverFiveUploadsEqualsTheCoresRunToRun) {
+// Five runs of one IMU whose accelerometer and gyroscope biases drift by a known
+// amount a day: the drift's differences, repeatability and drift rate are those
+// of the truth, within what the runs' own standard errors allow.
+TEST_F(ServiceTest, DriftOverFiveRunsOfOneUnitFollowsItsTrueBiases) {
   StartService();
-  std::vector<RunParameters> expected;
-  for (int i = 0; i < 5; ++i) {
-    const RunFiles run = SimulatedRunFiles(10 + i);
-    // Uploaded newest first: drift orders by recorded_at.
-    const std::string at = "2024-01-0" + std::to_string(9 - i) + "T00:00:00Z";
-    httplib::Result r = Upload("SIM00001", run, {{"recorded_at", at}});
+  const ImuErrorModel unit = RandomErrorModel(ImuGrade::kMems, 42);
+  const Eigen::Vector3d accel_per_day(2e-3, -1e-3, 5e-4), gyro_per_day(-2e-4, 1e-4, 3e-4);
+  const double jitter[5] = {0, 1, -1, 2, -2};  // off the line, in units of 1e-3 m/s2
+  std::vector<Eigen::Vector3d> accel_truth, gyro_truth;
+  std::vector<std::string> ids(5);
+  // Uploaded newest first: the drift orders runs by recorded_at.
+  for (int day = 4; day >= 0; --day) {
+    ImuErrorModel imu = unit;
+    imu.accel_bias_m_s2 += day * accel_per_day + Eigen::Vector3d::Constant(jitter[day] * 1e-3);
+    imu.gyro_bias_rad_s += day * gyro_per_day;
+    httplib::Result r = Upload("SIM00001", SimulatedRunFilesOf(imu, 100 + day),
+                               {{"recorded_at", "2024-01-0" + std::to_string(day + 1) + "T00:00:00Z"}});
     ASSERT_EQ(r->status, 201) << r->body;
-    Result<RunParameters> p = RunParametersFromJson(CoreCalibration(run), "core");
-    ASSERT_TRUE(p.ok());
-    p->run_id = Json(r)["run_id"];
-    p->recorded_at_unix_s = 1704758400 - i * 86400.0;
-    expected.push_back(*p);
+    ids[day] = Json(r)["run_id"];
   }
-  Result<RunToRun> core = ComputeRunToRun(expected, {});
-  ASSERT_TRUE(core.ok());
-  json expected_json = ToJson(*core);
-  expected_json["device"] = "SIM00001";
-  expected_json["noise"] = json::array();  // no Allan runs
+  for (int day = 0; day < 5; ++day) {
+    accel_truth.push_back(unit.accel_bias_m_s2 + day * accel_per_day +
+                          Eigen::Vector3d::Constant(jitter[day] * 1e-3));
+    gyro_truth.push_back(unit.gyro_bias_rad_s + day * gyro_per_day);
+  }
+  std::vector<json> runs;
+  for (const std::string& id : ids) runs.push_back(Json(Get("/v1/devices/SIM00001/runs/" + id, reader_)));
+  const auto se = [&](int day, const char* sensor, int axis) {
+    return runs[day][sensor]["bias_std_error"][axis].get<double>();
+  };
+  // The gyroscope's two-position bias also holds the horizontal Earth rate at
+  // each pose's unknown heading: up to Omega cos(phi).
+  const double heading = 7.292115e-5 * std::cos(52.239 * M_PI / 180);
+
   httplib::Result r = Get("/v1/devices/SIM00001/drift", reader_);
   ASSERT_EQ(r->status, 200) << r->body;
-  EXPECT_EQ(Json(r), expected_json);
-  EXPECT_EQ(Json(r)["differences"].size(), 4u);
+  const json drift = Json(r);
+  EXPECT_EQ(drift["runs"], json(ids));
+  ASSERT_EQ(drift["differences"].size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    const json& d = drift["differences"][k];
+    EXPECT_EQ(d["from_run"], ids[k]);
+    EXPECT_EQ(d["to_run"], ids[k + 1]);
+    for (int a = 0; a < 3; ++a) {
+      const double accel_tol = 5 * std::hypot(se(k, "accelerometer", a), se(k + 1, "accelerometer", a));
+      EXPECT_NEAR(d["accelerometer"]["bias"][a].get<double>(),
+                  accel_truth[k + 1][a] - accel_truth[k][a], accel_tol) << "difference " << k;
+      const double gyro_tol =
+          5 * std::hypot(se(k, "gyroscope", a), se(k + 1, "gyroscope", a)) + 2 * heading;
+      EXPECT_NEAR(d["gyroscope"]["bias"][a].get<double>(), gyro_truth[k + 1][a] - gyro_truth[k][a],
+                  gyro_tol) << "difference " << k;
+    }
+  }
+  // Repeatability (sample std over the runs) and drift rate (least squares, per
+  // day) of the truth itself.
+  const json& accel = drift["repeatability"]["accelerometer"];
+  for (int a = 0; a < 3; ++a) {
+    double mean = 0, slope_num = 0, slope_den = 0;
+    for (int day = 0; day < 5; ++day) mean += accel_truth[day][a] / 5;
+    double ss = 0;
+    for (int day = 0; day < 5; ++day) {
+      ss += std::pow(accel_truth[day][a] - mean, 2);
+      slope_num += (day - 2) * (accel_truth[day][a] - mean);
+      slope_den += (day - 2) * (day - 2);
+    }
+    const double tol = 5 * se(0, "accelerometer", a);
+    EXPECT_NEAR(accel["bias_std"][a].get<double>(), std::sqrt(ss / 4), tol) << "axis " << a;
+    EXPECT_NEAR(accel["bias_drift_per_day"][a].get<double>(), slope_num / slope_den, tol) << "axis " << a;
+    EXPECT_NEAR(accel["bias_mean"][a].get<double>(), mean, tol) << "axis " << a;
+  }
+  EXPECT_EQ(drift["noise"], json::array());  // no Allan runs
 }
 
 TEST_F(ServiceTest, EverythingIsStillThereAfterARestart) {
@@ -227,7 +275,7 @@ TEST_F(ServiceTest, PoseSummariesAsJsonCalibrateLikeFiles) {
   // instead of batch means).
   EXPECT_EQ(Json(r)["accelerometer"]["bias"], file_result["accelerometer"]["bias"]);
   EXPECT_EQ(Json(r)["accelerometer"]["misalignment"], file_result["accelerometer"]["misalignment"]);
-  httplib::Result calibrate = PostJson("/v1/calibrate", request.dump(), reader_);
+  httplib::Result calibrate = PostJson("/v1/calibrate", request.dump(), writer_);
   ASSERT_EQ(calibrate->status, 200) << calibrate->body;
   EXPECT_EQ(Json(calibrate)["accelerometer"]["bias"], file_result["accelerometer"]["bias"]);
   EXPECT_EQ(StoredRuns(), 1);  // /v1/calibrate stores nothing
