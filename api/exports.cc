@@ -18,6 +18,15 @@ std::string Number(double v) {
   return buf;
 }
 
+// A number YAML 1.1 reads as a float (its float pattern needs a '.': "1e-05" would
+// be a string to PyYAML, which Kalibr uses): "1.0e-05", "200.0".
+std::string YamlFloat(double v) {
+  std::string s = Number(v);
+  if (s.find('.') != std::string::npos || !std::isfinite(v)) return s;
+  const std::size_t e = s.find('e');
+  return e == std::string::npos ? s + ".0" : s.insert(e, ".0");
+}
+
 // The diagonal scale and offset of a sensor's correction x = C (raw − offset), and
 // the largest off-diagonal term of C, which the autopilots cannot hold.
 struct Diagonal {
@@ -142,15 +151,22 @@ Result<Exported> Kalibr(const json& lookup) {
   for (const auto& r : rows) {
     Result<double> v = Largest(c, r.sensor, r.term);
     if (!v.ok()) return v.status();
-    out += std::string(r.key) + ": " + Number(*v) + "  # " + r.comment + "\n";
+    out += std::string(r.key) + ": " + YamlFloat(*v) + "  # " + r.comment + "\n";
   }
   out += "rostopic: /imu0\n";
-  out += "update_rate: " + Number(noise["update_rate_hz"].get<double>()) + "  # Hz\n";
+  out += "update_rate: " + YamlFloat(noise["update_rate_hz"].get<double>()) + "  # Hz\n";
   return Exported{out, "application/yaml"};
 }
 
-// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes doubled.
-std::string Field(const std::string& v) {
+// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes
+// doubled. Text from clients that a spreadsheet would run as a formula (starting
+// with = + - @, a tab or a CR) is prefixed with ' (OWASP, CSV injection).
+std::string Field(const std::string& text) {
+  std::string v;
+  if (!text.empty() && std::string_view("=+-@\t\r").find(text[0]) != std::string_view::npos) {
+    v = "'";
+  }
+  v += text;
   if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
   std::string q = "\"";
   for (char c : v) {

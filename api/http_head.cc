@@ -157,7 +157,7 @@ std::optional<Status> ReadFraming(RequestHead& head) {
     }
   }
   if (head.minor_version == 1 && count("Host") == 0) {
-    return Malformed("an HTTP/1.1 request needs a Host header field (RFC 9112 §3.2)");
+    return Malformed("the request has no Host header field, which RFC 9112 §3.2 requires of HTTP/1.1");
   }
   if (count("Transfer-Encoding") > 0) {
     return Refuse(StatusCode::kLengthRequired,

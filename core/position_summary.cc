@@ -206,7 +206,7 @@ Status CheckSummary(const PositionSummary& p, const SummaryOptions& options) {
                                   " are needed");
     }
   }
-  const double rate = p.gyro_mean().norm();
+  const double rate = p.gyro_mean().stableNorm();  // no overflow of 1e300 to inf
   if (!(rate <= options.max_rate_rad_s)) {
     return Status::InvalidInput(
         p.file + Format(": the gyroscope reads %.3g rad/s on average (limit %.3g rad/s): the IMU "

@@ -54,6 +54,8 @@ Service::Service(Store& store, const ServiceConfig& config)
       server_(EventServerOptions{.workers = config_.threads,
                                  .keep_alive_timeout = kKeepAliveTimeout,
                                  .keep_alive_max_requests = kKeepAliveMaxRequests,
+                                 .read_timeout = config_.body_timeout,
+                                 .min_rate_grace = config_.body_timeout,
                                  .max_body_bytes = config_.max_upload_mb << 20},
               EventHandlers{.from_memory =
                                 [this](const RequestHead& head, std::string_view remote,

@@ -3,6 +3,7 @@
 // integration tests.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -22,6 +23,9 @@ struct ServiceConfig {
   // --threads, IMUCAL_THREADS: HTTP workers, the requests processed at once. Open
   // connections wait for their next request without holding one (EventServer).
   int threads = 64;
+  // How long a worker waits for more of a request's body, and after how long it
+  // must have arrived at 1 KB/s at least.
+  std::chrono::seconds body_timeout{10};
   // One JSON line per request, without its newline; to stderr (by StderrWriter's
   // thread, a batch's lines together) when empty.
   std::function<void(const std::string& line)> access_log;

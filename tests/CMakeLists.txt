@@ -52,6 +52,7 @@ add_executable(server_tests
   server/event_server_test.cc
   server/export_test.cc
   server/hardening_test.cc
+  server/http_edge_test.cc
   server/imucald_process_test.cc
   server/migration_test.cc
   server/noise_runs_test.cc

@@ -1,6 +1,7 @@
 #include "api/exports.h"
 
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -147,10 +148,18 @@ TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
     yaml[line.substr(0, colon)] = value;
   }
   const std::map<std::string, std::string> expected = {
-      {"accelerometer_noise_density", "0.002"}, {"accelerometer_random_walk", "1e-05"},
-      {"gyroscope_noise_density", "0.0002"},    {"gyroscope_random_walk", "1e-06"},
-      {"rostopic", "/imu0"},                    {"update_rate", "200"}};
+      {"accelerometer_noise_density", "0.002"}, {"accelerometer_random_walk", "1.0e-05"},
+      {"gyroscope_noise_density", "0.0002"},    {"gyroscope_random_walk", "1.0e-06"},
+      {"rostopic", "/imu0"},                    {"update_rate", "200.0"}};
   EXPECT_EQ(yaml, expected);
+  // Every number is a float to YAML 1.1 (its float pattern; PyYAML reads "1e-05" as
+  // a string).
+  const std::regex yaml_float(R"([-+]?([0-9][0-9_]*)?\.[0-9.]*([eE][-+][0-9]+)?)");
+  for (const auto& [key, value] : yaml) {
+    if (key != "rostopic") {
+      EXPECT_TRUE(std::regex_match(value, yaml_float)) << key << ": " << value;
+    }
+  }
   l["noise"] = NoiseSummary(Allan(false));
   e = ExportLookup(l, ExportFormat::kKalibr);
   ASSERT_FALSE(e.ok());
@@ -221,6 +230,28 @@ TEST(ExportsTest, HistoryCsvFollowsRfc4180) {
   EXPECT_EQ(second[4], "rejected");
   EXPECT_EQ(second[7], "") << "an Allan run has no bias";
   EXPECT_EQ(second[19], "moved");
+}
+
+// Text a client sent never starts a cell with what a spreadsheet runs as a formula.
+TEST(ExportsTest, HistoryCsvNeutralisesFormulas) {
+  StoredRun r;
+  r.kind = "six_position";
+  r.mode = "standard";
+  r.calibration_json = "{}";
+  const struct {
+    std::string sent, written;
+  } cases[] = {{"=HYPERLINK(\"http://x\")", "\"'=HYPERLINK(\"\"http://x\"\")\""},
+               {"+1", "'+1"},
+               {"-2", "'-2"},
+               {"@SUM(A1)", "'@SUM(A1)"},
+               {"\tcmd", "'\tcmd"},
+               {"plain", "plain"}};
+  for (const auto& c : cases) {
+    r.operator_name = c.sent;
+    const std::string csv = HistoryCsv({r});
+    const std::string row = csv.substr(csv.find("\r\n") + 2);
+    EXPECT_NE(row.find("," + c.written + ","), std::string::npos) << row;
+  }
 }
 
 }  // namespace

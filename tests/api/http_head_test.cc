@@ -113,7 +113,7 @@ TEST(HttpHeadTest, RefusesWhatRfc9112SaysToRefuse) {
       {"a NUL in a value", std::string("GET / HTTP/1.1\r\nHost: x\r\nX-A: a\0b\r\n\r\n", 37),
        StatusCode::kMalformed, "the control character '\\x00' at column 7"},
       {"no Host", "GET / HTTP/1.1\r\nAccept: */*\r\n\r\n", StatusCode::kMalformed,
-       "needs a Host header field"},
+       "has no Host header field"},
       {"two Hosts", "GET / HTTP/1.1\r\nHost: a\r\nHost: b\r\n\r\n", StatusCode::kMalformed,
        "Host is given more than once"},
       {"two Authorizations", "GET / HTTP/1.1\r\nHost: a\r\nAuthorization: a\r\nAuthorization: b\r\n\r\n",

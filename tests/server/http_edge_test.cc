@@ -1,0 +1,357 @@
+// The HTTP edge on the wire, against the real service: every framing a request
+// could hide in is refused or read and dropped, never run; no head freezes an event
+// thread; bodies are refused on their declared size and key before they are read;
+// limits, methods and headers answer as RFC 9110 and 9112 say.
+#include <chrono>
+#include <memory>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/server/raw_connection.h"
+#include "tests/server/service_fixture.h"
+
+namespace imucal {
+namespace {
+
+using imucal::testing::RawConnection;
+using imucal::testing::RunFiles;
+using imucal::testing::ServiceTest;
+using imucal::testing::SimulatedRunFiles;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+// Sends `request` on a new connection; everything the server sends back until it
+// closes the connection or `timeout` passes.
+std::string Exchange(int port, const std::string& request, std::chrono::milliseconds timeout = 2s) {
+  RawConnection c(port);
+  if (!c.connected()) return "connect failed";
+  c.Send(request);  // the server may close before taking everything: expected
+  return c.ReadToClose(timeout);
+}
+
+// The value of a response header in `reply` (the first response), or "".
+std::string HeaderOf(const std::string& reply, const std::string& name) {
+  const std::size_t head_end = reply.find("\r\n\r\n");
+  const std::regex field("\r\n" + name + ": ([^\r]*)\r\n", std::regex::icase);
+  std::smatch m;
+  const std::string head = reply.substr(0, head_end + 2);
+  return std::regex_search(head, m, field) ? m[1].str() : "";
+}
+
+class HttpEdgeTest : public ServiceTest {
+ protected:
+  // A stored run, and a request that would reject it if it ever ran.
+  void StoreRun() {
+    httplib::Result r = Upload("SIM00001", SimulatedRunFiles(1));
+    ASSERT_EQ(r->status, 201) << r->body;
+    run_path_ = r->get_header_value("Location");
+    const std::string body = R"({"reason": "smuggled"})";
+    hidden_reject_ = "POST " + run_path_ + "/reject HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " +
+                     admin_ + "\r\nContent-Type: application/json\r\nContent-Length: " +
+                     std::to_string(body.size()) + "\r\n\r\n" + body;
+  }
+  // Whether the hidden reject ran.
+  bool Rejected() { return Json(Get(run_path_, reader_))["status"] == "rejected"; }
+
+  std::string run_path_, hidden_reject_;
+};
+
+TEST_F(HttpEdgeTest, NoRequestHiddenInAnyFramingEverRuns) {
+  StartService();
+  StoreRun();
+  const std::string& hidden = hidden_reject_;
+  const std::string n = std::to_string(hidden.size());
+  const std::string auth = "Authorization: Bearer " + reader_ + "\r\n";
+  struct Case {
+    const char* name;
+    std::string bytes;
+    const char* status;  // of the one response
+  } cases[] = {
+      {"an unknown method with a body", "FOO / HTTP/1.1\r\nHost: x\r\nContent-Length: " + n +
+                                            "\r\n\r\n" + hidden, "HTTP/1.1 501 "},
+      {"the body of a GET", "GET /v1/devices HTTP/1.1\r\nHost: x\r\n" + auth +
+                                "Content-Length: " + n + "\r\n\r\n" + hidden, "HTTP/1.1 200 "},
+      {"two Content-Lengths", "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\n"
+                              "Content-Length: " + n + "\r\n\r\n" + hidden, "HTTP/1.1 400 "},
+      {"a Content-Length list", "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nContent-Length: 0, " +
+                                    n + "\r\n\r\n" + hidden, "HTTP/1.1 400 "},
+      {"a percent-encoded Content-Length", "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\n"
+                                           "Content-Length: %30\r\n\r\n" + hidden, "HTTP/1.1 400 "},
+      {"chunked", "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n" +
+                      hidden, "HTTP/1.1 411 "},
+      {"a head ending in a bare LF", "GET /livez HTTP/1.1\r\nHost: x\n\n" + hidden, "HTTP/1.1 400 "},
+      {"obs-fold", "GET /livez HTTP/1.1\r\nHost: x\r\nX-A: 1\r\n Content-Length: " + n +
+                       "\r\n\r\n" + hidden, "HTTP/1.1 400 "},
+      {"a bare CR", "GET /livez HTTP/1.1\r\nHost: x\rContent-Length: " + n + "\r\n\r\n" + hidden,
+       "HTTP/1.1 400 "},
+      {"no Host", "POST /v1/calibrate HTTP/1.1\r\nContent-Length: " + n + "\r\n\r\n" + hidden,
+       "HTTP/1.1 400 "},
+      {"a body refused for its key", "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nContent-Length: " +
+                                         n + "\r\n\r\n" + hidden, "HTTP/1.1 401 "},
+      {"HTTP/2", "GET /livez HTTP/2.0\r\nHost: x\r\nContent-Length: " + n + "\r\n\r\n" + hidden,
+       "HTTP/1.1 505 "},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string reply = Exchange(port_, c.bytes);
+    EXPECT_EQ(reply.rfind(c.status, 0), 0u) << reply.substr(0, 300);
+    EXPECT_EQ(RawConnection::Responses(reply), 1) << reply;
+    EXPECT_EQ(HeaderOf(reply, "Connection"), "close") << reply.substr(0, 300);
+    EXPECT_FALSE(Rejected()) << "the hidden request ran";
+  }
+}
+
+TEST_F(HttpEdgeTest, HeadsThatNeverEndProperlyFreezeNoEventThread) {
+  StartService();
+  // One connection per event thread (one per core), each stuck as cpp-httplib's
+  // own reading was: a head ending in a bare LF, and LF-terminated lines that keep
+  // coming.
+  std::vector<std::unique_ptr<RawConnection>> stuck;
+  for (unsigned i = 0; i < 2 * std::max(1u, std::thread::hardware_concurrency()); ++i) {
+    stuck.push_back(std::make_unique<RawConnection>(port_));
+    ASSERT_TRUE(stuck.back()->Send(i % 2 ? "GET /livez HTTP/1.1\r\nHost: x\n\n"
+                                         : "GET /livez HTTP/1.1\r\nHost: x\r\nX-A: 1\nX-B: 2\n"));
+  }
+  // A health check meanwhile is answered at once (a bound, not a benchmark: the
+  // old edge held it 10 s).
+  RawConnection health(port_);
+  ASSERT_TRUE(health.Send("GET /livez HTTP/1.1\r\nHost: x\r\n\r\n"));
+  EXPECT_EQ(RawConnection::CompleteResponses(health.ReadResponses(1, 1s)), 1);
+  for (auto& c : stuck) {
+    const std::string reply = c->ReadToClose(1s);
+    EXPECT_EQ(reply.rfind("HTTP/1.1 400 ", 0), 0u) << reply;
+    EXPECT_NE(reply.find("bare LF"), std::string::npos) << reply;
+    EXPECT_TRUE(c->closed());
+  }
+}
+
+TEST_F(HttpEdgeTest, APostWithoutContentLengthHasAnEmptyBody) {
+  StartService();
+  StoreRun();
+  RawConnection c(port_);
+  ASSERT_TRUE(c.Send("POST " + run_path_ + "/release HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " +
+                     admin_ + "\r\n\r\n"));
+  // Answered at once (the old edge waited 10 s for a body, then answered 400).
+  const std::string reply = c.ReadResponses(1, 1s);
+  EXPECT_EQ(reply.rfind("HTTP/1.1 200 ", 0), 0u) << reply;
+  EXPECT_EQ(Json(Get(run_path_, reader_))["released"], true);
+}
+
+TEST_F(HttpEdgeTest, ADeclaredBodyOverTheLimitIsRefusedBeforeAnyOfItIsSent) {
+  config_.max_upload_mb = 1;
+  StartService();
+  for (const char* expect : {"", "Expect: 100-continue\r\n"}) {
+    SCOPED_TRACE(expect);
+    RawConnection c(port_);
+    ASSERT_TRUE(c.Send("POST /v1/devices/SIM00001/runs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " +
+                       writer_ + "\r\nContent-Type: multipart/form-data; boundary=b\r\n" + expect +
+                       "Content-Length: 104857600\r\n\r\n"));
+    const std::string reply = c.ReadToClose(1s);
+    EXPECT_EQ(reply.rfind("HTTP/1.1 413 ", 0), 0u) << reply;
+    EXPECT_NE(reply.find("larger than the limit of 1 MB"), std::string::npos) << reply;
+    EXPECT_EQ(reply.find("100 Continue"), std::string::npos) << reply;
+    EXPECT_TRUE(c.closed());
+  }
+}
+
+TEST_F(HttpEdgeTest, ContinueIsSentOnlyToAClientWithTheKey) {
+  StartService();
+  const std::string body = R"({"positions": []})";
+  const auto head = [&](const std::string& key) {
+    return "POST /v1/calibrate HTTP/1.1\r\nHost: x\r\n" +
+           (key.empty() ? std::string() : "Authorization: Bearer " + key + "\r\n") +
+           "Content-Type: application/json\r\nExpect: 100-continue\r\nContent-Length: " +
+           std::to_string(body.size()) + "\r\n\r\n";
+  };
+  for (const auto& [key, status] : {std::pair{std::string(), "HTTP/1.1 401 "},
+                                    std::pair{reader_, "HTTP/1.1 403 "}}) {
+    RawConnection c(port_);
+    ASSERT_TRUE(c.Send(head(key)));
+    const std::string reply = c.ReadToClose(1s);
+    EXPECT_EQ(reply.rfind(status, 0), 0u) << reply;
+    EXPECT_EQ(HeaderOf(reply, "Connection"), "close");
+  }
+  RawConnection c(port_);
+  ASSERT_TRUE(c.Send(head(writer_)));
+  const std::string interim = c.Read(1s, [](const std::string& s) { return s.find("\r\n\r\n") != std::string::npos; });
+  ASSERT_EQ(interim.rfind("HTTP/1.1 100 Continue\r\n\r\n", 0), 0u) << interim;
+  ASSERT_TRUE(c.Send(body));
+  const std::string reply = c.ReadResponses(2, 2s);
+  EXPECT_NE(reply.find("HTTP/1.1 400 "), std::string::npos) << reply;  // no poses: a 400 of the API
+}
+
+TEST_F(HttpEdgeTest, OnlyGetRoutesAreOpenedToAnonymousClients) {
+  config_.anonymous_read = true;
+  StartService();
+  EXPECT_EQ(Get("/v1/devices", "")->status, 200);
+  const std::string summaries = R"({"positions": [{"accel_mean": [0, 0, 9.81], "gyro_mean": [0, 0, 0]}]})";
+  EXPECT_EQ(PostJson("/v1/calibrate", summaries, "")->status, 401);
+  // A read key may not calibrate either: the route computes what an upload does.
+  httplib::Result r = PostJson("/v1/calibrate", summaries, reader_);
+  EXPECT_EQ(r->status, 403);
+  EXPECT_NE(Json(r)["detail"].get<std::string>().find("needs write"), std::string::npos);
+}
+
+TEST_F(HttpEdgeTest, EveryNumberOfAnUploadHasBoundsInBothForms) {
+  StartService();
+  const json pose = {{"accel_mean", {0.01, -0.02, 9.81}}, {"gyro_mean", {1e-3, 2e-3, -1e-3}},
+                     {"accel_std", {0.01, 0.01, 0.01}}, {"gyro_std", {1e-3, 1e-3, 1e-3}},
+                     {"samples", 2000}};
+  const auto with = [&](const char* field, json value) {
+    json p = pose;
+    p[field] = std::move(value);
+    return json{{"positions", {p}}}.dump();
+  };
+  struct Case {
+    const char* name;
+    std::string body;
+    std::string detail;
+  } json_cases[] = {
+      {"a huge gyro mean", with("gyro_mean", {1e300, 0, 0}), "the gyroscope reads 1e+300 rad/s"},
+      {"a negative accel std", with("accel_std", {-0.01, 0.01, 0.01}),
+       "Acc_X: a standard deviation of -0.01 is not one of a still IMU"},
+      {"an accel std of a shaken IMU", with("accel_std", {50, 0.01, 0.01}), "is not one of a still IMU"},
+      {"one sample", with("samples", 1), "samples must be a whole number from 2"},
+      {"a threshold below zero", json{{"outlier_threshold", -1}, {"positions", {pose}}}.dump(),
+       "field outlier_threshold: -1 is outside 0 to 100"},
+      {"a height in orbit", json{{"height_m", 4e5}, {"positions", {pose}}}.dump(),
+       "field height_m: 400000 is outside -1000 to 10000"},
+  };
+  for (const Case& c : json_cases) {
+    SCOPED_TRACE(c.name);
+    httplib::Result r = PostJson("/v1/devices/SIM00001/runs", c.body, writer_);
+    EXPECT_EQ(r->status, 422) << r->body;
+    EXPECT_NE(Json(r)["detail"].get<std::string>().find(c.detail), std::string::npos) << r->body;
+  }
+  for (const auto& [field, value, detail] :
+       {std::tuple{"outlier_threshold", "-1", "field outlier_threshold: -1 is outside 0 to 100"},
+        std::tuple{"gravity_m_s2", "98.1", "field gravity_m_s2: 98.1 is outside 9.7 to 9.9"},
+        std::tuple{"latitude_deg", "1e300", "field latitude_deg: 1e+300 is outside -90 to 90"}}) {
+    SCOPED_TRACE(field);
+    httplib::Result r = Upload("SIM00001", SimulatedRunFiles(1), {{field, value}});
+    EXPECT_EQ(r->status, 422) << r->body;
+    EXPECT_NE(Json(r)["detail"].get<std::string>().find(detail), std::string::npos) << r->body;
+  }
+  EXPECT_EQ(StoredRuns(), 0);
+}
+
+TEST_F(HttpEdgeTest, UnknownMethodsAndUnreadableHeadsMakeNoNewMetricSeries) {
+  StartService();
+  for (const char* method : {"FOO1", "FOO2", "PROPFIND", "BAR"}) {
+    Exchange(port_, std::string(method) + " / HTTP/1.1\r\nHost: x\r\nX-A: 1\r\nX-B: 2\r\n\r\n");
+  }
+  // Refused after five header lines: counted once, not once per line.
+  Exchange(port_, "GET / HTTP/1.1\r\nHost: x\r\nA: 1\r\nB: 2\r\nC: 3\r\nD: 4\n\n");
+  const std::string metrics = Client().Get("/metrics")->body;
+  for (const char* absent : {"FOO1", "FOO2", "PROPFIND", "BAR", "X-A"}) {
+    EXPECT_EQ(metrics.find(absent), std::string::npos) << absent << " in\n" << metrics;
+  }
+  EXPECT_NE(metrics.find("imucal_http_requests_total{route=\"unparsed\",method=\"OTHER\","
+                         "status=\"501\"} 4\n"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("imucal_http_requests_total{route=\"unparsed\",method=\"OTHER\","
+                         "status=\"400\"} 1\n"), std::string::npos) << metrics;
+  // Latency buckets from 50 microseconds.
+  EXPECT_NE(metrics.find("le=\"5e-05\""), std::string::npos);
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  EXPECT_EQ(access_log_.size(), 6u);  // one line per refused request, and the scrape's
+}
+
+TEST_F(HttpEdgeTest, SerialsOfDotsAreRefused) {
+  StartService();
+  for (const char* serial : {".", "..", "...", "%2E%2E"}) {
+    SCOPED_TRACE(serial);
+    const std::string reply = Exchange(
+        port_, "GET /v1/devices/" + std::string(serial) + "/calibration HTTP/1.1\r\nHost: x\r\n"
+               "Authorization: Bearer " + reader_ + "\r\nConnection: close\r\n\r\n");
+    EXPECT_EQ(reply.rfind("HTTP/1.1 400 ", 0), 0u) << reply;
+    EXPECT_NE(reply.find("is not valid"), std::string::npos) << reply;
+  }
+  EXPECT_EQ(Upload("...", SimulatedRunFiles(1))->status, 400);
+  EXPECT_EQ(StoredRuns(), 0);
+}
+
+TEST_F(HttpEdgeTest, EveryResponseSaysNosniffAndBearerIsCaseInsensitive) {
+  StartService();
+  for (const char* scheme : {"Bearer", "bearer", "BEARER"}) {
+    httplib::Result r = Client().Get("/v1/devices", {{"Authorization", std::string(scheme) + " " + reader_}});
+    EXPECT_EQ(r->status, 200) << scheme;
+    EXPECT_EQ(r->get_header_value("X-Content-Type-Options"), "nosniff");
+  }
+  httplib::Result problem = Get("/v1/devices/NOPE", reader_);
+  EXPECT_EQ(problem->status, 404);
+  EXPECT_EQ(problem->get_header_value("X-Content-Type-Options"), "nosniff");
+  const std::string refused = Exchange(port_, "GET / HTTP/1.1\n\n");
+  EXPECT_EQ(HeaderOf(refused, "X-Content-Type-Options"), "nosniff") << refused;
+}
+
+TEST_F(HttpEdgeTest, AWrongMethodOnAKnownPathIs405WithAllow) {
+  StartService();
+  for (const auto& [request, allow] :
+       {std::pair{"DELETE /v1/devices HTTP/1.1", "GET, HEAD"},
+        std::pair{"PUT /v1/devices/SIM00001/runs HTTP/1.1", "GET, HEAD, POST"},
+        std::pair{"GET /v1/calibrate HTTP/1.1", "POST"}}) {
+    SCOPED_TRACE(request);
+    const std::string reply =
+        Exchange(port_, std::string(request) + "\r\nHost: x\r\nConnection: close\r\n\r\n");
+    EXPECT_EQ(reply.rfind("HTTP/1.1 405 ", 0), 0u) << reply;
+    EXPECT_EQ(HeaderOf(reply, "Allow"), allow) << reply;
+  }
+  EXPECT_EQ(Exchange(port_, "GET /nowhere HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+                .rfind("HTTP/1.1 404 ", 0), 0u);
+}
+
+TEST_F(HttpEdgeTest, ANotModifiedHasNoContentLengthFromMemoryOrFromAWorker) {
+  StartService();
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
+  const std::string lookup = "GET /v1/devices/SIM00001/calibration HTTP/1.1\r\nHost: x\r\n"
+                             "Authorization: Bearer " + reader_ + "\r\n";
+  const std::string first = Exchange(port_, lookup + "Connection: close\r\n\r\n");
+  const std::string etag = HeaderOf(first, "ETag");
+  ASSERT_FALSE(etag.empty()) << first;
+  const std::string conditional = lookup + "If-None-Match: " + etag + "\r\nConnection: close\r\n\r\n";
+  // From memory: the lookup is cached.
+  const std::string cached = Exchange(port_, conditional);
+  EXPECT_EQ(cached.rfind("HTTP/1.1 304 ", 0), 0u) << cached;
+  EXPECT_EQ(HeaderOf(cached, "Content-Length"), "") << cached;
+  EXPECT_EQ(HeaderOf(cached, "ETag"), etag);
+  // From a worker: another device's upload empties the cache, not this lookup.
+  ASSERT_EQ(Upload("SIM00002", SimulatedRunFiles(2, "SIM00002"))->status, 201);
+  const std::string rebuilt = Exchange(port_, conditional);
+  EXPECT_EQ(rebuilt.rfind("HTTP/1.1 304 ", 0), 0u) << rebuilt;
+  EXPECT_EQ(HeaderOf(rebuilt, "Content-Length"), "") << rebuilt;
+}
+
+TEST_F(HttpEdgeTest, ABodyThatStallsIsAnswered408) {
+  config_.body_timeout = 1s;
+  StartService();
+  RawConnection c(port_);
+  ASSERT_TRUE(c.Send("POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + writer_ +
+                     "\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n{\"pos"));
+  const std::string reply = c.ReadToClose(5s);
+  EXPECT_EQ(reply.rfind("HTTP/1.1 408 ", 0), 0u) << reply;
+  EXPECT_NE(reply.find("did not arrive in time"), std::string::npos) << reply;
+  EXPECT_TRUE(c.closed());
+}
+
+TEST_F(HttpEdgeTest, TheAccessLogCountsUploadBytesInMilliseconds) {
+  StartService();
+  const RunFiles run = SimulatedRunFiles(1);
+  ASSERT_EQ(Upload("SIM00001", run)->status, 201);
+  std::size_t files = 0;
+  for (const auto& [name, content] : run.files) files += content.size();
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  ASSERT_FALSE(access_log_.empty());
+  const json line = json::parse(access_log_.back());
+  EXPECT_EQ(line["route"], "/v1/devices/{serial}/runs");
+  EXPECT_GT(line["bytes_in"].get<std::size_t>(), files);  // the files and their multipart framing
+  EXPECT_TRUE(std::regex_match(line["time"].get<std::string>(),
+                               std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")))
+      << line["time"];
+}
+
+}  // namespace
+}  // namespace imucal
