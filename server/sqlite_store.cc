@@ -18,7 +18,6 @@
 namespace imucal {
 namespace {
 
-// What a failed write says when the disk is full: CheckReady looks for it.
 constexpr std::string_view kDiskFull = "the database's disk is full";
 
 // A full disk or a writer that waited past the busy timeout may pass: kUnavailable
@@ -349,21 +348,7 @@ void SqliteStore::Return(sqlite3* db) {
   available_.notify_one();
 }
 
-void SqliteStore::NoteWrite(const Status& status) {
-  if (status.ok()) {
-    disk_full_ = false;
-  } else if (status.message().starts_with(kDiskFull)) {
-    disk_full_ = true;
-  }
-}
-
 Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
-  Result<Inserted> inserted = Insert(run);
-  NoteWrite(inserted.ok() ? Status::Ok() : inserted.status());
-  return inserted;
-}
-
-Result<Store::Inserted> SqliteStore::Insert(const NewRun& run) {
   // Compressed before the write lock is taken: it is most of an upload's storing.
   std::vector<std::string> compressed;
   for (const RawFile& f : run.raw_files) {
@@ -523,20 +508,6 @@ Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
 
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
-  Status s = ReleaseLocked(device, run_id, actor);
-  NoteWrite(s);
-  return s;
-}
-
-Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
-                           const std::string& reason, const std::string& actor) {
-  Status s = RejectLocked(device, run_id, reason, actor);
-  NoteWrite(s);
-  return s;
-}
-
-Status SqliteStore::ReleaseLocked(const std::string& device, std::int64_t run_id,
-                                  const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
@@ -557,8 +528,8 @@ Status SqliteStore::ReleaseLocked(const std::string& device, std::int64_t run_id
   return tx.Commit();
 }
 
-Status SqliteStore::RejectLocked(const std::string& device, std::int64_t run_id,
-                                 const std::string& reason, const std::string& actor) {
+Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
+                           const std::string& reason, const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
   Connection c = Acquire();
   sqlite3* db = c.get();
@@ -660,10 +631,6 @@ Status SqliteStore::CheckReady() {
                                  ", less than the " + std::to_string(options_.min_free_bytes >> 20) +
                                  " MB an upload may need");
     }
-  }
-  if (disk_full_) {
-    return Status::Unavailable(std::string(kDiskFull) + ": the last write failed for it, and "
-                               "none has succeeded since");
   }
   return Status::Ok();
 }

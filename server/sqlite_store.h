@@ -56,8 +56,7 @@ class SqliteStore : public Store {
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
   // PRAGMA data_version, read on one of a few connections kept for it.
   Result<std::int64_t> ChangeVersion() override;
-  // The schema version, the free space of the database's file system, and whether
-  // a write failed for a full disk since the last one that succeeded.
+  // The schema version, and the free space of the database's file system.
   Status CheckReady() override;
   std::uint64_t WriteWaits() const override { return busy_waits_; }
 
@@ -80,12 +79,6 @@ class SqliteStore : public Store {
   Connection Acquire();
   void Return(sqlite3* db);
   static int OnBusy(void* store, int attempt);
-  // The writes, under write_mutex_; their callers note a full disk (NoteWrite).
-  Result<Inserted> Insert(const NewRun& run);
-  Status ReleaseLocked(const std::string& device, std::int64_t run_id, const std::string& actor);
-  Status RejectLocked(const std::string& device, std::int64_t run_id, const std::string& reason,
-                      const std::string& actor);
-  void NoteWrite(const Status& status);
 
   // SQLite has one writer at a time; writers of this process queue here rather
   // than in SQLite's busy handler, whose polling can starve one of them under a
@@ -98,8 +91,6 @@ class SqliteStore : public Store {
   std::vector<sqlite3*> all_;
   const SqliteOptions options_;
   std::atomic<std::uint64_t> busy_waits_{0};
-  // A write failed with SQLITE_FULL, and none has succeeded since.
-  std::atomic<bool> disk_full_{false};
 
   // Connections that only read PRAGMA data_version, which changes on a connection
   // when any other connection commits; change_version_ counts the changes they see.

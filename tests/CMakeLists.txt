@@ -49,6 +49,7 @@ add_executable(server_tests
   server/bad_request_test.cc
   server/config_test.cc
   server/dashboard_test.cc
+  server/disk_full_test.cc
   server/event_server_test.cc
   server/export_test.cc
   server/hardening_test.cc
