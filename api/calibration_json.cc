@@ -133,7 +133,7 @@ json ToJson(const SixPositionCalibration& cal) {
         {"misalignment", Mat(a.misalignment)},
         {"misalignment_std_error", Mat(a.misalignment_std_error)},
         {"residual_rms_m_s2", Opt(a.residual_rms_m_s2)},
-        {"correction", CorrectionJson(a.correction, "m/s2")},
+        {"correction", CorrectionJson(a.correction, "m/s2", "m/s2")},
         {"two_position",
          {{"bias", Vec(a.two_position.bias)},
           {"bias_std_error", Vec(a.two_position.bias_std_error)},
@@ -149,7 +149,7 @@ json ToJson(const SixPositionCalibration& cal) {
         {"scale_factor_snr", Vec(g.scale_factor_snr)},
         {"scale_factor_note", g.scale_factor_note},
         {"misalignment", nullptr},
-        {"correction", CorrectionJson(g.correction, "rad/s")}}},
+        {"correction", CorrectionJson(g.correction, "rad/s", "rad/s")}}},
       {"positions", positions},
   };
 }
@@ -175,7 +175,7 @@ json TedaldiJson(const TedaldiTriad& t, const std::string& unit, const char* si_
             {"bias_std_error", Vec(t.bias_std_error)},
             {"scale_factor", Vec(Eigen::Vector3d(m.diagonal()))},
             {"misalignment", Mat(off)},
-            {"correction", CorrectionJson(t.correction, si_unit)},
+            {"correction", CorrectionJson(t.correction, unit, si_unit)},
             {"tedaldi",
              {{"model", std::string(gyro ? "w" : "a") + " = T K (r - b)"},
               {"t", Mat(t.t)},

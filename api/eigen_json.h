@@ -3,6 +3,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -35,9 +36,12 @@ nlohmann::json Opt(const std::optional<T>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
-inline nlohmann::json CorrectionJson(const Correction& c, const char* unit) {
+// `input_unit`: of the raw readings and the offset; `unit`: of the corrected x.
+inline nlohmann::json CorrectionJson(const Correction& c, const std::string& input_unit,
+                                     const char* unit) {
   return {{"matrix", Mat(c.matrix)},
           {"offset", Vec(c.offset)},
+          {"input_unit", input_unit},
           {"unit", unit},
           {"formula", "x = matrix * (raw - offset)"}};
 }

@@ -21,7 +21,9 @@ std::string CacheKey(const std::string& serial, ExportFormat format) {
 
 Lookup Tagged(std::string body, std::string content_type) {
   Lookup lookup{std::move(body), "", std::move(content_type)};
-  lookup.etag = "\"" + Sha256Hex(lookup.body).substr(0, 32) + "\"";
+  lookup.etag = '"';
+  lookup.etag += std::string_view(Sha256Hex(lookup.body)).substr(0, 32);
+  lookup.etag += '"';
   return lookup;
 }
 

@@ -108,7 +108,7 @@ json ToJson(const RateTableCalibration& cal, double latitude_deg) {
             {"scale_factor_observable", true},
             {"misalignment", Mat(f.misalignment)},
             {"misalignment_std_error", Mat(f.misalignment_std_error)},
-            {"correction", json_of::CorrectionJson(f.correction, "rad/s")}};
+            {"correction", json_of::CorrectionJson(f.correction, "rad/s", "rad/s")}};
   }
   json steps = json::array();
   for (const RateTableStepResult& s : cal.steps) {

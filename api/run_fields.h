@@ -23,7 +23,7 @@ struct FieldSpec {
   std::string_view name;
   Type type = Type::kText;
   double min = 0, max = 0;                // kNumber: the value must lie in [min, max]
-  std::vector<std::string_view> choices;  // kChoice: the value must be one of these
+  std::vector<std::string_view> choices = {};  // kChoice: the value must be one of these
   std::size_t max_bytes = 256;            // kText
 };
 

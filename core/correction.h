@@ -7,9 +7,11 @@
 
 namespace imucal {
 
+// r and b are in the unit the readings were calibrated in (SI, or ADC counts for
+// a multi-position calibration of raw counts); C takes r − b to SI.
 struct Correction {
   Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();  // C = (I + M)⁻¹
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();      // b, in the reading's SI unit
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();      // b, in the readings' unit
 };
 
 inline Eigen::Vector3d Apply(const Correction& c, const Eigen::Vector3d& raw) {

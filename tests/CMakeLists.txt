@@ -76,4 +76,19 @@ if(IMUCAL_E2E)
   set_tests_properties(dashboard_e2e PROPERTIES
     ENVIRONMENT "IMUCAL_BUILD=${PROJECT_BINARY_DIR};IMUCAL_SCREENSHOTS=${PROJECT_BINARY_DIR}/e2e-screenshots"
     TIMEOUT 300)
+  # The API against its spec: every route and kind, each response validated (ajv).
+  add_test(NAME openapi_contract
+           COMMAND ${IMUCAL_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/openapi.test.mjs)
+  set_tests_properties(openapi_contract PROPERTIES
+    ENVIRONMENT "IMUCAL_BUILD=${PROJECT_BINARY_DIR}" TIMEOUT 300)
+  # The spec itself, linted clean by Redocly's recommended rules and Spectral's.
+  set(IMUCAL_NPM_BIN "${CMAKE_CURRENT_SOURCE_DIR}/e2e/node_modules/.bin")
+  add_test(NAME openapi_lint_redocly
+           COMMAND ${IMUCAL_NPM_BIN}/redocly lint --format stylish ${PROJECT_SOURCE_DIR}/api/openapi.json)
+  set_tests_properties(openapi_lint_redocly PROPERTIES
+    FAIL_REGULAR_EXPRESSION "You have [0-9]+ warning|[0-9]+ errors? (was|were) found")
+  add_test(NAME openapi_lint_spectral
+           COMMAND ${IMUCAL_NPM_BIN}/spectral lint --fail-severity hint
+                   --ruleset ${CMAKE_CURRENT_SOURCE_DIR}/e2e/spectral.yaml
+                   ${PROJECT_SOURCE_DIR}/api/openapi.json)
 endif()
