@@ -295,7 +295,7 @@ void HttpApi::Install(httplib::Server& server) {
   // Before the body is read: a client without a key is never asked for it.
   server.set_expect_100_continue_handler(
       [this](const httplib::Request& req, httplib::Response& res) {
-        return AdmitLibraryRequest(req, res) ? 100 : res.status;
+        return AdmitLibraryRequest(req, res) ? kHttpContinue : res.status;
       });
   server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     return AdmitLibraryRequest(req, res) ? httplib::Server::HandlerResponse::Unhandled
@@ -329,7 +329,7 @@ void HttpApi::Install(httplib::Server& server) {
         timed_out ? Status::Of(StatusCode::kTimeout,
                                "the request's body did not arrive in time (it stalled, or came "
                                "slower than the server's minimum rate)")
-        : res.status >= 500
+        : res.status >= HttpStatus(StatusCode::kInternal)
             ? Status::Internal("the HTTP library answered " + std::to_string(res.status))
             : Status::Malformed("the request's body could not be read as its Content-Type "
                                 "says (a multipart body needs its boundary)"));

@@ -7,7 +7,7 @@ namespace imucal {
 
 int HttpStatus(StatusCode code) {
   switch (code) {
-    case StatusCode::kOk: return 200;
+    case StatusCode::kOk: return kHttpOk;
     case StatusCode::kMalformed: return 400;
     case StatusCode::kUnauthenticated: return 401;
     case StatusCode::kPermissionDenied: return 403;
@@ -32,10 +32,10 @@ int HttpStatus(StatusCode code) {
 
 const char* StatusTitle(int status) {
   switch (status) {
-    case 100: return "Continue";
-    case 200: return "OK";
-    case 201: return "Created";
-    case 304: return "Not Modified";
+    case kHttpContinue: return "Continue";
+    case kHttpOk: return "OK";
+    case kHttpCreated: return "Created";
+    case kHttpNotModified: return "Not Modified";
     case 400: return "Bad Request";
     case 401: return "Unauthorized";
     case 403: return "Forbidden";
@@ -63,7 +63,7 @@ Reply Reply::Json(const nlohmann::json& body) {
 }
 
 Reply Reply::Created(const nlohmann::json& body, std::string location) {
-  Reply r{201, "application/json", Dump(body), {}};
+  Reply r{kHttpCreated, "application/json", Dump(body), {}};
   return std::move(r.Header("Location", std::move(location)));
 }
 
@@ -71,7 +71,7 @@ Reply Reply::Content(std::string body, std::string content_type) {
   return Reply{HttpStatus(StatusCode::kOk), std::move(content_type), std::move(body), {}};
 }
 
-Reply Reply::NotModified() { return Reply{304, "", "", {}}; }
+Reply Reply::NotModified() { return Reply{kHttpNotModified, "", "", {}}; }
 
 Reply& Reply::Header(std::string name, std::string value) {
   headers.emplace_back(std::move(name), std::move(value));

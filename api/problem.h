@@ -15,6 +15,11 @@
 
 namespace imucal {
 
+// The statuses of answers that are not errors; errors have theirs from a
+// StatusCode (HttpStatus).
+inline constexpr int kHttpContinue = 100, kHttpOk = 200, kHttpCreated = 201,
+                     kHttpNotModified = 304;
+
 // A response before any HTTP library sees it. Content-Length and the connection
 // fields are the server's to add.
 struct Reply {

@@ -13,16 +13,13 @@ add_executable(imucal
   report.cc
   simulate.cc
 )
-target_link_libraries(imucal PRIVATE imucal_api)
-# A calibrate call lives a few milliseconds: it loads no library it does not use
-# (imucal_api's HTTP and TLS dependencies), and has the C++ runtime linked in,
-# whose resolving at start-up cost 15 % of it (bench/run.sh).
-target_link_options(imucal PRIVATE -Wl,--as-needed)
-if(NOT IMUCAL_SANITIZE)
-  target_link_options(imucal PRIVATE -static-libstdc++ -static-libgcc)
-endif()
+# The offline tool links the core and the JSON mapping only: no HTTP, no TLS.
+target_link_libraries(imucal PRIVATE imucal_json)
 
-# `imucal upload` runs this program, which carries the HTTP client.
+# `imucal upload` runs this program, which carries the HTTP client: linked into
+# imucal, cpp-httplib and OpenSSL would be loaded by every command, 8 ms of a
+# calibrate's start-up (measured: a program that only links them, against one that
+# does not, hyperfine).
 add_executable(imucal-upload upload.cc args.cc file_io.cc)
 target_link_libraries(imucal-upload PRIVATE imucal_api)
 add_dependencies(imucal imucal-upload)

@@ -44,6 +44,9 @@ int Apply(int argc, char** argv) {
   if (!recording.ok()) return Fail("apply", recording.status().message());
   ApplyToRecording(corrections->accel, corrections->gyro, &recording.value());
   const std::string out = WriteXsensText(TableFromRecording(*recording), XsensFormat{});
+  std::cerr << "imucal apply: wrote Acc_X..Gyr_Z corrected, and the time and Temperature "
+               "columns the input had; its other columns (orientation, magnetometer, free "
+               "acceleration, ...) are not carried over\n";
   if (auto out_path = args->Get("out")) {
     if (Status s = WriteFile(*out_path, out); !s.ok()) return Fail("apply", s.message());
   } else {

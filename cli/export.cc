@@ -27,6 +27,17 @@ Result<nlohmann::json> ReadJson(const std::string& path) {
   return j;
 }
 
+// The device a saved result is of: a stored run's, else its recordings' DeviceId.
+std::string DeviceOf(const nlohmann::json& result) {
+  if (result.contains("device") && result["device"].is_string()) return result["device"];
+  if (result.contains("positions") && result["positions"].is_array()) {
+    for (const nlohmann::json& p : result["positions"]) {
+      if (p.contains("device_id") && p["device_id"].is_string()) return p["device_id"];
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 int Export(int argc, char** argv) {
@@ -46,10 +57,11 @@ int Export(int argc, char** argv) {
   if (!format.ok() || *format == ExportFormat::kJson || *format == ExportFormat::kCsv) {
     return Fail("export", "--format must be px4, ardupilot or kalibr", 2);
   }
-  nlohmann::json lookup = {{"device", args->Get("device").value_or("?")}, {"noise", nullptr}};
+  nlohmann::json lookup = {{"device", args->Get("device").value_or("")}, {"noise", nullptr}};
   if (const auto path = args->Get("calibration")) {
     Result<nlohmann::json> cal = ReadJson(*path);
     if (!cal.ok()) return Fail("export", cal.status().message());
+    if (lookup["device"] == "") lookup["device"] = DeviceOf(*cal);
     for (const char* sensor : {"accelerometer", "gyroscope"}) {
       if (!(*cal)[sensor].is_object() || !(*cal)[sensor]["correction"].is_object()) {
         return Fail("export", *path + ": no " + sensor + ".correction (not a calibration?)");
@@ -65,6 +77,7 @@ int Export(int argc, char** argv) {
     if ((*allan)["kind"] != "allan") return Fail("export", *path + ": not an allan --json result");
     lookup["noise"] = NoiseSummary(*allan);
   }
+  if (lookup["device"] == "") lookup["device"] = "unknown (give --device)";
   Result<Exported> out = ExportLookup(lookup, *format);
   if (!out.ok()) return Fail("export", out.status().message());
   std::cout << out->body;

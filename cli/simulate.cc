@@ -20,7 +20,8 @@ namespace imucal::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucal simulate --out DIR [--kind six_position|static|rate_table] [--seed N]\n"
+    "usage: imucal simulate --out DIR [--kind six_position|static|rate_table|multi_position]\n"
+    "                       [--seed N] [--unit U]\n"
     "                       [--seconds S] [--rate-hz R] [--grade mems|tactical]\n"
     "                       [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
     "                       [--tilt-deg T] [--device-id ID]\n"
@@ -36,7 +37,9 @@ constexpr const char* kUsage =
     "  default 36, rounded to whole turns), and manifest.json for imucal ratetable / upload;\n"
     "multi_position: one continuous recording (--seconds, default 600) of a 50 s still start\n"
     "  and --poses poses (40), as acc.txt and gyro.txt ('t x y z'; --counts: 16-bit ADC counts);\n"
-    "and truth.json, into DIR";
+    "and truth.json, into DIR. The IMU's errors come from --unit (default: --seed), its\n"
+    "noise from --seed: repeated runs of one unit keep --unit and change --seed\n"
+    "(multi_position draws all of its truth from --seed)";
 
 using json_of::Mat;
 using json_of::Vec;
@@ -53,7 +56,7 @@ std::string SeedName(Orientation o) {
 int Simulate(int argc, char** argv) {
   Result<Args> args = Args::Parse(
       argc, argv, 0,
-      {{"out", true}, {"seed", true}, {"seconds", true}, {"rate-hz", true}, {"grade", true},
+      {{"out", true}, {"seed", true}, {"unit", true}, {"seconds", true}, {"rate-hz", true}, {"grade", true},
        {"latitude-deg", true}, {"height-m", true}, {"gravity-m-s2", true}, {"tilt-deg", true},
        {"device-id", true}, {"delimiter", true}, {"header", true}, {"names", true},
        {"prefix", true}, {"kind", true}, {"gyro-n", true}, {"gyro-b", true}, {"gyro-k", true},
@@ -78,18 +81,21 @@ int Simulate(int argc, char** argv) {
                                  : kind == "multi_position" ? 600
                                                             : sim.seconds;
   Result<double> seed = args->Number("seed", 1);
+  Result<double> unit = args->Number("unit", seed.ok() ? *seed : 0);
   Result<double> seconds = args->Number("seconds", default_seconds);
   Result<double> rate = args->Number("rate-hz", sim.rate_hz);
   Result<double> latitude = args->Number("latitude-deg", sim.latitude_deg);
   Result<double> height = args->Number("height-m", sim.height_m);
   Result<std::optional<double>> gravity = args->OptionalNumber("gravity-m-s2");
   Result<double> tilt = args->Number("tilt-deg", sim.tilt_deg);
-  for (const Status& s : {seed.status(), seconds.status(), rate.status(), latitude.status(),
-                          height.status(), gravity.status(), tilt.status()}) {
+  for (const Status& s : {seed.status(), unit.status(), seconds.status(), rate.status(),
+                          latitude.status(), height.status(), gravity.status(), tilt.status()}) {
     if (!s.ok()) return Fail("simulate", s.message(), 2);
   }
-  if (!(*seed >= 0) || *seed != std::floor(*seed)) {
-    return Fail("simulate", "--seed must be a whole number >= 0", 2);
+  for (const auto& [flag, value] : {std::pair{"--seed", *seed}, std::pair{"--unit", *unit}}) {
+    if (!(value >= 0) || value != std::floor(value)) {
+      return Fail("simulate", std::string(flag) + " must be a whole number >= 0", 2);
+    }
   }
   if (!(*seconds > 0 && *seconds <= 86400) || !(*rate > 0 && *rate <= 10000)) {
     return Fail("simulate", "--seconds must be in (0, 86400] and --rate-hz in (0, 10000]", 2);
@@ -124,7 +130,8 @@ int Simulate(int argc, char** argv) {
   std::filesystem::create_directories(*out, ec);
   if (ec) return Fail("simulate", *out + ": cannot create: " + ec.message());
 
-  ImuErrorModel imu = RandomErrorModel(*grade, sim.seed);
+  // The unit's errors from --unit; its noise (and the poses' headings) from --seed.
+  ImuErrorModel imu = RandomErrorModel(*grade, static_cast<std::uint64_t>(*unit));
   const struct {
     const char* flag;
     double* value;
@@ -255,6 +262,7 @@ int Simulate(int argc, char** argv) {
       {"kind", kind},
       {"grade", Name(*grade)},
       {"seed", sim.seed},
+      {"unit", *unit},
       {"seconds", sim.seconds},
       {"rate_hz", sim.rate_hz},
       {"latitude_deg", sim.latitude_deg},

@@ -12,23 +12,24 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
-#include "core/xsens_reader.h"
+#include "core/sensor_series.h"
 
 namespace imucal::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucal upload --server URL [--key KEY] [--device SERIAL] [--mode standard|seed]\n"
-    "                     [--kind six_position|allan|rate_table] [--manifest FILE]\n"
-    "                     [--rate-hz R]\n"
-    "                     [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
-    "                     [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g] [--outlier-threshold Z]\n"
-    "                     [--recorded-at RFC3339] [--operator NAME] [--rig NAME] [--notes TEXT]\n"
-    "                     [--json] FILE...\n"
-    "the key may come from IMUCAL_KEY instead (keeps it out of the process list);\n"
-    "the device defaults to the files' DeviceId header; a rate-table run's --manifest\n"
-    "(JSON [{file, axis, rate_deg_s}], as imucal simulate writes) names its recordings,\n"
-    "found beside it when no FILE is given";
+    "usage: imucal upload --server URL [--key KEY] [--device SERIAL] [--kind KIND]\n"
+    "                     [--mode standard|seed] [--latitude-deg X] [--height-m H]\n"
+    "                     [--gravity-m-s2 G] [--gyro-unit rad/s|deg/s|counts]\n"
+    "                     [--accel-unit m/s2|g|counts] [--outlier-threshold Z]\n"
+    "                     [--manifest FILE] [--rate-hz R] [--accel-file NAME] [--gyro-file NAME]\n"
+    "                     [--init-static-s S] [--recorded-at RFC3339] [--operator NAME]\n"
+    "                     [--rig NAME] [--notes TEXT] [--json] FILE...\n"
+    "KIND: six_position (default), allan, rate_table, multi_position; the server says\n"
+    "which fields a kind takes. The key may come from IMUCAL_KEY instead (keeps it out\n"
+    "of the process list); the device defaults to the files' DeviceId header; a\n"
+    "rate-table run's --manifest (JSON [{file, axis, rate_deg_s}], as imucal simulate\n"
+    "writes) names its recordings, found beside it when no FILE is given";
 
 // Flag name and the form field it becomes.
 constexpr std::pair<const char*, const char*> kFieldFlags[] = {
@@ -36,7 +37,25 @@ constexpr std::pair<const char*, const char*> kFieldFlags[] = {
     {"gravity-m-s2", "gravity_m_s2"}, {"gyro-unit", "gyro_unit"}, {"accel-unit", "accel_unit"},
     {"outlier-threshold", "outlier_threshold"}, {"recorded-at", "recorded_at"},
     {"operator", "operator"},   {"rig", "rig"},                   {"notes", "notes"},
-    {"kind", "kind"},           {"rate-hz", "rate_hz"}};
+    {"kind", "kind"},           {"rate-hz", "rate_hz"},           {"accel-file", "accel_file"},
+    {"gyro-file", "gyro_file"}, {"init-static-s", "init_static_s"}};
+
+// What a failed exchange means to someone at the keyboard.
+std::string Unreachable(const std::string& server, httplib::Error error) {
+  switch (error) {
+    case httplib::Error::Connection:
+      return "cannot connect to " + server + ": nothing answers there (is imucald running, on "
+             "that address and port?)";
+    case httplib::Error::ConnectionTimeout:
+      return "cannot connect to " + server + ": no answer within 10 s (a firewall, or the "
+             "wrong host?)";
+    case httplib::Error::Read:
+      return server + " closed the connection before answering (imucald stopped, or the upload "
+             "took longer than 120 s)";
+    default: break;
+  }
+  return "cannot reach " + server + ": " + httplib::to_string(error);
+}
 
 std::string BaseName(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
@@ -51,7 +70,8 @@ int Upload(int argc, char** argv) {
       {{"server", true}, {"key", true}, {"device", true}, {"mode", true}, {"latitude-deg", true},
        {"height-m", true}, {"gravity-m-s2", true}, {"gyro-unit", true}, {"accel-unit", true},
        {"outlier-threshold", true}, {"recorded-at", true}, {"operator", true}, {"rig", true},
-       {"notes", true}, {"kind", true}, {"manifest", true}, {"rate-hz", true}, {"json", false},
+       {"notes", true}, {"kind", true}, {"manifest", true}, {"rate-hz", true},
+       {"accel-file", true}, {"gyro-file", true}, {"init-static-s", true}, {"json", false},
        {"help", false}});
   if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUsage, 2);
   if (args->Has("help")) {
@@ -99,7 +119,8 @@ int Upload(int argc, char** argv) {
   }
   std::string device = args->Get("device").value_or("");
   if (device.empty()) {
-    Result<Recording> first = ReadXsensText(items[0].content, paths[0], {});
+    // Xsens exports and 't x y z' files alike (multi-position runs).
+    Result<TriaxialSeries> first = ReadSensorText(items[0].content, paths[0], Sensor::kAccelerometer, 1);
     if (!first.ok()) return Fail("upload", first.status().message());
     if (first->device_id.empty()) {
       return Fail("upload", "no --device, and " + paths[0] +
@@ -118,9 +139,7 @@ int Upload(int argc, char** argv) {
   client.set_write_timeout(120);
   const httplib::Result r = client.Post(("/v1/devices/" + device + "/runs").c_str(),
                                         {{"Authorization", "Bearer " + key}}, items);
-  if (!r) {
-    return Fail("upload", "cannot reach " + *server + ": " + httplib::to_string(r.error()));
-  }
+  if (!r) return Fail("upload", Unreachable(*server, r.error()));
   const nlohmann::json body = nlohmann::json::parse(r->body, nullptr, false);
   if (r->status != 200 && r->status != 201) {
     const std::string detail = body.is_object() && body.contains("detail")

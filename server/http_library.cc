@@ -2,9 +2,12 @@
 #include "server/http_library.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <functional>
 #include <string_view>
 #include <type_traits>
+
+#include "api/problem.h"
 
 namespace imucal {
 namespace {
@@ -113,10 +116,11 @@ class HttpLibrary::Stream final : public httplib::Stream {
   // an interim 1xx unchanged; a final one with the channel's Connection or
   // Keep-Alive field, and no Content-Length on a 304 (RFC 9110 §8.6).
   std::string Rewritten(std::string_view head) {
-    const bool interim = head.size() > 9 && head[9] == '1';
-    if (interim) return std::string(head) + "\r\n";
+    // "HTTP/1.1 NNN ..."
+    const int status = head.size() > 12 ? std::atoi(std::string(head.substr(9, 3)).c_str()) : 0;
+    if (status < kHttpOk) return std::string(head) + "\r\n";  // 100 Continue
     in_body_ = true;
-    const bool not_modified = head.substr(9, 3) == "304";
+    const bool not_modified = status == kHttpNotModified;
     std::string out;
     for (std::size_t pos = 0; pos < head.size();) {
       const std::size_t eol = head.find("\r\n", pos) + 2;

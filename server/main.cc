@@ -12,6 +12,7 @@
 
 #include "api/keys.h"
 #include "api/log.h"
+#include "api/problem.h"
 #include "api/rfc3339.h"
 #include "server/config.h"
 #include "server/open_store.h"
@@ -182,7 +183,7 @@ int Healthcheck(const std::vector<std::string>& args) {
   client.set_read_timeout(2);
   const httplib::Result r = client.Get("/readyz");
   if (!r) return Fail("healthcheck: no answer from " + host + ":" + std::to_string(config.port));
-  if (r->status != 200) return Fail("healthcheck: /readyz answered " + std::to_string(r->status));
+  if (r->status != kHttpOk) return Fail("healthcheck: /readyz answered " + std::to_string(r->status));
   return 0;
 }
 

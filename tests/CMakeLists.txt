@@ -26,10 +26,16 @@ target_compile_definitions(core_tests PRIVATE
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(api_tests
+  api/access_log_test.cc
   api/calibration_json_test.cc
   api/exports_test.cc
   api/http_head_test.cc
+  api/lookup_test.cc
+  api/paging_test.cc
+  api/query_test.cc
   api/rfc3339_test.cc
+  api/router_test.cc
+  api/run_fields_test.cc
   api/versioned_cache_test.cc
 )
 target_link_libraries(api_tests PRIVATE imucal_api GTest::gtest_main)

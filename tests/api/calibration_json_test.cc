@@ -13,26 +13,28 @@ namespace {
 
 using imucal::testing::IsNear;
 
-SixPositionCalibration Calibrated(Mode mode) {
+// A simulated run's calibration in `mode`; call it under ASSERT_NO_FATAL_FAILURE.
+void Calibrated(Mode mode, SixPositionCalibration* out) {
   SixPositionSimulation sim;
   sim.seed = 4;
   std::vector<PositionSummary> poses;
   for (const SimulatedPose& p : SimulateSixPosition(RandomErrorModel(ImuGrade::kMems, 4), sim)) {
     Result<Recording> rec = ReadXsensText(WriteXsensText(p.table, {}), Name(p.orientation), {});
-    EXPECT_TRUE(rec.ok());
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
     Result<PositionSummary> s = SummarizePosition(*rec, {});
-    EXPECT_TRUE(s.ok());
+    ASSERT_TRUE(s.ok()) << s.status().message();
     poses.push_back(*s);
   }
   SixPositionOptions options;
   options.mode = mode;
   Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, options);
-  EXPECT_TRUE(cal.ok()) << cal.status().message();
-  return *cal;
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  *out = *cal;
 }
 
 TEST(CalibrationJsonTest, HasTheContractFields) {
-  const SixPositionCalibration cal = Calibrated(Mode::kStandard);
+  SixPositionCalibration cal;
+  ASSERT_NO_FATAL_FAILURE(Calibrated(Mode::kStandard, &cal));
   const nlohmann::json j = ToJson(cal);
   EXPECT_EQ(j["mode"], "standard");
   EXPECT_EQ(j["accelerometer"]["bias"].size(), 3u);
@@ -58,7 +60,8 @@ TEST(CalibrationJsonTest, HasTheContractFields) {
 }
 
 TEST(CalibrationJsonTest, SavedResultReadsBackAsRunParametersAndCorrections) {
-  const SixPositionCalibration cal = Calibrated(Mode::kSeed);
+  SixPositionCalibration cal;
+  ASSERT_NO_FATAL_FAILURE(Calibrated(Mode::kSeed, &cal));
   nlohmann::json j = ToJson(cal);
   j["recorded_at"] = "2024-03-14T10:22:01Z";
   // Through text, as `imucal drift` and `imucal apply` read it.
@@ -79,7 +82,9 @@ TEST(CalibrationJsonTest, SavedResultReadsBackAsRunParametersAndCorrections) {
 }
 
 TEST(CalibrationJsonTest, BadSavedResultsNameTheField) {
-  nlohmann::json j = ToJson(Calibrated(Mode::kStandard));
+  SixPositionCalibration cal;
+  ASSERT_NO_FATAL_FAILURE(Calibrated(Mode::kStandard, &cal));
+  nlohmann::json j = ToJson(cal);
   const struct {
     const char* path;
     nlohmann::json value;

@@ -295,8 +295,10 @@ TEST_F(CliTest, AllanAndRateTableRefuseBadInput) {
 }
 
 TEST_F(CliTest, MultiPositionCalibratesTheImuTkRecordingInCounts) {
-  const std::string dir = std::string(IMUCAL_SHARED_DATA_DIR) + "/imu_tk/";
-  const std::string files = "--accel " + dir + "xsens_acc.mat --gyro " + dir + "xsens_gyro.mat";
+  std::string acc, gyro;
+  ASSERT_NO_FATAL_FAILURE(testing::SharedData("imu_tk/xsens_acc.mat", &acc));
+  ASSERT_NO_FATAL_FAILURE(testing::SharedData("imu_tk/xsens_gyro.mat", &gyro));
+  const std::string files = "--accel " + acc + " --gyro " + gyro;
   const Output o = Imucal("multipos --json --accel-unit counts --gyro-unit counts " + files);
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const nlohmann::json j = nlohmann::json::parse(o.out);
@@ -311,7 +313,7 @@ TEST_F(CliTest, MultiPositionCalibratesTheImuTkRecordingInCounts) {
   const Output wrong = Imucal("multipos " + files);  // m/s2 and rad/s by default
   EXPECT_EQ(wrong.exit_code, 1);
   EXPECT_NE(wrong.err.find("give --accel-unit counts"), std::string::npos) << wrong.err;
-  const Output usage = Imucal("multipos --accel " + dir + "xsens_acc.mat");
+  const Output usage = Imucal("multipos --accel " + acc);
   EXPECT_EQ(usage.exit_code, 2);
   EXPECT_NE(usage.err.find("needs --accel FILE and --gyro FILE"), std::string::npos);
   const Output both = Imucal("multipos --gravity-m-s2 9.81 --latitude-deg 45 " + files);

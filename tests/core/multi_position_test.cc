@@ -59,8 +59,10 @@ TEST(MultiPositionTest, RecoversBothSensorsFromSimulatedRecordingsInSiAndCounts)
 }
 
 TEST(MultiPositionTest, CalibratesTheRealImuTkRecordingToItsNominalSensitivities) {
-  const std::string dir = std::string(IMUCAL_SHARED_DATA_DIR) + "/imu_tk/";
-  const std::string a = testing::Slurp(dir + "xsens_acc.mat"), g = testing::Slurp(dir + "xsens_gyro.mat");
+  std::string acc_path, gyro_path;
+  ASSERT_NO_FATAL_FAILURE(testing::SharedData("imu_tk/xsens_acc.mat", &acc_path));
+  ASSERT_NO_FATAL_FAILURE(testing::SharedData("imu_tk/xsens_gyro.mat", &gyro_path));
+  const std::string a = testing::Slurp(acc_path), g = testing::Slurp(gyro_path);
   Result<TriaxialSeries> accel = ReadTriaxialText(a, "xsens_acc.mat", 1);
   Result<TriaxialSeries> gyro = ReadTriaxialText(g, "xsens_gyro.mat", 1);
   ASSERT_TRUE(accel.ok() && gyro.ok());

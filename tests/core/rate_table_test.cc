@@ -18,18 +18,16 @@ namespace {
 using testing::IsNear;
 
 // The simulated session as the calibration sees it: each step written, read back
-// and summarized.
-std::vector<RateStep> Steps(const std::vector<SimulatedRateStep>& session) {
-  std::vector<RateStep> steps;
+// and summarized. Call it under ASSERT_NO_FATAL_FAILURE.
+void Steps(const std::vector<SimulatedRateStep>& session, std::vector<RateStep>* steps) {
   for (std::size_t i = 0; i < session.size(); ++i) {
     const std::string name = "step" + std::to_string(i) + ".txt";
     Result<Recording> rec = ReadXsensText(WriteXsensText(session[i].table, {}), name, {});
-    EXPECT_TRUE(rec.ok()) << rec.status().message();
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
     Result<PositionSummary> summary = SummarizePosition(*rec, RateStepSummaryOptions({}));
-    EXPECT_TRUE(summary.ok()) << summary.status().message();
-    steps.push_back({*summary, session[i].axis, session[i].rate_deg_s * kRadPerDeg});
+    ASSERT_TRUE(summary.ok()) << summary.status().message();
+    steps->push_back({*summary, session[i].axis, session[i].rate_deg_s * kRadPerDeg});
   }
-  return steps;
 }
 
 TEST(RateTableTest, RecoversScaleFactorsMisalignmentAndBiasFromASimulatedSession) {
@@ -37,7 +35,9 @@ TEST(RateTableTest, RecoversScaleFactorsMisalignmentAndBiasFromASimulatedSession
     const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, seed);
     RateTableSimulation sim;
     sim.seed = seed;
-    Result<RateTableCalibration> cal = CalibrateRateTable(Steps(SimulateRateTable(imu, sim)), {});
+    std::vector<RateStep> steps;
+    ASSERT_NO_FATAL_FAILURE(Steps(SimulateRateTable(imu, sim), &steps));
+    Result<RateTableCalibration> cal = CalibrateRateTable(steps, {});
     ASSERT_TRUE(cal.ok()) << cal.status().message();
     ASSERT_TRUE(cal->full) << cal->full_reason;
     const RateTableCalibration::Full& full = *cal->full;
@@ -88,7 +88,9 @@ TEST(RateTableTest, AccountsForTheEarthRateAlongTheTableAxis) {
   imu.gyro_m(2, 2) = 1e-3;
   RateTableSimulation sim;
   sim.rates_deg_s = {10};
-  Result<RateTableCalibration> cal = CalibrateRateTable(Steps(SimulateRateTable(imu, sim)), {});
+  std::vector<RateStep> steps;
+  ASSERT_NO_FATAL_FAILURE(Steps(SimulateRateTable(imu, sim), &steps));
+  Result<RateTableCalibration> cal = CalibrateRateTable(steps, {});
   ASSERT_TRUE(cal.ok()) << cal.status().message();
   EXPECT_NEAR(cal->full->bias.z(), 3e-5, 1e-6);
   EXPECT_NEAR(cal->full->scale_factor.z(), 1e-3, 5e-7 / (10 * kRadPerDeg));
@@ -100,7 +102,9 @@ TEST(RateTableTest, OneRateWithoutAStaticStepCannotShowAsymmetryOrNonlinearity) 
   RateTableSimulation sim;
   sim.rates_deg_s = {60};
   sim.static_step = false;
-  Result<RateTableCalibration> cal = CalibrateRateTable(Steps(SimulateRateTable(imu, sim)), {});
+  std::vector<RateStep> steps;
+  ASSERT_NO_FATAL_FAILURE(Steps(SimulateRateTable(imu, sim), &steps));
+  Result<RateTableCalibration> cal = CalibrateRateTable(steps, {});
   ASSERT_TRUE(cal.ok()) << cal.status().message();
   for (int i = 0; i < 3; ++i) {
     EXPECT_FALSE(cal->axes[i]->asymmetry_ppm);
@@ -111,7 +115,8 @@ TEST(RateTableTest, OneRateWithoutAStaticStepCannotShowAsymmetryOrNonlinearity) 
 
 TEST(RateTableTest, StepsAboutOneAxisGiveThatAxisButNoFullModel) {
   const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 5);
-  std::vector<RateStep> steps = Steps(SimulateRateTable(imu, {}));
+  std::vector<RateStep> steps;
+  ASSERT_NO_FATAL_FAILURE(Steps(SimulateRateTable(imu, {}), &steps));
   std::erase_if(steps, [](const RateStep& s) { return s.axis.axis != 2; });
   Result<RateTableCalibration> cal = CalibrateRateTable(steps, {});
   ASSERT_TRUE(cal.ok()) << cal.status().message();
@@ -128,7 +133,8 @@ TEST(RateTableTest, RefusesAManifestThatContradictsTheData) {
   RateTableSimulation sim;
   sim.rates_deg_s = {30};
   sim.static_step = false;
-  const std::vector<RateStep> good = Steps(SimulateRateTable(imu, sim));
+  std::vector<RateStep> good;
+  ASSERT_NO_FATAL_FAILURE(Steps(SimulateRateTable(imu, sim), &good));
   // Steps: +x at +30, -30; +y at +30, -30; +z at +30, -30 (step0..step5).
   struct Case {
     const char* what;

@@ -1,6 +1,13 @@
-// The seed report reproduced: from the per-run biases and scale factors printed in
-// its Appendix B, rebuild the pose means, calibrate in seed mode, and get back the
-// printed values and its run-to-run tables.
+// Seed mode against the seed report's Appendix B. The report prints each run's
+// biases and scale factors, not its pose means, so the means are rebuilt here by
+// inverting the report's formulas with the report's constants (g = 9.80665, the
+// Earth term 15.04/3600 sin 52.239°). What this checks, then: that seed mode pairs
+// the poses as the report does (sensitive axis up and down, signs), uses exactly
+// those constants (standard mode, with its own, misses the printed digits), and
+// that its run-to-run differences are the report's printed tables, which were
+// computed apart from the runs printed here. That seed mode computes the report's
+// numbers from raw files is tests/cli/seed_script_test.cc's (a pandas port of the
+// report's script, on the same simulated files, to 1e-12).
 #include <cmath>
 #include <string>
 #include <vector>
@@ -83,7 +90,7 @@ std::vector<PositionSummary> PoseMeans(const ReportRun& run) {
   return poses;
 }
 
-TEST(SeedReportTest, SeedModeReproducesAppendixBForEveryRun) {
+TEST(SeedReportTest, SeedModeInvertsTheReportsFormulasWithItsConstantsForEveryRun) {
   SixPositionOptions options;
   options.mode = Mode::kSeed;
   for (int r = 0; r < 5; ++r) {
@@ -112,7 +119,7 @@ TEST(SeedReportTest, StandardModeOnTheSameMeansDoesNotReproduceTheSeedNumbers) {
   EXPECT_FALSE(cal->gyroscope.scale_factor.has_value());
 }
 
-TEST(SeedReportTest, RunToRunTablesMatchBetweenRuns2To3And3To4) {
+TEST(SeedReportTest, RunToRunDifferencesAreTheReportsTablesBetweenRuns2To3And3To4) {
   SixPositionOptions options;
   options.mode = Mode::kSeed;
   std::vector<RunParameters> runs;

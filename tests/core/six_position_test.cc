@@ -26,26 +26,27 @@ struct SimulatedRun {
 };
 
 // Simulates, writes each pose as Xsens text, reads and summarizes it, and shuffles
-// the poses so that nothing but the data tells their orientation.
-SimulatedRun Simulate(const ImuErrorModel& imu, SixPositionSimulation sim, XsensFormat format) {
-  SimulatedRun run{imu, sim, {}};
+// the poses so that nothing but the data tells their orientation. Call it under
+// ASSERT_NO_FATAL_FAILURE.
+void Simulate(const ImuErrorModel& imu, SixPositionSimulation sim, XsensFormat format,
+              SimulatedRun* run) {
+  *run = SimulatedRun{imu, sim, {}};
   const std::vector<SimulatedPose> poses = SimulateSixPosition(imu, sim);
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const std::string name = "MT_" + std::to_string(sim.seed) + "_" + std::to_string(i) + ".txt";
     Result<Recording> rec = ReadXsensText(WriteXsensText(poses[i].table, format), name, {});
-    EXPECT_TRUE(rec.ok()) << rec.status().message();
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
     Result<PositionSummary> summary = SummarizePosition(*rec, {});
-    EXPECT_TRUE(summary.ok()) << summary.status().message();
-    run.poses.push_back(*summary);
+    ASSERT_TRUE(summary.ok()) << summary.status().message();
+    run->poses.push_back(*summary);
   }
-  std::shuffle(run.poses.begin(), run.poses.end(), std::mt19937_64(sim.seed + 99));
-  return run;
+  std::shuffle(run->poses.begin(), run->poses.end(), std::mt19937_64(sim.seed + 99));
 }
 
-SimulatedRun SimulateGrade(ImuGrade grade, std::uint64_t seed, XsensFormat format = {}) {
+void SimulateGrade(ImuGrade grade, std::uint64_t seed, SimulatedRun* run, XsensFormat format = {}) {
   SixPositionSimulation sim;
   sim.seed = seed;
-  return Simulate(RandomErrorModel(grade, seed), sim, format);
+  Simulate(RandomErrorModel(grade, seed), sim, format, run);
 }
 
 // Standard deviation of one pose's channel mean: white noise σ/√n, plus the mean
@@ -71,7 +72,8 @@ TEST(SixPositionTest, RecoversBiasScaleAndMisalignmentFromSimulatedMemsRuns) {
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const XsensFormat format{seed % 2 ? '\t' : ' ', seed <= 2};
-    const SimulatedRun run = SimulateGrade(ImuGrade::kMems, seed, format);
+    SimulatedRun run;
+    ASSERT_NO_FATAL_FAILURE(SimulateGrade(ImuGrade::kMems, seed, &run, format));
     Result<SixPositionCalibration> cal = Calibrate(run);
     ASSERT_TRUE(cal.ok()) << cal.status().message();
     const double g = NormalGravity(run.sim.latitude_deg, 0);
@@ -112,7 +114,8 @@ TEST(SixPositionTest, RecoversBiasScaleAndMisalignmentFromSimulatedMemsRuns) {
 }
 
 TEST(SixPositionTest, ReportedStdErrorsMatchTheSimulatedNoise) {
-  const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 11);
+  SimulatedRun run;
+  ASSERT_NO_FATAL_FAILURE(SimulateGrade(ImuGrade::kMems, 11, &run));
   Result<SixPositionCalibration> cal = Calibrate(run);
   ASSERT_TRUE(cal.ok()) << cal.status().message();
   const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, run.sim);
@@ -125,7 +128,8 @@ TEST(SixPositionTest, ReportedStdErrorsMatchTheSimulatedNoise) {
 }
 
 TEST(SixPositionTest, CorrectionMapsEveryPoseToGravityAlongItsAxis) {
-  const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 5);
+  SimulatedRun run;
+  ASSERT_NO_FATAL_FAILURE(SimulateGrade(ImuGrade::kMems, 5, &run));
   Result<SixPositionCalibration> cal = Calibrate(run);
   ASSERT_TRUE(cal.ok()) << cal.status().message();
   const double acc_sd = PoseMeanSd(run.imu.accel_noise_density, run.imu.accel_bias_walk, run.sim);
@@ -148,7 +152,8 @@ TEST(SixPositionTest, RecoversTacticalGyroScaleFactorFromEarthRate) {
   SixPositionSimulation sim;
   sim.seed = 21;
   sim.seconds = 600;
-  const SimulatedRun run = Simulate(imu, sim, {});
+  SimulatedRun run;
+  ASSERT_NO_FATAL_FAILURE(Simulate(imu, sim, {}, &run));
   Result<SixPositionCalibration> cal = Calibrate(run);
   ASSERT_TRUE(cal.ok()) << cal.status().message();
   const GyroCalibration& w = cal->gyroscope;
@@ -173,7 +178,8 @@ TEST(SixPositionTest, LocalGravityRemovesTheScaleErrorThatStandardGravityAdds) {
   SixPositionSimulation sim;
   sim.seed = 8;
   sim.latitude_deg = 0;
-  const SimulatedRun run = Simulate(RandomErrorModel(ImuGrade::kMems, 8), sim, {});
+  SimulatedRun run;
+  ASSERT_NO_FATAL_FAILURE(Simulate(RandomErrorModel(ImuGrade::kMems, 8), sim, {}, &run));
   SixPositionOptions seed;
   seed.mode = Mode::kSeed;
   Result<SixPositionCalibration> standard_cal = Calibrate(run);
@@ -197,7 +203,8 @@ TEST(SixPositionTest, GivenGravityReplacesNormalGravity) {
   SixPositionSimulation sim;
   sim.seed = 9;
   sim.gravity_m_s2 = 9.8123;
-  const SimulatedRun run = Simulate(RandomErrorModel(ImuGrade::kMems, 9), sim, {});
+  SimulatedRun run;
+  ASSERT_NO_FATAL_FAILURE(Simulate(RandomErrorModel(ImuGrade::kMems, 9), sim, {}, &run));
   SixPositionOptions options;
   options.gravity_m_s2 = 9.8123;
   Result<SixPositionCalibration> cal = Calibrate(run, options);
@@ -210,7 +217,11 @@ TEST(SixPositionTest, GivenGravityReplacesNormalGravity) {
 
 // Poses of a clean run, for the refusal cases below to spoil one at a time.
 const SimulatedRun& CleanRun() {
-  static const SimulatedRun run = SimulateGrade(ImuGrade::kMems, 31);
+  static const SimulatedRun run = [] {
+    SimulatedRun r;
+    SimulateGrade(ImuGrade::kMems, 31, &r);
+    return r;
+  }();
   return run;
 }
 

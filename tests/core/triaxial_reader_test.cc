@@ -15,9 +15,9 @@ namespace {
 using imucal::testing::Slurp;
 
 TEST(TriaxialReaderTest, ReadsRealImuTkAccelerometerRecording) {
-  const std::string path = std::string(IMUCAL_SHARED_DATA_DIR) + "/imu_tk/xsens_acc.mat";
+  std::string path;
+  ASSERT_NO_FATAL_FAILURE(testing::SharedData("imu_tk/xsens_acc.mat", &path));
   const std::string text = Slurp(path);
-  ASSERT_FALSE(text.empty()) << "missing " << path;
   Result<TriaxialSeries> r = ReadTriaxialText(text, path, 1.0);
   ASSERT_TRUE(r.ok()) << r.status().message();
   // The data README: 51175 rows at about 100 Hz, counts around 32768, +Z up first.

@@ -72,7 +72,11 @@ TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
   StartService();
   httplib::Headers headers = Auth(reader_);
   headers.emplace("X-Request-Id", "lab-42");
-  httplib::Result given = Client().Get("/v1/devices", headers);
+  httplib::Client client = Client();
+  const auto sent = std::chrono::steady_clock::now();
+  httplib::Result given = client.Get("/v1/devices", headers);
+  const double round_trip_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
   ASSERT_EQ(given->status, 200);
   EXPECT_EQ(given->get_header_value("X-Request-Id"), "lab-42");
   httplib::Result made = Get("/v1/devices/NOPE", reader_);
@@ -94,7 +98,9 @@ TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
   EXPECT_EQ(first["method"], "GET");
   EXPECT_EQ(first["route"], "/v1/devices");
   EXPECT_EQ(first["status"], 200);
-  EXPECT_GE(first["duration_ms"].get<double>(), 0);
+  // The server's time for the request lies within the client's round trip.
+  EXPECT_GT(first["duration_ms"].get<double>(), 0);
+  EXPECT_LT(first["duration_ms"].get<double>(), round_trip_ms);
   EXPECT_EQ(second["request_id"], made_id);
   EXPECT_EQ(second["path"], "/v1/devices/NOPE");
   EXPECT_EQ(second["route"], "/v1/devices/{serial}");

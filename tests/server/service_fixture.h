@@ -84,9 +84,9 @@ class ServiceTest : public ::testing::Test {
     }
     ASSERT_TRUE(service_->running());
     if (admin_.empty()) {
-      admin_ = AddKey(Scope::kAdmin);
-      writer_ = AddKey(Scope::kWrite);
-      reader_ = AddKey(Scope::kRead);
+      ASSERT_NO_FATAL_FAILURE(AddKey(Scope::kAdmin, &admin_));
+      ASSERT_NO_FATAL_FAILURE(AddKey(Scope::kWrite, &writer_));
+      ASSERT_NO_FATAL_FAILURE(AddKey(Scope::kRead, &reader_));
     }
   }
 
@@ -98,11 +98,12 @@ class ServiceTest : public ::testing::Test {
     store_.reset();
   }
 
-  std::string AddKey(Scope scope) {
+  void AddKey(Scope scope, std::string* token) {
     Result<GeneratedKey> key = GenerateKey(scope, "test", 1.7e9);
-    EXPECT_TRUE(key.ok());
-    EXPECT_TRUE(service_->store().AddKey(key->record).ok());
-    return key->token;
+    ASSERT_TRUE(key.ok()) << key.status().message();
+    const Status added = service_->store().AddKey(key->record);
+    ASSERT_TRUE(added.ok()) << added.message();
+    *token = key->token;
   }
 
   httplib::Client Client() {
@@ -137,9 +138,13 @@ class ServiceTest : public ::testing::Test {
     return Client().Post(path.c_str(), Auth(key), body, "application/json");
   }
 
+  // -1, and a failure, when the store cannot count.
   std::int64_t StoredRuns() {
     Result<TableCounts> counts = service_->store().Counts();
-    EXPECT_TRUE(counts.ok());
+    if (!counts.ok()) {
+      ADD_FAILURE() << counts.status().message();
+      return -1;
+    }
     return counts->runs;
   }
 

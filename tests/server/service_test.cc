@@ -20,15 +20,16 @@ using imucal::testing::SimulatedRunFiles;
 using imucal::testing::SimulatedRunFilesOf;
 using nlohmann::json;
 
-// The core's calibration of the same files, as the service must return it.
-json CoreCalibration(const RunFiles& run, const SixPositionOptions& options = {}) {
+// The core's calibration of the same files, as the service must return it. Call
+// it under ASSERT_NO_FATAL_FAILURE.
+void CoreCalibration(const RunFiles& run, json* out) {
   std::vector<RecordingText> texts;
   for (const auto& [name, content] : run.files) texts.push_back({name, content, std::nullopt});
   Result<std::vector<PositionSummary>> summaries = SummarizeRecordings(texts, {}, {});
-  EXPECT_TRUE(summaries.ok()) << summaries.status().message();
-  Result<SixPositionCalibration> cal = CalibrateSixPosition(*summaries, options);
-  EXPECT_TRUE(cal.ok()) << cal.status().message();
-  return ToJson(*cal);
+  ASSERT_TRUE(summaries.ok()) << summaries.status().message();
+  Result<SixPositionCalibration> cal = CalibrateSixPosition(*summaries, {});
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  *out = ToJson(*cal);
 }
 
 TEST_F(ServiceTest, UploadAnswers201WithLocationAndTheCoresCalibration) {
@@ -41,7 +42,8 @@ TEST_F(ServiceTest, UploadAnswers201WithLocationAndTheCoresCalibration) {
   const json body = Json(r);
   EXPECT_EQ(r->get_header_value("Location"), "/v1/devices/SIM00001/runs/" +
                                                  body["run_id"].get<std::string>());
-  const json core = CoreCalibration(run);
+  json core;
+  ASSERT_NO_FATAL_FAILURE(CoreCalibration(run, &core));
   for (const char* field : {"accelerometer", "gyroscope", "positions", "gravity_m_s2"}) {
     EXPECT_EQ(body[field], core[field]) << field;
   }
@@ -259,7 +261,8 @@ TEST_F(ServiceTest, RunsArePagedNewestFirst) {
 
 TEST_F(ServiceTest, PoseSummariesAsJsonCalibrateLikeFiles) {
   StartService();
-  const json file_result = CoreCalibration(SimulatedRunFiles(7));
+  json file_result;
+  ASSERT_NO_FATAL_FAILURE(CoreCalibration(SimulatedRunFiles(7), &file_result));
   json request = {{"latitude_deg", 52.239}, {"positions", json::array()}};
   for (const json& p : file_result["positions"]) {
     request["positions"].push_back({{"file", p["file"]},

@@ -1,0 +1,70 @@
+// Option fields read the same from both upload forms, with their bounds.
+#include "api/run_fields.h"
+
+#include <gtest/gtest.h>
+
+#include "api/run_kind.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+Result<RunFields> Read(std::map<std::string, json> values, bool text_form) {
+  return RunFields::Read(values, text_form, "six_position", SixPositionKind().fields());
+}
+
+TEST(RunFieldsTest, BothFormsReadTheSameValues) {
+  Result<RunFields> text = Read({{"latitude_deg", "48.1"}, {"mode", "seed"},
+                                 {"recorded_at", "2024-03-14T10:00:00+01:00"}, {"notes", "n"}}, true);
+  Result<RunFields> doc = Read({{"latitude_deg", 48.1}, {"mode", "seed"},
+                                {"recorded_at", "2024-03-14T10:00:00+01:00"}, {"notes", "n"}}, false);
+  for (const Result<RunFields>* f : {&text, &doc}) {
+    ASSERT_TRUE(f->ok()) << f->status().message();
+    EXPECT_EQ((*f)->Number("latitude_deg"), 48.1);
+    EXPECT_EQ((*f)->Text("mode"), "seed");
+    EXPECT_EQ((*f)->Time("recorded_at"), 1710406800.0);
+    EXPECT_EQ((*f)->Text("notes"), "n");
+    EXPECT_EQ((*f)->Number("height_m"), std::nullopt);
+  }
+}
+
+TEST(RunFieldsTest, RefusesWhatIsNotOfItsTypeOrOutOfBounds) {
+  const struct {
+    const char* name;
+    std::map<std::string, json> values;
+    bool text_form;
+    StatusCode code;
+    const char* detail;
+  } cases[] = {
+      {"not a number", {{"latitude_deg", "north"}}, true, StatusCode::kMalformed,
+       "field latitude_deg: 'north' is not a number"},
+      {"a string for a number", {{"latitude_deg", "48"}}, false, StatusCode::kMalformed,
+       "field latitude_deg must be a number"},
+      {"infinite", {{"height_m", "inf"}}, true, StatusCode::kMalformed, "is not a number"},
+      {"out of bounds", {{"latitude_deg", 91}}, false, StatusCode::kInvalidInput,
+       "field latitude_deg: 91 is outside -90 to 90"},
+      {"below zero", {{"outlier_threshold", "-1"}}, true, StatusCode::kInvalidInput,
+       "field outlier_threshold: -1 is outside 0 to 100"},
+      {"no such choice", {{"gyro_unit", "rpm"}}, true, StatusCode::kMalformed,
+       "field gyro_unit: 'rpm' is not one of rad/s, deg/s"},
+      {"not a time", {{"recorded_at", "yesterday"}}, true, StatusCode::kMalformed,
+       "field recorded_at: 'yesterday' is not an RFC 3339 time"},
+      {"too long", {{"notes", std::string(5000, 'n')}}, true, StatusCode::kInvalidInput,
+       "field notes is 5000 bytes long; at most 4096"},
+      {"unknown in a form", {{"rate_hz", "100"}}, true, StatusCode::kMalformed,
+       "part 'rate_hz' is neither a recording"},
+      {"unknown in JSON", {{"rate_hz", 100}}, false, StatusCode::kMalformed,
+       "field 'rate_hz' is not one of kind six_position (kind, recorded_at"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    Result<RunFields> f = Read(c.values, c.text_form);
+    ASSERT_FALSE(f.ok());
+    EXPECT_EQ(f.status().code(), c.code);
+    EXPECT_NE(f.status().message().find(c.detail), std::string::npos) << f.status().message();
+  }
+}
+
+}  // namespace
+}  // namespace imucal
