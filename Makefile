@@ -11,7 +11,7 @@ BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30
 
-.PHONY: deps bench-deps e2e-deps build test sanitize tsan fuzz run bench clean
+.PHONY: deps bench-deps e2e-deps configure programs build install test sanitize tsan fuzz run bench clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -32,9 +32,23 @@ deps:
 bench-deps:
 	$(call install_missing,$(BENCH_PACKAGES))
 
-build: deps
+configure: deps
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
+
+# The service and the command-line tool only: what `make run` and `make install` need.
+programs: configure
+	cmake --build $(BUILD_DIR) --parallel $(JOBS) --target imucald imucal imucal-upload
+
+# Everything: the programs, the tests and the benchmarks.
+build: configure
 	cmake --build $(BUILD_DIR) --parallel $(JOBS)
+
+# imucald, imucal and imucal-upload into $(PREFIX)/bin (/usr/local/bin).
+PREFIX ?= /usr/local
+install: programs
+	install -d $(DESTDIR)$(PREFIX)/bin
+	install -m 755 $(BUILD_DIR)/server/imucald $(BUILD_DIR)/cli/imucal $(BUILD_DIR)/cli/imucal-upload \
+	  $(DESTDIR)$(PREFIX)/bin/
 
 # The browser tests of the dashboard need Debian's chromium, node and npm (node
 # may come with its own npm, as nodesource's does), and playwright-core from npm.
@@ -46,7 +60,7 @@ e2e-deps:
 	  else echo "missing node and npm (sudo apt-get install nodejs npm)"; exit 1; fi; }
 	cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error
 
-test: build e2e-deps
+test: e2e-deps build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
 
 # The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
@@ -80,13 +94,13 @@ fuzz: deps
 	    -print_final_stats=1 $$corpus || exit 1; \
 	done
 
-run: build
+run: programs
 	@mkdir -p var
-	@test -s var/admin.key || $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
-	  --scope admin --name "make run" >var/admin.key 2>/dev/null
+	@test -s var/admin.key || (umask 077 && $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
+	  --scope admin --name "make run" >var/admin.key 2>/dev/null)
 	@echo "imucald on http://127.0.0.1:8080 (database var/imucal.db; Ctrl-C stops it)."
 	@echo "An admin key is in var/admin.key. Upload a simulated run from another shell:"
-	@echo "  $(BUILD_DIR)/cli/imucal simulate --out var/demo"
+	@echo "  $(BUILD_DIR)/cli/imucal simulate --out var/demo --unit 1 --seed 1"
 	@echo "  IMUCAL_KEY=\$$(cat var/admin.key) $(BUILD_DIR)/cli/imucal upload --server http://127.0.0.1:8080 var/demo/*.txt"
 	@echo "  curl -H \"Authorization: Bearer \$$(cat var/admin.key)\" http://127.0.0.1:8080/v1/devices/SIM00001/calibration"
 	@echo "The dashboard: http://127.0.0.1:8080/ (enter the key at the top of the page)."

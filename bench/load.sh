@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Load and crash tests of the service, on loopback, each bounded in time:
 #  1. calibration lookups, 32 keep-alive connections (wrk, 10 s), beside nginx with
-#     one worker serving the same JSON body as a static file, in the same run;
+#     one worker serving the same JSON body as a static file, in the same run. The
+#     servers run on the first half of the cores and wrk on the other half: sharing
+#     cores, the load generator's own scheduling is most of the tail it measures;
+#  5. how long imucald takes to stop on SIGTERM (the container allows 10 s);
 #  2. a lookup on a new connection while 200 idle keep-alive connections are held;
 #  3. 8 clients uploading new runs for 60 s while 4 others read: no 5xx, server peak RSS;
 #  4. kill -9 of the server while 8 clients upload; after a restart: integrity_check,
@@ -21,9 +24,15 @@ cleanup() {
 }
 trap cleanup EXIT
 
+cores=$(nproc)
+server_cpus=0-$(( cores / 2 - 1 < 0 ? 0 : cores / 2 - 1 ))
+client_cpus=$(( cores / 2 ))-$(( cores - 1 ))
+[ "$cores" -ge 2 ] || { server_cpus=0; client_cpus=0; }
+
 start_server() {  # sets server_pid and port
   : >"$work/server.log"
-  "$build/server/imucald" serve --db "$db" --listen 127.0.0.1:0 2>"$work/server.log" &
+  taskset -c "$server_cpus" "$build/server/imucald" serve --db "$db" --listen 127.0.0.1:0 \
+    2>"$work/server.log" &
   server_pid=$!
   pids+=("$server_pid")
   for _ in $(seq 100); do
@@ -41,7 +50,7 @@ start_server
 IMUCAL_KEY=$key "$build/cli/imucal" upload --server "http://127.0.0.1:$port" "$work"/run/*.txt >/dev/null
 lookup="/v1/devices/SIM00001/calibration"
 
-echo "== 1. lookups, 32 keep-alive connections, 10 s (wrk -t2)"
+echo "== 1. lookups, 32 keep-alive connections, 10 s (servers on cpus $server_cpus, wrk on $client_cpus)"
 mkdir -p "$work/www/v1/devices/SIM00001" "$work/nginx"
 curl -sf -H "Authorization: Bearer $key" "http://127.0.0.1:$port$lookup" >"$work/www$lookup"
 nginx_port=$((port + 1))
@@ -58,12 +67,14 @@ http {
   server { listen 127.0.0.1:$nginx_port; root $work/www; default_type application/json; }
 }
 CONF
-nginx -c "$work/nginx/nginx.conf" &
+taskset -c "$server_cpus" nginx -c "$work/nginx/nginx.conf" &
 pids+=("$!")
 sleep 0.5
-wrk -t2 -c32 -d10s --latency -H "Authorization: Bearer $key" "http://127.0.0.1:$port$lookup" \
-  >"$work/wrk_imucal.txt"
-wrk -t2 -c32 -d10s --latency "http://127.0.0.1:$nginx_port$lookup" >"$work/wrk_nginx.txt"
+wrk_threads=$(( cores / 2 > 0 ? cores / 2 : 1 ))
+taskset -c "$client_cpus" wrk -t"$wrk_threads" -c32 -d10s --latency \
+  -H "Authorization: Bearer $key" "http://127.0.0.1:$port$lookup" >"$work/wrk_imucal.txt"
+taskset -c "$client_cpus" wrk -t"$wrk_threads" -c32 -d10s --latency \
+  "http://127.0.0.1:$nginx_port$lookup" >"$work/wrk_nginx.txt"
 rps() { awk '/Requests\/sec/ {print $2}' "$1"; }
 p99() { awk '$1 == "99%" {print $2}' "$1"; }
 echo "imucald: $(rps "$work/wrk_imucal.txt") req/s, p99 $(p99 "$work/wrk_imucal.txt")"
@@ -104,3 +115,9 @@ echo "runs without a calibration: $(sqlite3 "$db" \
   'SELECT COUNT(*) FROM runs WHERE run_id NOT IN (SELECT run_id FROM calibrations)')"
 echo "runs without six positions: $(sqlite3 "$db" \
   'SELECT COUNT(*) FROM runs WHERE (SELECT COUNT(*) FROM positions p WHERE p.run_id = runs.run_id) != 6')"
+
+echo "== 5. SIGTERM"
+start_ns=$(date +%s%N)
+kill -TERM "$server_pid"
+wait "$server_pid" 2>/dev/null || true
+echo "stopped $(( ($(date +%s%N) - start_ns) / 1000000 )) ms after SIGTERM (the container allows 10 s)"

@@ -22,11 +22,16 @@
 #include "core/correction.h"
 #include "core/status.h"
 #include "core/triaxial_reader.h"
+#include "core/units.h"
 
 namespace imucal {
 
 struct MultiPositionOptions {
-  double gravity_m_s2 = 9.81;   // local gravity, the magnitude every static pose must have
+  // Local gravity, the magnitude every static pose must have: give the site's (the
+  // API and the CLI pass WGS-84 normal gravity at its latitude and height, or a
+  // measured value). The default is standard gravity, which is no site's; imu_tk's
+  // own default, 9.81, is neither.
+  double gravity_m_s2 = kStandardGravity_m_s2;
   double init_static_s = 50;    // the still period the recording starts with
   double window_s = 2;          // sliding window of the static detector
   double min_interval_s = 2;    // a static interval shorter than this is not used

@@ -109,7 +109,7 @@ struct MultiPositionSimulation {
   double pose_min_s = 4, pose_max_s = 10;  // each pose held still
   double move_s = 2;                       // each rotation between poses
   double rate_hz = 100;
-  double gravity_m_s2 = 9.81;
+  double gravity_m_s2 = kStandardGravity_m_s2;
   bool counts = false;
   double accel_noise_m_s2 = 0.01;   // white noise per sample
   double gyro_noise_rad_s = 0.003;

@@ -177,8 +177,9 @@ async function deviceView(serial) {
       h('button', { type: 'button', onclick: () => adminAction(serial, r.run_id, 'release') }, `Release ${r.run_id}`), ' ',
       h('button', { type: 'button', onclick: () => adminAction(serial, r.run_id, 'reject') }, `Reject ${r.run_id}`)] : '')))));
 
-  // Six-position runs, oldest first, as drift counts them.
-  const six = runs.filter((r) => r.kind === 'six_position' && r.status === 'accepted').reverse();
+  // The runs the drift compares (those that calibrate the accelerometer, in SI), oldest first.
+  const compared = new Set(drift.runs || []);
+  const six = runs.filter((r) => compared.has(r.run_id)).reverse();
   const labels = six.map((r) => r.run_id);
   const rep = drift.repeatability || {};
   const charts = h('div', { class: 'charts' },
@@ -220,8 +221,8 @@ async function deviceView(serial) {
     h('p', {}, `${device.runs} runs; released: ${Object.entries(device.released_runs || {}).map(([k, v]) => `${k} run ${v}`).join(', ') || 'none'}.`),
     h('div', { id: 'action-result', 'aria-live': 'polite' }),
     h('h2', {}, 'History'), history,
-    h('h2', {}, 'Drift over six-position runs'),
-    six.length ? charts : h('p', {}, 'No accepted six-position run.'),
+    h('h2', {}, 'Drift over the runs that calibrate the accelerometer'),
+    six.length ? charts : h('p', {}, 'No accepted run calibrates the accelerometer.'),
     h('p', { class: 'muted' }, 'Bands: mean ± 1σ run-to-run repeatability.'),
     h('h2', {}, 'Run-to-run differences'), diffs.length ? diffTable : h('p', {}, drift.note || 'None.'),
     noiseNodes);
@@ -238,7 +239,8 @@ async function samplesFigure(serial, runId, file, target) {
         Charts.samples({ title: `${name}: before and after outlier removal (${c.outliers} removed)`,
                          unit: c.unit, values: c.values, kept: c.kept, stride: s.stride }))));
   } catch (e) {
-    target.replaceChildren(alertBox(e.message));
+    // 422: this kind's recordings are not Xsens exports (the API says which).
+    target.replaceChildren(e.status === 422 ? h('p', { class: 'muted' }, e.message) : alertBox(e.message));
   }
 }
 
@@ -276,7 +278,7 @@ async function runView(serial, runId) {
     }
   }
   const files = ((r.inputs && r.inputs.files) || []).map((f) => f.name);
-  if (files.length && r.kind !== 'multi_position') {
+  if (files.length) {
     const target = h('div', { id: 'samples' });
     const select = h('select', { id: 'file-select', onchange: () => samplesFigure(serial, runId, select.value, target) },
       files.map((f) => h('option', { value: f }, f)));
@@ -308,8 +310,11 @@ function uploadView() {
   const result = h('div', { id: 'upload-result', 'aria-live': 'polite' });
   const field = (label, input) => [h('label', { for: input.id }, label), input];
   const serial = h('input', { id: 'serial', name: 'serial', required: true, pattern: '[A-Za-z0-9._-]{1,64}' });
-  const kind = h('select', { id: 'kind', name: 'kind' },
-    ['six_position', 'allan', 'rate_table', 'multi_position'].map((k) => h('option', { value: k }, k)));
+  // The kinds the API takes, as its spec lists them.
+  const kind = h('select', { id: 'kind', name: 'kind' }, h('option', { value: 'six_position' }, 'six_position'));
+  api('/openapi.json').then((spec) => {
+    kind.replaceChildren(...spec.components.schemas.UploadForm.properties.kind.enum.map((k) => h('option', { value: k }, k)));
+  }).catch(() => {});
   const files = h('input', { id: 'files', name: 'files', type: 'file', multiple: true, required: true });
   const texts = ['latitude_deg', 'recorded_at', 'operator', 'rig', 'notes'].map((n) =>
     h('input', { id: n, name: n, placeholder: n === 'recorded_at' ? '2024-03-14T10:00:00Z' : '' }));
