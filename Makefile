@@ -5,8 +5,9 @@ JOBS ?= $(shell nproc)
 # python3-pandas and python3-scipy run the seed's own script, which a test and the
 # benchmark compare imucal with.
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
-                libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 \
-                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
+                libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 libpq-dev \
+                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
+                postgresql-15 haproxy
 BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30

@@ -1,22 +1,24 @@
 # imucald: the service. libimucal_server holds everything but main, for the tests.
 find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 
-file(GLOB IMUCAL_MIGRATIONS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/migrations/*.sql")
+file(GLOB IMUCAL_SQLITE_MIGRATIONS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/migrations/sqlite/*.sql")
+file(GLOB IMUCAL_POSTGRES_MIGRATIONS CONFIGURE_DEPENDS
+     "${PROJECT_SOURCE_DIR}/migrations/postgresql/*.sql")
 set(IMUCAL_OPENAPI "${PROJECT_SOURCE_DIR}/api/openapi.json")
 file(GLOB IMUCAL_WEB CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/web/*.html"
      "${PROJECT_SOURCE_DIR}/web/*.js" "${PROJECT_SOURCE_DIR}/web/*.css")
-foreach(item IN ITEMS "kMigrations|migrations" "kOpenApi|openapi" "kWeb|web")
+# Each set of files compiled in: the C++ name, the generated file's stem, the files.
+foreach(item IN ITEMS "kSqliteMigrations|sqlite_migrations|IMUCAL_SQLITE_MIGRATIONS"
+                      "kPostgresMigrations|postgres_migrations|IMUCAL_POSTGRES_MIGRATIONS"
+                      "kOpenApi|openapi|IMUCAL_OPENAPI" "kWeb|web|IMUCAL_WEB")
   string(REPLACE "|" ";" parts "${item}")
   list(GET parts 0 name)
   list(GET parts 1 stem)
-  if(stem STREQUAL "migrations")
-    set(inputs ${IMUCAL_MIGRATIONS})
-  elseif(stem STREQUAL "web")
-    set(inputs ${IMUCAL_WEB})
-  else()
-    set(inputs ${IMUCAL_OPENAPI})
-  endif()
+  list(GET parts 2 files)
+  set(inputs ${${files}})
   add_custom_command(
     OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/embedded_${stem}.cc"
     COMMAND ${CMAKE_COMMAND} -DNAME=${name} "-DINPUTS=${inputs}"
@@ -31,14 +33,18 @@ add_library(imucal_server
   event_server.cc
   http_library.cc
   open_store.cc
+  postgres_store.cc
+  raw_file_codec.cc
   service.cc
   sqlite_store.cc
   stderr_writer.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_sqlite_migrations.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_postgres_migrations.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_openapi.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_web.cc
 )
-target_link_libraries(imucal_server PUBLIC imucal_api PRIVATE SQLite::SQLite3 ZLIB::ZLIB)
+target_link_libraries(imucal_server PUBLIC imucal_api
+  PRIVATE SQLite::SQLite3 PkgConfig::LIBPQ ZLIB::ZLIB)
 
 add_executable(imucald main.cc)
 target_link_libraries(imucald PRIVATE imucal_server)

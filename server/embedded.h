@@ -1,5 +1,5 @@
-// Files compiled into imucald (server/embed.cmake): the schema migrations and the
-// OpenAPI document.
+// Files compiled into imucald (server/embed.cmake): the schema migrations of each
+// store, the OpenAPI document and the dashboard.
 #pragma once
 
 #include <string_view>
@@ -12,7 +12,8 @@ struct EmbeddedFile {
   std::string_view content;
 };
 
-extern const std::vector<EmbeddedFile> kMigrations;  // migrations/*.sql, in name order
+extern const std::vector<EmbeddedFile> kSqliteMigrations;    // migrations/sqlite/*.sql, in name order
+extern const std::vector<EmbeddedFile> kPostgresMigrations;  // migrations/postgresql/*.sql
 extern const std::vector<EmbeddedFile> kOpenApi;     // api/openapi.json
 extern const std::vector<EmbeddedFile> kWeb;         // web/*.html, *.js, *.css: the dashboard
 

@@ -61,14 +61,14 @@ int Serve(const std::vector<std::string>& args) {
   // large free, after which such buffers stay in the arenas.
   mallopt(M_ARENA_MAX, 2);
   mallopt(M_MMAP_THRESHOLD, 256 << 10);
-  Result<ServeConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
-  if (!config.ok()) return Fail(config.status().message() + "\n" + kUsage, 2);
-  // From here on every line is a JSON object, written by a thread of its own.
+  // Every line serve writes is a JSON object, written by a thread of its own.
   SetLogSink([](std::string_view line) { StderrWriter::Get().Append(line); });
-  const auto failed = [](const Status& s) {
+  const auto failed = [](const Status& s, int code) {
     Log(LogLevel::kError, "imucald did not start", {{"cause", s.message()}});
-    return 1;
+    return code;
   };
+  Result<ServeConfig> config = ParseServeConfig(args, [](const char* v) { return std::getenv(v); });
+  if (!config.ok()) return failed(config.status(), 2);
   RaiseOpenFileLimit();
   // SIGTERM and SIGINT are taken by one thread with sigwait, which stops the
   // server cleanly: the listener closes and in-flight requests finish.
@@ -80,10 +80,10 @@ int Serve(const std::vector<std::string>& args) {
 
   Result<std::unique_ptr<Store>> store =
       OpenStore(config->db, {.connections = std::clamp(config->service.threads, 2, 8)});
-  if (!store.ok()) return failed(store.status());
+  if (!store.ok()) return failed(store.status(), 1);
   Service service(**store, config->service);
   Result<int> port = service.Bind();
-  if (!port.ok()) return failed(port.status());
+  if (!port.ok()) return failed(port.status(), 1);
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&signals, &signal);

@@ -1,6 +1,7 @@
 // Which store a --db value names.
 #include "server/open_store.h"
 
+#include "server/postgres_store.h"
 #include "server/sqlite_store.h"
 
 namespace imucal {
@@ -8,8 +9,10 @@ namespace imucal {
 Result<std::unique_ptr<Store>> OpenStore(const std::string& db, const StoreSettings& settings) {
   if (db.empty()) return Status::InvalidInput("--db is empty: give a file path or a postgresql:// URI");
   if (db.starts_with("postgresql://") || db.starts_with("postgres://")) {
-    return Status::InvalidInput("--db " + db.substr(0, db.find(':')) +
-                                "://...: this imucald has no PostgreSQL store yet");
+    Result<std::unique_ptr<PostgresStore>> store =
+        PostgresStore::Open({.uri = db, .connections = settings.connections});
+    if (!store.ok()) return store.status().WithContext(DescribeStore(db));
+    return std::unique_ptr<Store>(std::move(store.value()));
   }
   Result<std::unique_ptr<SqliteStore>> store =
       SqliteStore::Open({.path = db, .connections = settings.connections});

@@ -2,7 +2,6 @@
 #include "server/sqlite_store.h"
 
 #include <sqlite3.h>
-#include <zlib.h>
 
 #include <sys/statvfs.h>
 
@@ -14,6 +13,7 @@
 #include <string>
 
 #include "server/embedded.h"
+#include "server/raw_file_codec.h"
 
 namespace imucal {
 namespace {
@@ -122,18 +122,6 @@ class WriteTransaction {
   bool committed_ = false;
 };
 
-Result<std::string> Compress(std::string_view data) {
-  uLongf size = compressBound(data.size());
-  std::string out(size, '\0');
-  if (compress2(reinterpret_cast<Bytef*>(out.data()), &size,
-                reinterpret_cast<const Bytef*>(data.data()), data.size(), Z_BEST_SPEED) != Z_OK) {
-    return Status::Internal("zlib: compressing an uploaded file failed");
-  }
-  out.resize(size);
-  out.shrink_to_fit();  // held while the upload waits for the write lock
-  return out;
-}
-
 constexpr const char* kRunColumns =
     "r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
     "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
@@ -224,7 +212,7 @@ Status Migrate(sqlite3* db, const std::string& path) {
     if (version.Step() != SQLITE_ROW) return version.status("reading the schema version");
     current = static_cast<int>(version.Int(0));
   }
-  const int known = static_cast<int>(kMigrations.size());
+  const int known = static_cast<int>(kSqliteMigrations.size());
   if (current > known) {
     return Status::Internal(path + ": the database has schema version " +
                             std::to_string(current) + ", newer than this imucald knows (" +
@@ -232,9 +220,9 @@ Status Migrate(sqlite3* db, const std::string& path) {
                             "); run a newer imucald, or restore a backup made by this one");
   }
   for (int i = current; i < known; ++i) {
-    const std::string sql(kMigrations[i].content);
+    const std::string sql(kSqliteMigrations[i].content);
     if (Status s = Exec(db, sql.c_str()); !s.ok()) {
-      return s.WithContext(path + ": migration " + std::string(kMigrations[i].name));
+      return s.WithContext(path + ": migration " + std::string(kSqliteMigrations[i].name));
     }
   }
   if (Status s = Exec(db, ("PRAGMA user_version = " + std::to_string(known)).c_str()); !s.ok()) {
@@ -256,7 +244,7 @@ class SqliteStore::Connection {
   sqlite3* db_;
 };
 
-int SqliteStore::SchemaVersion() { return static_cast<int>(kMigrations.size()); }
+int SqliteStore::SchemaVersion() { return static_cast<int>(kSqliteMigrations.size()); }
 
 Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& options) {
   std::vector<sqlite3*> connections;
@@ -352,7 +340,7 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
   // Compressed before the write lock is taken: it is most of an upload's storing.
   std::vector<std::string> compressed;
   for (const RawFile& f : run.raw_files) {
-    Result<std::string> zlib = Compress(f.content);
+    Result<std::string> zlib = CompressRawFile(f.content);
     if (!zlib.ok()) return zlib.status();
     compressed.push_back(std::move(zlib.value()));
   }
@@ -560,16 +548,9 @@ Result<std::optional<std::string>> SqliteStore::RawFileContent(const std::string
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return std::optional<std::string>();
   if (rc != SQLITE_ROW) return s.status("reading an uploaded file");
-  std::string out(static_cast<std::size_t>(s.Int(0)), '\0');
-  const std::string zlib = s.Blob(1);
-  uLongf size = out.size();
-  if (uncompress(reinterpret_cast<Bytef*>(out.data()), &size,
-                 reinterpret_cast<const Bytef*>(zlib.data()), zlib.size()) != Z_OK ||
-      size != out.size()) {
-    return Status::Internal("zlib: an uploaded file of run " + std::to_string(run_id) +
-                            " does not decompress");
-  }
-  return std::optional<std::string>(std::move(out));
+  Result<std::string> content = DecompressRawFile(s.Blob(1), static_cast<std::size_t>(s.Int(0)));
+  if (!content.ok()) return content.status().WithContext("run " + std::to_string(run_id));
+  return std::optional<std::string>(std::move(content.value()));
 }
 
 Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {

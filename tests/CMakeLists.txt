@@ -73,6 +73,19 @@ target_compile_definitions(server_tests PRIVATE
   IMUCAL="$<TARGET_FILE:imucal>")
 add_dependencies(server_tests imucald imucal imucal-upload)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
+# The store and service tests again on PostgreSQL: a server of the tests' own
+# (test_postgres.sh), started before them and stopped after (a ctest fixture).
+set(IMUCAL_TEST_PG_DIR "${CMAKE_CURRENT_BINARY_DIR}/postgresql")
+add_test(NAME postgresql_start
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/test_postgres.sh start ${IMUCAL_TEST_PG_DIR})
+add_test(NAME postgresql_stop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/test_postgres.sh stop ${IMUCAL_TEST_PG_DIR})
+set_tests_properties(postgresql_start PROPERTIES FIXTURES_SETUP postgresql)
+set_tests_properties(postgresql_stop PROPERTIES FIXTURES_CLEANUP postgresql)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "postgresql."
+  TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*"
+  PROPERTIES FIXTURES_REQUIRED postgresql
+             ENVIRONMENT "IMUCAL_TEST_POSTGRES=${IMUCAL_TEST_PG_DIR}/uri")
 
 # The dashboard in a real browser (tests/e2e, `make e2e-deps` installs what it needs).
 if(IMUCAL_E2E)

@@ -16,6 +16,7 @@ namespace imucal {
 namespace {
 
 using imucal::testing::ServiceTest;
+using imucal::testing::TestPostgresUri;
 using imucal::testing::SimulatedRunFiles;
 using namespace std::chrono_literals;
 
@@ -23,6 +24,7 @@ class DiskFullTest : public ServiceTest {
  protected:
   void SetUp() override {
     ServiceTest::SetUp();
+    if (!TestPostgresUri().empty()) GTEST_SKIP() << "the disk of an SQLite store: not PostgreSQL's";
     disk_ = dir_ / "disk";
     std::filesystem::create_directories(disk_);
     if (::mount("tmpfs", disk_.c_str(), "tmpfs", 0, "size=40m") != 0) {

@@ -37,7 +37,7 @@ class MigrationTest : public ::testing::Test {
 };
 
 TEST_F(MigrationTest, AVersionOneDatabaseIsMigratedForwardWithItsData) {
-  Sqlite(testing::Slurp(std::string(IMUCAL_SOURCE_DIR) + "/migrations/0001_runs.sql") +
+  Sqlite(testing::Slurp(std::string(IMUCAL_SOURCE_DIR) + "/migrations/sqlite/0001_runs.sql") +
          "INSERT INTO devices (serial, created_at) VALUES ('OLD1', 1.7e9);\n"
          "INSERT INTO runs (device, kind, mode, content_sha256, recorded_at, uploaded_at, status,"
          " inputs) VALUES ('OLD1', 'six_position', 'standard', 'abc', 1.7e9, 1.7e9, 'accepted',"

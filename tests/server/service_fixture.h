@@ -1,5 +1,6 @@
-// A real imucald service on a free loopback port with a real SQLite file, and
-// simulated six-position runs to send it.
+// A real imucald service on a free loopback port over a real store (an SQLite file,
+// or a PostgreSQL database: tests/server/test_store.h), and simulated six-position
+// runs to send it.
 #pragma once
 
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "core/xsens_writer.h"
 #include "server/open_store.h"
 #include "server/service.h"
+#include "tests/server/test_store.h"
 
 namespace imucal::testing {
 
@@ -54,7 +56,7 @@ class ServiceTest : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
-    db_path_ = (dir_ / "imucal.db").string();
+    db_path_ = TestDb(dir_);
     config_.port = 0;
     config_.max_upload_mb = 8;
     config_.access_log = [this](const std::string& line) {
