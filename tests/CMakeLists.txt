@@ -63,8 +63,10 @@ add_executable(server_tests
   server/imucald_process_test.cc
   server/migration_test.cc
   server/noise_runs_test.cc
+  server/replica_test.cc
   server/observability_test.cc
   server/service_test.cc
+  server/store_test.cc
 )
 target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)
 target_compile_definitions(server_tests PRIVATE

@@ -33,7 +33,7 @@ inline std::string NewPostgresDatabase(const std::string& base, const std::strin
   name += std::to_string(::getpid());
   name += '_';
   name += std::to_string(std::hash<std::string>{}(test) % 1000000007);
-  std::string command = "psql '";
+  std::string command = "PGOPTIONS='-c client_min_messages=warning' psql '";
   command += base;
   command += "/postgres' -qX -v ON_ERROR_STOP=1 -c 'DROP DATABASE IF EXISTS ";
   command += name;
