@@ -6,7 +6,7 @@ FROM debian:bookworm-slim AS build
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev \
-      libssl-dev zlib1g-dev libsqlite3-dev \
+      libssl-dev zlib1g-dev libsqlite3-dev libpq-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -35,7 +35,7 @@ LABEL org.opencontainers.image.title="imucal" \
 # The libraries the binaries load and nothing of their documentation.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libcpp-httplib0.11 libsqlite3-0 \
+      libcpp-httplib0.11 libsqlite3-0 libpq5 \
  && rm -rf /var/lib/apt/lists/* /var/cache/debconf/*-old /var/log/* /usr/share/doc/* \
       /usr/share/man/* /usr/share/locale/* \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/imucal \

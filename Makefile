@@ -6,13 +6,14 @@ JOBS ?= $(shell nproc)
 # benchmark compare imucal with.
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 libpq-dev \
-                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
-                postgresql-15 haproxy
+                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
+# The tests' own PostgreSQL server and load balancer (started and stopped by them).
+TEST_PACKAGES := postgresql-15 haproxy
 BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30
 
-.PHONY: deps bench-deps e2e-deps configure programs build install test sanitize tsan fuzz run bench clean
+.PHONY: deps test-deps bench-deps e2e-deps configure programs build install test sanitize tsan fuzz run bench clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -29,6 +30,9 @@ endef
 
 deps:
 	$(call install_missing,$(DEB_PACKAGES))
+
+test-deps:
+	$(call install_missing,$(TEST_PACKAGES))
 
 bench-deps:
 	$(call install_missing,$(BENCH_PACKAGES))
@@ -61,11 +65,11 @@ e2e-deps:
 	  else echo "missing node and npm (sudo apt-get install nodejs npm)"; exit 1; fi; }
 	cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error
 
-test: e2e-deps build
+test: test-deps e2e-deps build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
 
 # The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
-sanitize: deps
+sanitize: deps test-deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DIMUCAL_SANITIZE=address,undefined \
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
 	cmake --build build-sanitize --parallel $(JOBS)
@@ -73,7 +77,7 @@ sanitize: deps
 
 # The suite less the browser tests under ThreadSanitizer: the server's event and
 # worker threads, the store's connection pool, the core's parallel loops.
-tsan: deps
+tsan: deps test-deps
 	cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMUCAL_SANITIZE=thread \
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
 	cmake --build build-tsan --parallel $(JOBS)

@@ -87,7 +87,7 @@ struct RunCursor {
 // Rows in the tables that make up the store, for operators and tests.
 struct TableCounts {
   std::int64_t devices = 0, runs = 0, calibrations = 0, positions = 0, raw_files = 0,
-               audit = 0, api_keys = 0;
+               releases = 0, audit = 0, api_keys = 0;
 };
 
 // API keys: what `imucald keys` administers and the API checks.

@@ -38,6 +38,7 @@ add_library(imucal_server
   service.cc
   sqlite_store.cc
   stderr_writer.cc
+  store_copy.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_sqlite_migrations.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_postgres_migrations.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_openapi.cc

@@ -61,7 +61,7 @@ Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
 
 Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env) {
   Result<ParsedFlags> flags =
-      ParseFlags(args, {"db", "listen", "max-upload-mb", "threads"}, {"anonymous-read"});
+      ParseFlags(args, {"db", "db-pool", "listen", "max-upload-mb", "threads"}, {"anonymous-read"});
   if (!flags.ok()) return flags.status();
   if (!flags->positional.empty()) {
     return Status::InvalidInput("unexpected argument '" + flags->positional[0] + "'");
@@ -87,6 +87,11 @@ Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const
       return Status::InvalidInput(what + " must name a database: a file or a postgresql:// URI");
     }
     serve.db = *v;
+  }
+  if (auto v = get("db-pool", "IMUCAL_DB_POOL", &what)) {
+    Result<long> n = WholeNumber(what, *v, 1, 256);
+    if (!n.ok()) return n.status();
+    serve.db_pool = static_cast<int>(*n);
   }
   if (auto v = get("listen", "IMUCAL_LISTEN", &what)) {
     const std::size_t colon = v->rfind(':');

@@ -17,13 +17,14 @@ using Environment = std::function<const char*(const char*)>;
 
 struct ServeConfig {
   std::string db = "imucal.db";  // --db, IMUCAL_DB: a file path (SQLite) or a postgresql:// URI
+  int db_pool = 8;                // --db-pool, IMUCAL_DB_POOL: the store's pooled connections
   ServiceConfig service;
 };
 
-// `serve` flags: --db DB, --listen HOST:PORT, --anonymous-read, --max-upload-mb N,
-// --threads N. Each may instead come from IMUCAL_DB, IMUCAL_LISTEN,
-// IMUCAL_ANONYMOUS_READ (1/true/yes or 0/false/no), IMUCAL_MAX_UPLOAD_MB,
-// IMUCAL_THREADS; a flag wins over its variable.
+// `serve` flags: --db DB, --db-pool N, --listen HOST:PORT, --anonymous-read,
+// --max-upload-mb N, --threads N. Each may instead come from IMUCAL_DB,
+// IMUCAL_DB_POOL, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ (1/true/yes or 0/false/no),
+// IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS; a flag wins over its variable.
 Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env);
 
 // Flags of the form --name VALUE or --name=VALUE (names in `with_value`), and

@@ -18,22 +18,24 @@
 #include "server/open_store.h"
 #include "server/service.h"
 #include "server/stderr_writer.h"
+#include "server/store_copy.h"
 
 namespace imucal {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucald serve [--db DB] [--listen HOST:PORT] [--anonymous-read]\n"
+    "usage: imucald serve [--db DB] [--db-pool N] [--listen HOST:PORT] [--anonymous-read]\n"
     "                     [--max-upload-mb N] [--threads N]\n"
     "       imucald keys add --db DB --scope read|write|admin [--name NAME]\n"
     "       imucald keys list --db DB\n"
     "       imucald keys revoke --db DB KEY_ID\n"
     "       imucald backup --db FILE OUT   (a consistent copy, while the server runs)\n"
+    "       imucald copy-store --from DB --to DB   (everything, into an empty store; verified)\n"
     "       imucald healthcheck [--listen HOST:PORT]   (exit 0 when /readyz answers 200)\n"
     "DB is an SQLite file path or a postgresql:// URI.\n"
-    "serve flags may also be set as IMUCAL_DB, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ,\n"
-    "IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db --listen 127.0.0.1:8080\n"
-    "--max-upload-mb 64 --threads 64";
+    "serve flags may also be set as IMUCAL_DB, IMUCAL_DB_POOL, IMUCAL_LISTEN,\n"
+    "IMUCAL_ANONYMOUS_READ, IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS. Defaults: --db imucal.db\n"
+    "--db-pool 8 --listen 127.0.0.1:8080 --max-upload-mb 64 --threads 64";
 
 int Fail(const std::string& message, int code = 1) {
   std::cerr << "imucald: " << message << "\n";
@@ -79,7 +81,7 @@ int Serve(const std::vector<std::string>& args) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   Result<std::unique_ptr<Store>> store =
-      OpenStore(config->db, {.connections = std::clamp(config->service.threads, 2, 8)});
+      OpenStore(config->db, {.connections = config->db_pool});
   if (!store.ok()) return failed(store.status(), 1);
   Service service(**store, config->service);
   Result<int> port = service.Bind();
@@ -168,6 +170,21 @@ int Backup(const std::vector<std::string>& args) {
   return 0;
 }
 
+int CopyStoreCommand(const std::vector<std::string>& args) {
+  Result<ParsedFlags> flags = ParseFlags(args, {"from", "to"}, {});
+  if (!flags.ok()) return Fail(flags.status().message() + "\n" + kUsage, 2);
+  if (!flags->values.count("from") || !flags->values.count("to") || !flags->positional.empty()) {
+    return Fail("copy-store needs --from DB and --to DB", 2);
+  }
+  const auto progress = [](const std::string& line) { std::cerr << "imucald: " << line << "\n"; };
+  if (Status s = CopyStore(flags->values["from"], flags->values["to"], progress); !s.ok()) {
+    return Fail("copy-store: " + s.message());
+  }
+  std::cerr << "imucald: copied " << DescribeStore(flags->values["from"]) << " to "
+            << DescribeStore(flags->values["to"]) << "\n";
+  return 0;
+}
+
 // For a container's HEALTHCHECK, which has no curl: asks /readyz of the server
 // that --listen (or IMUCAL_LISTEN) names, on loopback when it listens on all
 // addresses.
@@ -197,6 +214,7 @@ int main(int argc, char** argv) {
   if (args[0] == "serve") return imucal::Serve(rest);
   if (args[0] == "keys") return imucal::Keys(rest);
   if (args[0] == "backup") return imucal::Backup(rest);
+  if (args[0] == "copy-store") return imucal::CopyStoreCommand(rest);
   if (args[0] == "healthcheck") return imucal::Healthcheck(rest);
   if (args[0] == "--help" || args[0] == "help") {
     std::cout << imucal::kUsage << "\n";

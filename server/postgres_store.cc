@@ -324,6 +324,8 @@ Result<std::unique_ptr<PostgresStore>> PostgresStore::Open(const PostgresOptions
 }
 
 PostgresStore::~PostgresStore() {
+  if (copy_) PQclear(PQexec(copy_->get(), "ROLLBACK"));  // a copy never ended
+  copy_.reset();
   stopping_ = true;
   const std::uint64_t one = 1;
   [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
@@ -738,18 +740,102 @@ Result<TableCounts> PostgresStore::Counts() {
   Result<ResultPtr> r = Exec(c->get(),
                              "SELECT (SELECT COUNT(*) FROM devices), (SELECT COUNT(*) FROM runs), "
                              "(SELECT COUNT(*) FROM calibrations), (SELECT COUNT(*) FROM positions), "
-                             "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM audit), "
+                             "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM releases), "
+                             "(SELECT COUNT(*) FROM audit), "
                              "(SELECT COUNT(*) FROM api_keys)",
                              {}, "count rows");
   if (!r.ok()) return r.status();
   const PGresult* t = r->get();
   return TableCounts{Int(t, 0, 0), Int(t, 0, 1), Int(t, 0, 2), Int(t, 0, 3),
-                     Int(t, 0, 4), Int(t, 0, 5), Int(t, 0, 6)};
+                     Int(t, 0, 4), Int(t, 0, 5), Int(t, 0, 6), Int(t, 0, 7)};
 }
 
 Status PostgresStore::Backup(const std::string&) {
   return Status::InvalidInput("a PostgreSQL store is backed up with PostgreSQL's own tools: "
                               "pg_dump, or base backups with WAL archiving (pg_basebackup)");
+}
+
+Status PostgresStore::ReadRows(const TableSpec& table, const Page& visit) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  PGconn* conn = c->get();
+  Transaction tx(conn);
+  if (!tx.begun().ok()) return tx.begun();
+  const std::string what = std::string("read ") + table.name;
+  if (Status s = ExecStatus(conn, "SET TRANSACTION ISOLATION LEVEL REPEATABLE READ, READ ONLY", {}, what);
+      !s.ok()) {
+    return s;
+  }
+  const std::string declare = "DECLARE copy_rows NO SCROLL CURSOR FOR " + SelectSql(table);
+  if (Status s = ExecStatus(conn, declare.c_str(), {}, what); !s.ok()) return s;
+  for (;;) {
+    Result<ResultPtr> r = Exec(conn, "FETCH 500 FROM copy_rows", {}, what);
+    if (!r.ok()) return r.status();
+    const PGresult* t = r->get();
+    if (PQntuples(t) == 0) return tx.Commit();
+    std::vector<Row> rows(static_cast<std::size_t>(PQntuples(t)));
+    for (int i = 0; i < PQntuples(t); ++i) {
+      Row& row = rows[static_cast<std::size_t>(i)];
+      for (int j = 0; j < PQnfields(t); ++j) {
+        if (IsNull(t, i, j)) {
+          row.emplace_back();
+        } else if (table.columns[static_cast<std::size_t>(j)].type == ColumnSpec::Type::kBlob) {
+          std::size_t size = 0;
+          unsigned char* bytes =
+              PQunescapeBytea(reinterpret_cast<const unsigned char*>(PQgetvalue(t, i, j)), &size);
+          if (bytes == nullptr) return Status::Internal(what + ": cannot decode a bytea value");
+          row.emplace_back(std::string(reinterpret_cast<const char*>(bytes), size));
+          PQfreemem(bytes);
+        } else {
+          row.emplace_back(Text(t, i, j));  // double precision prints exactly (extra_float_digits 1)
+        }
+      }
+    }
+    if (Status s = visit(rows); !s.ok()) return s;
+  }
+}
+
+Status PostgresStore::BeginCopy() {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  copy_ = std::make_unique<Connection>(std::move(c.value()));
+  if (Status s = ExecStatus(copy_->get(), "BEGIN", {}, "begin the copy"); !s.ok()) {
+    copy_.reset();
+    return s;
+  }
+  return Status::Ok();
+}
+
+Status PostgresStore::WriteRows(const TableSpec& table, const std::vector<Row>& rows) {
+  const std::string sql = InsertSql(table, true);
+  const std::string what = std::string("write a row of ") + table.name;
+  for (const Row& row : rows) {
+    Params params;
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      if (row[i] && table.columns[i].type == ColumnSpec::Type::kBlob) {
+        params.AddBinary(*row[i]);
+      } else {
+        params.Add(row[i]);
+      }
+    }
+    if (Status s = ExecStatus(copy_->get(), sql.c_str(), params, what); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+Status PostgresStore::EndCopy() {
+  PGconn* conn = copy_->get();
+  Status s = Status::Ok();
+  for (const char* sql :
+       {"SELECT setval(pg_get_serial_sequence('runs', 'run_id'), COALESCE(MAX(run_id), 0) + 1, false) FROM runs",
+        "SELECT setval(pg_get_serial_sequence('audit', 'id'), COALESCE(MAX(id), 0) + 1, false) FROM audit",
+        "COMMIT"}) {
+    if (s = ExecStatus(conn, sql, {}, "end the copy"); !s.ok()) break;
+  }
+  if (!s.ok()) PQclear(PQexec(conn, "ROLLBACK"));
+  copy_.reset();
+  if (s.ok()) Changed();
+  return s;
 }
 
 }  // namespace imucal

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "api/store.h"
+#include "server/store_copy.h"
 
 struct pg_conn;
 
@@ -31,7 +32,7 @@ struct PostgresOptions {
   int statement_timeout_ms = 10000;
 };
 
-class PostgresStore : public Store {
+class PostgresStore : public Store, public TableRows {
  public:
   // Connects, applies the migrations the database lacks (refusing one newer than
   // this binary) and starts listening for changes. kUnavailable when the database
@@ -72,6 +73,13 @@ class PostgresStore : public Store {
   // kInvalidInput: PostgreSQL is backed up with its own tools.
   Status Backup(const std::string& destination) override;
 
+  // For copy-store: read through a cursor in one snapshot; blobs as bytea, bound
+  // in binary; EndCopy moves the id sequences past the copied ids.
+  Status ReadRows(const TableSpec& table, const Page& visit) override;
+  Status BeginCopy() override;
+  Status WriteRows(const TableSpec& table, const std::vector<Row>& rows) override;
+  Status EndCopy() override;
+
   class Connection;  // a pooled connection, returned when it goes out of scope
 
  private:
@@ -93,6 +101,7 @@ class PostgresStore : public Store {
   std::atomic<bool> stopping_{false};
   int wake_fd_ = -1;  // wakes the listener to stop
   std::thread listener_;
+  std::unique_ptr<Connection> copy_;  // while a copy is written
 };
 
 }  // namespace imucal

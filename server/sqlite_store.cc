@@ -316,6 +316,8 @@ int SqliteStore::OnBusy(void* arg, int attempt) {
 }
 
 SqliteStore::~SqliteStore() {
+  if (copy_) (void)Exec(copy_->get(), "ROLLBACK");  // a copy never ended
+  copy_.reset();
   for (VersionReader& r : version_readers_) sqlite3_finalize(r.stmt);
   for (sqlite3* db : all_) sqlite3_close(db);
 }
@@ -664,10 +666,11 @@ Result<TableCounts> SqliteStore::Counts() {
   Statement s(c.get(),
               "SELECT (SELECT COUNT(*) FROM devices), (SELECT COUNT(*) FROM runs), "
               "(SELECT COUNT(*) FROM calibrations), (SELECT COUNT(*) FROM positions), "
-              "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM audit), "
+              "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM releases), "
+              "(SELECT COUNT(*) FROM audit), "
               "(SELECT COUNT(*) FROM api_keys)");
   if (s.Step() != SQLITE_ROW) return s.status("counting rows");
-  return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6)};
+  return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6), s.Int(7)};
 }
 
 Status SqliteStore::Backup(const std::string& destination) {
@@ -690,6 +693,86 @@ Status SqliteStore::IntegrityCheck() {
   while ((rc = s.Step()) == SQLITE_ROW) found += (found.empty() ? "" : "; ") + s.Text(0);
   if (rc != SQLITE_DONE) return s.status("checking integrity");
   return found == "ok" ? Status::Ok() : Status::Internal("integrity_check: " + found);
+}
+
+Status SqliteStore::ReadRows(const TableSpec& table, const Page& visit) {
+  constexpr std::size_t kPage = 500;
+  Connection c = Acquire();
+  if (Status s = Exec(c.get(), "BEGIN"); !s.ok()) return s;  // one snapshot
+  const std::string sql = SelectSql(table);
+  Statement s(c.get(), sql.c_str());
+  std::vector<Row> rows;
+  Status result = Status::Ok();
+  int rc;
+  while (result.ok() && (rc = s.Step()) == SQLITE_ROW) {
+    Row& row = rows.emplace_back();
+    for (int i = 0; i < static_cast<int>(table.columns.size()); ++i) {
+      if (s.IsNull(i)) {
+        row.emplace_back();
+        continue;
+      }
+      switch (table.columns[i].type) {
+        case ColumnSpec::Type::kReal: {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%.17g", s.Double(i));
+          row.emplace_back(buf);
+          break;
+        }
+        case ColumnSpec::Type::kInteger: row.emplace_back(std::to_string(s.Int(i))); break;
+        case ColumnSpec::Type::kText: row.emplace_back(s.Text(i)); break;
+        case ColumnSpec::Type::kBlob: row.emplace_back(s.Blob(i)); break;
+      }
+    }
+    if (rows.size() == kPage) {
+      result = visit(rows);
+      rows.clear();
+    }
+  }
+  if (result.ok() && rc != SQLITE_DONE) result = s.status(std::string("reading ") + table.name);
+  if (result.ok() && !rows.empty()) result = visit(rows);
+  (void)Exec(c.get(), "COMMIT");
+  return result;
+}
+
+Status SqliteStore::BeginCopy() {
+  copy_ = std::make_unique<Connection>(Acquire());
+  if (Status s = Exec(copy_->get(), "BEGIN IMMEDIATE"); !s.ok()) {
+    copy_.reset();
+    return s;
+  }
+  return Status::Ok();
+}
+
+Status SqliteStore::WriteRows(const TableSpec& table, const std::vector<Row>& rows) {
+  const std::string sql = InsertSql(table, false);
+  for (const Row& row : rows) {
+    Statement s(copy_->get(), sql.c_str());
+    for (int i = 0; i < static_cast<int>(row.size()); ++i) {
+      const Cell& cell = row[static_cast<std::size_t>(i)];
+      if (!cell) {
+        s.Bind(i + 1, std::optional<std::string>());
+        continue;
+      }
+      switch (table.columns[static_cast<std::size_t>(i)].type) {
+        case ColumnSpec::Type::kReal: s.Bind(i + 1, std::strtod(cell->c_str(), nullptr)); break;
+        case ColumnSpec::Type::kInteger:
+          s.Bind(i + 1, static_cast<std::int64_t>(std::strtoll(cell->c_str(), nullptr, 10)));
+          break;
+        case ColumnSpec::Type::kText: s.Bind(i + 1, *cell); break;
+        case ColumnSpec::Type::kBlob: s.BindBlob(i + 1, *cell); break;
+      }
+    }
+    if (s.Step() != SQLITE_DONE) return s.status(std::string("writing a row of ") + table.name);
+  }
+  return Status::Ok();
+}
+
+Status SqliteStore::EndCopy() {
+  // AUTOINCREMENT's counters follow the copied ids by themselves.
+  Status s = Exec(copy_->get(), "COMMIT");
+  if (!s.ok()) (void)Exec(copy_->get(), "ROLLBACK");
+  copy_.reset();
+  return s;
 }
 
 }  // namespace imucal

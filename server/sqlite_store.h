@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "api/store.h"
+#include "server/store_copy.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -26,7 +27,7 @@ struct SqliteOptions {
   std::uint64_t min_free_bytes = 16u << 20;
 };
 
-class SqliteStore : public Store {
+class SqliteStore : public Store, public TableRows {
  public:
   // Opens (or creates) the database and applies the migrations it lacks. Refuses a
   // database whose schema is newer than this binary's.
@@ -73,6 +74,13 @@ class SqliteStore : public Store {
   // PRAGMA integrity_check: Ok, or what it found.
   Status IntegrityCheck();
 
+  // For copy-store: reals read as %.17g and bound back as doubles, blobs as blobs.
+  // The copy's transaction is BEGIN IMMEDIATE on a connection of its own.
+  Status ReadRows(const TableSpec& table, const Page& visit) override;
+  Status BeginCopy() override;
+  Status WriteRows(const TableSpec& table, const std::vector<Row>& rows) override;
+  Status EndCopy() override;
+
  private:
   class Connection;  // a pooled sqlite3*, returned to the pool when released
   SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections);
@@ -106,6 +114,7 @@ class SqliteStore : public Store {
   static constexpr int kVersionReaders = 4;
   std::array<VersionReader, kVersionReaders> version_readers_;
   std::atomic<std::int64_t> change_version_{0};
+  std::unique_ptr<Connection> copy_;  // while a copy is written
 };
 
 }  // namespace imucal

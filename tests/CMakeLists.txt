@@ -66,6 +66,7 @@ add_executable(server_tests
   server/replica_test.cc
   server/observability_test.cc
   server/service_test.cc
+  server/store_copy_test.cc
   server/store_test.cc
 )
 target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)
@@ -85,7 +86,7 @@ add_test(NAME postgresql_stop
 set_tests_properties(postgresql_start PROPERTIES FIXTURES_SETUP postgresql)
 set_tests_properties(postgresql_stop PROPERTIES FIXTURES_CLEANUP postgresql)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "postgresql."
-  TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*"
+  TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*"
   PROPERTIES FIXTURES_REQUIRED postgresql
              ENVIRONMENT "IMUCAL_TEST_POSTGRES=${IMUCAL_TEST_PG_DIR}/uri")
 

@@ -28,7 +28,8 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
   const Environment env = Env({{"IMUCAL_DB", "/data/a.db"},
                                {"IMUCAL_LISTEN", "0.0.0.0:9000"},
                                {"IMUCAL_ANONYMOUS_READ", "true"},
-                               {"IMUCAL_MAX_UPLOAD_MB", "16"}});
+                               {"IMUCAL_MAX_UPLOAD_MB", "16"},
+                               {"IMUCAL_DB_POOL", "5"}});
   Result<ServeConfig> c = ParseServeConfig({"--listen", "127.0.0.1:7000", "--threads=3"}, env);
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->db, "/data/a.db");
@@ -37,6 +38,10 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
   EXPECT_TRUE(c->service.anonymous_read);
   EXPECT_EQ(c->service.max_upload_mb, 16u);
   EXPECT_EQ(c->service.threads, 3);
+  EXPECT_EQ(c->db_pool, 5);
+  Result<ServeConfig> flag = ParseServeConfig({"--db-pool", "12"}, env);
+  ASSERT_TRUE(flag.ok()) << flag.status().message();
+  EXPECT_EQ(flag->db_pool, 12);
 }
 
 TEST(ConfigTest, BadValuesNameTheirSource) {
@@ -51,6 +56,7 @@ TEST(ConfigTest, BadValuesNameTheirSource) {
       {{}, {{"IMUCAL_ANONYMOUS_READ", "maybe"}}, "IMUCAL_ANONYMOUS_READ: 'maybe' must be"},
       {{"--port", "1"}, {}, "unknown flag --port"},
       {{"--db"}, {}, "flag --db needs a value"},
+      {{}, {{"IMUCAL_DB_POOL", "0"}}, "IMUCAL_DB_POOL: '0' must be a whole number from 1 to 256"},
   };
   for (const auto& c : cases) {
     Result<ServeConfig> r = ParseServeConfig(c.args, Env(c.env));
