@@ -98,7 +98,16 @@ Result<std::shared_ptr<const Lookup>> Lookups::Get(const std::string& serial, Ex
                                                    std::int64_t version) {
   if (std::shared_ptr<const Lookup> cached = Cached(serial, format, version)) return cached;
   Result<Lookup> built = Build(serial, format);
-  if (!built.ok()) return built.status();
+  if (!built.ok()) {
+    // The database unreachable: nobody can change what a device applies through
+    // it either, so what this replica last served stands (stale-if-error).
+    if (built.status().code() == StatusCode::kUnavailable) {
+      if (std::optional<std::shared_ptr<const Lookup>> last = cache_.LastKnown(CacheKey(serial, format))) {
+        return *last;
+      }
+    }
+    return built.status();
+  }
   auto lookup = std::make_shared<const Lookup>(std::move(built.value()));
   cache_.Put(version, CacheKey(serial, format), lookup);
   return lookup;

@@ -41,6 +41,8 @@ class Lookups {
 
   // Cached, or built and cached. kNotFound when the device has nothing to serve;
   // kInvalidInput when the format cannot hold what it has (an export's refusal).
+  // When the store is unavailable, the last lookup built for the device and
+  // format, if any (a partitioned replica may serve it while another writes).
   Result<std::shared_ptr<const Lookup>> Get(const std::string& serial, ExportFormat format,
                                             std::int64_t version);
 

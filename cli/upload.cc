@@ -1,8 +1,11 @@
 // imucal-upload (run as `imucal upload`): sends a run's recordings to an imucald
 // service. A program of its own so that the offline imucal carries no HTTP or TLS
 // libraries, whose loading would triple its start-up time.
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -24,12 +27,15 @@ constexpr const char* kUsage =
     "                     [--accel-unit m/s2|g|counts] [--outlier-threshold Z]\n"
     "                     [--manifest FILE] [--rate-hz R] [--accel-file NAME] [--gyro-file NAME]\n"
     "                     [--init-static-s S] [--recorded-at RFC3339] [--operator NAME]\n"
-    "                     [--rig NAME] [--notes TEXT] [--json] FILE...\n"
+    "                     [--rig NAME] [--notes TEXT] [--retries N] [--json] FILE...\n"
     "KIND: six_position (default), allan, rate_table, multi_position; the server says\n"
     "which fields a kind takes. The key may come from IMUCAL_KEY instead (keeps it out\n"
     "of the process list); the device defaults to the files' DeviceId header; a\n"
     "rate-table run's --manifest (JSON [{file, axis, rate_deg_s}], as imucal simulate\n"
-    "writes) names its recordings, found beside it when no FILE is given";
+    "writes) names its recordings, found beside it when no FILE is given. An upload the\n"
+    "server could not take now (503, 502, 504, no answer) is sent again, up to --retries\n"
+    "times (default 4), after its Retry-After or 1, 2, 4.. s: the server stores one run\n"
+    "per content, so a repeat never stores twice";
 
 // Flag name and the form field it becomes.
 constexpr std::pair<const char*, const char*> kFieldFlags[] = {
@@ -71,7 +77,8 @@ int Upload(int argc, char** argv) {
        {"height-m", true}, {"gravity-m-s2", true}, {"gyro-unit", true}, {"accel-unit", true},
        {"outlier-threshold", true}, {"recorded-at", true}, {"operator", true}, {"rig", true},
        {"notes", true}, {"kind", true}, {"manifest", true}, {"rate-hz", true},
-       {"accel-file", true}, {"gyro-file", true}, {"init-static-s", true}, {"json", false},
+       {"accel-file", true}, {"gyro-file", true}, {"init-static-s", true}, {"retries", true},
+       {"json", false},
        {"help", false}});
   if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUsage, 2);
   if (args->Has("help")) {
@@ -107,6 +114,11 @@ int Upload(int argc, char** argv) {
   if (server->rfind("http://", 0) != 0 && server->rfind("https://", 0) != 0) {
     return Fail("upload", "--server must be a URL such as http://127.0.0.1:8080", 2);
   }
+  const std::string retries_text = args->Get("retries").value_or("4");
+  const int retries = std::atoi(retries_text.c_str());
+  if (retries < 0 || retries > 100 || retries_text.find_first_not_of("0123456789") != std::string::npos) {
+    return Fail("upload", "--retries must be a whole number from 0 to 100", 2);
+  }
   std::string key = args->Get("key").value_or("");
   if (key.empty() && std::getenv("IMUCAL_KEY")) key = std::getenv("IMUCAL_KEY");
   if (key.empty()) return Fail("upload", "needs a write key: --key or IMUCAL_KEY", 2);
@@ -137,8 +149,25 @@ int Upload(int argc, char** argv) {
   client.set_connection_timeout(10);
   client.set_read_timeout(120);
   client.set_write_timeout(120);
-  const httplib::Result r = client.Post(("/v1/devices/" + device + "/runs").c_str(),
-                                        {{"Authorization", "Bearer " + key}}, items);
+  const auto send = [&] {
+    return client.Post(("/v1/devices/" + device + "/runs").c_str(),
+                       {{"Authorization", "Bearer " + key}}, items);
+  };
+  const auto transient = [](const httplib::Result& r) {
+    return !r || r->status == 502 || r->status == 503 || r->status == 504;
+  };
+  httplib::Result r = send();
+  for (int attempt = 0; transient(r) && attempt < retries; ++attempt) {
+    int wait_s = 1 << std::min(attempt, 5);
+    if (r && r->has_header("Retry-After")) {
+      wait_s = std::clamp(std::atoi(r->get_header_value("Retry-After").c_str()), 1, 60);
+    }
+    std::cerr << "imucal upload: "
+              << (r ? "the server answered " + std::to_string(r->status) : Unreachable(*server, r.error()))
+              << "; again in " << wait_s << " s\n";
+    std::this_thread::sleep_for(std::chrono::seconds(wait_s));
+    r = send();
+  }
   if (!r) return Fail("upload", Unreachable(*server, r.error()));
   const nlohmann::json body = nlohmann::json::parse(r->body, nullptr, false);
   if (r->status != 200 && r->status != 201) {

@@ -345,14 +345,22 @@ Result<PostgresStore::Connection> PostgresStore::Acquire() {
     if (!idle_.empty()) {
       conn = idle_.back();
       idle_.pop_back();
+    } else if (std::chrono::steady_clock::now() < retry_after_) {
+      // The server failed a connection a moment ago: no request waits on another
+      // attempt (a connect timeout each, were it unreachable).
+      return Status::Unavailable("the database is unavailable: " + down_reason_);
     } else {
       ++open_;  // made below, outside the lock
     }
   }
   if (conn == nullptr) {
     conn = Connect(options_);
-  } else if (PQstatus(conn) != CONNECTION_OK) {
-    PQreset(conn);  // the server restarted or the network failed since
+  } else {
+    // An idle connection the server closed (a restart) has its socket readable:
+    // seen here, without a round trip, rather than as the next statement's failure.
+    pollfd p{PQsocket(conn), POLLIN, 0};
+    if (::poll(&p, 1, 0) > 0) PQconsumeInput(conn);
+    if (PQstatus(conn) != CONNECTION_OK) PQreset(conn);
   }
   if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
     const std::string why = conn ? Message(PQerrorMessage(conn)) : "out of memory";
@@ -360,6 +368,8 @@ Result<PostgresStore::Connection> PostgresStore::Acquire() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       --open_;
+      retry_after_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
+      down_reason_ = why;
     }
     available_.notify_one();
     return Status::Unavailable("the database is unavailable: " + why);

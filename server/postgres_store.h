@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -95,6 +96,9 @@ class PostgresStore : public Store, public TableRows {
   std::condition_variable available_;
   std::vector<pg_conn*> idle_;
   int open_ = 0;  // connections made, idle or lent
+  // After a failed connection attempt, until when new ones fail at once, and why.
+  std::chrono::steady_clock::time_point retry_after_;
+  std::string down_reason_;
   std::atomic<std::uint64_t> lock_waits_{0};
   std::atomic<std::int64_t> change_version_{0};
   std::atomic<bool> listening_{false};

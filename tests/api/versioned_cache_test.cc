@@ -26,6 +26,18 @@ TEST(VersionedCacheTest, KeepsNothingComputedAtAnOlderVersion) {
   EXPECT_EQ(cache.Get(3, "SIM1"), "fresh");
 }
 
+TEST(VersionedCacheTest, RemembersTheLastValueOfAKeyAcrossVersions) {
+  VersionedCache<std::string> cache(8);
+  EXPECT_EQ(cache.LastKnown("SIM1"), std::nullopt);
+  cache.Put(1, "SIM1", "at 1");
+  cache.Put(2, "SIM1", "at 2");
+  EXPECT_EQ(cache.Get(3, "SIM1"), std::nullopt);
+  EXPECT_EQ(cache.LastKnown("SIM1"), "at 2") << "a new version must not forget it";
+  cache.Put(2, "SIM1", "late");  // computed before version 3 was seen
+  EXPECT_EQ(cache.LastKnown("SIM1"), "at 2");
+  EXPECT_EQ(cache.LastKnown("SIM2"), std::nullopt);
+}
+
 TEST(VersionedCacheTest, StaysWithinItsBound) {
   VersionedCache<int> cache(2);
   cache.Put(1, "a", 1);

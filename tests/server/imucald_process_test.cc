@@ -1,6 +1,9 @@
 // The imucald and imucal binaries as an operator and a lab use them: keys made on
 // the command line, `imucald serve` in its own process, `imucal upload`, SIGTERM.
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -212,6 +215,48 @@ TEST_F(ImucaldProcessTest, EveryLineTheServerWritesIsAJsonObject) {
   EXPECT_EQ(messages, (std::set<std::string>{"serving", "stopping", "stopped"}));
 }
 
+// A port nothing listens on now (the kernel's choice, released at once).
+int UnusedPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof a;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+TEST_F(ImucaldProcessTest, AnUploadNobodyTookIsSentAgainUntilItIsStored) {
+  const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write");
+  ASSERT_EQ(key.exit_code, 0) << key.err;
+  const std::string token = key.out.substr(0, key.out.find('\n'));
+  ASSERT_EQ(Run(std::string(IMUCAL) + " simulate --out " + (dir_ / "run").string() +
+                " --seed 4 --seconds 10").exit_code, 0);
+  const std::string listen = "127.0.0.1:" + std::to_string(UnusedPort());
+  const std::string upload = std::string(IMUCAL) + " upload --server http://" + listen +
+                             " --key " + token + " " + (dir_ / "run").string() + "/MT_*.txt";
+  const Output refused = Run(upload + " --retries 0");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("nothing answers there"), std::string::npos) << refused.err;
+  EXPECT_EQ(refused.err.find("again in"), std::string::npos) << refused.err;
+
+  // Attempts at 0, 1 and 3 s; the server listens from about 1.5 s.
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    StartServer(listen);
+  });
+  const Output retried = Run(upload + " --retries 2");
+  late.join();
+  EXPECT_EQ(retried.exit_code, 0) << retried.err;
+  EXPECT_NE(retried.err.find("nothing answers there (is imucald running, on that address and "
+                             "port?); again in 1 s"),
+            std::string::npos)
+      << retried.err;
+  EXPECT_NE(retried.out.find("stored run 1 of device SIM00001"), std::string::npos) << retried.out;
+}
+
 TEST_F(ImucaldProcessTest, UsageErrorsExitWithTwoAndSayWhy) {
   const struct {
     std::string command;
@@ -223,6 +268,8 @@ TEST_F(ImucaldProcessTest, UsageErrorsExitWithTwoAndSayWhy) {
       {std::string(IMUCALD) + " frobnicate", "unknown command 'frobnicate'"},
       {std::string(IMUCAL) + " upload --server 127.0.0.1:1 --key k a.txt",
        "--server must be a URL such as http://127.0.0.1:8080"},
+      {std::string(IMUCAL) + " upload --server http://127.0.0.1:1 --key k --retries -1 a.txt",
+       "--retries must be a whole number from 0 to 100"},
   };
   for (const auto& c : cases) {
     const Output o = Run(c.command);
