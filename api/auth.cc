@@ -71,7 +71,14 @@ Result<std::string> Auth::Authorize(std::optional<std::string_view> authorizatio
   // A well-formed key that is not cached.
   const std::optional<KeyToken> token = ParseKeyToken(*BearerToken(*authorization));
   Result<std::optional<ApiKey>> key = keys_.FindKey(token->key_id);
-  if (!key.ok()) return key.status();
+  if (!key.ok()) {
+    // The database unreachable: nobody can revoke the key through it either; a key
+    // this replica knew is checked as it knew it, so that lookups go on answering.
+    if (key.status().code() != StatusCode::kUnavailable) return key.status();
+    const std::optional<ApiKey> known = cache_.LastKnown(token->key_id);
+    if (!known) return key.status();
+    return Check(&*known, token->secret, needed);
+  }
   if (*key) cache_.Put(version, token->key_id, **key);
   return Check(key->has_value() ? &**key : nullptr, token->secret, needed);
 }

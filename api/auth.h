@@ -23,7 +23,8 @@ class Auth {
   // kUnauthenticated (no key, or a malformed, unknown or revoked one),
   // kPermissionDenied (a key without `needed`), or the store's. `get_route`: the
   // request only reads (GET or HEAD), which anonymous_read may open. `version`:
-  // the store's change version, which the key cache is kept at.
+  // the store's change version, which the key cache is kept at. While the store
+  // is unavailable, a key is checked as this process last read it.
   Result<std::string> Authorize(std::optional<std::string_view> authorization, Scope needed,
                                 bool get_route, std::int64_t version);
 

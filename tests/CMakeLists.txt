@@ -58,6 +58,7 @@ add_executable(server_tests
   server/disk_full_test.cc
   server/event_server_test.cc
   server/export_test.cc
+  server/fleet_test.cc
   server/hardening_test.cc
   server/http_edge_test.cc
   server/imucald_process_test.cc

@@ -3,9 +3,9 @@
 # directory of the build, on a free loopback port, with a role `imucal` that logs in
 # with a password (scram-sha-256) and may create databases. `start DIR` writes
 # DIR/uri, the server's base URI (postgresql://imucal:PASSWORD@127.0.0.1:PORT), which
-# the tests read (IMUCAL_TEST_POSTGRES=DIR/uri); `restart DIR` stops it as a crash
-# would (immediate mode: no checkpoint, every backend killed) and starts it again on
-# the same port; `stop DIR` stops it and removes DIR.
+# the tests read (IMUCAL_TEST_POSTGRES=DIR/uri); `crash DIR` stops it as a crash
+# would (immediate mode: no checkpoint, every backend killed), `resume DIR` starts it
+# again on the same port; `stop DIR` stops it and removes DIR.
 # As root, the server runs as the user postgres (initdb refuses root).
 set -euo pipefail
 command=${1:?start or stop}
@@ -27,23 +27,26 @@ case "$command" in
       >"$dir/initdb.log" 2>&1 || { cat "$dir/initdb.log" >&2; exit 1; }
     # fsync off: a test server's data need not survive a power cut, only a crash
     # of its processes (commits are written to the WAL before they are answered).
-    as_owner "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 30 start \
-      -o "-p $port -c listen_addresses=127.0.0.1 -c unix_socket_directories=$dir -c fsync=off \
-          -c max_connections=300" >/dev/null \
-      || { cat "$dir/server.log" >&2; exit 1; }
+    echo "-p $port -c listen_addresses=127.0.0.1 -c unix_socket_directories=$dir -c fsync=off \
+-c max_connections=300" >"$dir/options"
+    as_owner "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 30 start -o "$(cat "$dir/options")" \
+      >/dev/null || { cat "$dir/server.log" >&2; exit 1; }
     as_owner "$bin/psql" -h "$dir" -p "$port" -U postgres -d postgres -q -v ON_ERROR_STOP=1 \
       -c "CREATE ROLE imucal LOGIN CREATEDB PASSWORD '$password'" >/dev/null
     echo "postgresql://imucal:$password@127.0.0.1:$port" >"$dir/uri"
     chmod 644 "$dir/uri"
     echo "PostgreSQL on 127.0.0.1:$port ($dir)"
     ;;
-  restart)
-    as_owner "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -m immediate -w -t 30 restart >/dev/null \
-      || { cat "$dir/server.log" >&2; exit 1; }
+  crash)
+    as_owner "$bin/pg_ctl" -D "$dir/data" -m immediate -w stop >/dev/null
+    ;;
+  resume)
+    as_owner "$bin/pg_ctl" -D "$dir/data" -l "$dir/server.log" -w -t 30 start -o "$(cat "$dir/options")" \
+      >/dev/null || { cat "$dir/server.log" >&2; exit 1; }
     ;;
   stop)
     as_owner "$bin/pg_ctl" -D "$dir/data" -m fast -w stop >/dev/null 2>&1 || true
     rm -rf "$dir"
     ;;
-  *) echo "usage: test_postgres.sh start|restart|stop DIR" >&2; exit 2 ;;
+  *) echo "usage: test_postgres.sh start|crash|resume|stop DIR" >&2; exit 2 ;;
 esac
