@@ -25,24 +25,7 @@ cleanup() {
 trap cleanup EXIT
 fail() { echo "smoke: FAILED: $*" >&2; exit 1; }
 
-if ! command -v dockerd >/dev/null || ! command -v curl >/dev/null; then
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq docker.io debootstrap curl
-fi
-if ! docker info >/dev/null 2>&1; then
-  mkdir -p /tmp/dockerd
-  dockerd --data-root /tmp/dockerd/root --exec-root /tmp/dockerd/exec --iptables=false \
-    --bridge=none >/tmp/dockerd/log 2>&1 &
-  dockerd_pid=$!
-  for _ in $(seq 60); do docker info >/dev/null 2>&1 && break; sleep 1; done
-  docker info >/dev/null 2>&1 || fail "dockerd did not start: $(tail -5 /tmp/dockerd/log)"
-fi
-if ! docker image inspect "$base" >/dev/null 2>&1 && ! docker pull -q "$base" >/dev/null 2>&1; then
-  command -v debootstrap >/dev/null || DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap
-  echo "smoke: making $base with debootstrap"
-  debootstrap --variant=minbase "$suite" "$work/rootfs" >"$work/debootstrap.log" 2>&1 \
-    || fail "debootstrap: $(tail -5 "$work/debootstrap.log")"
-  tar -C "$work/rootfs" -c . | docker import - "$base" >/dev/null
-fi
+. tests/container/docker_ready.sh
 
 start=$(date +%s)
 docker build --network host -q -t "$image" . >/dev/null || fail "docker build"
