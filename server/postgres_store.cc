@@ -319,6 +319,12 @@ Result<std::unique_ptr<PostgresStore>> PostgresStore::Open(const PostgresOptions
   (void)ExecStatus(conn, "SELECT pg_advisory_unlock($1)", Params().Add(std::int64_t{kMigrationLock}),
                    "release the migration lock");
   if (!migrated.ok()) return migrated;
+  // The rest of the pool now, so that the first requests do not each wait on a
+  // connection's authentication (SCRAM's key derivation, on both sides).
+  {
+    std::vector<Result<Connection>> warm;
+    for (int i = 1; i < options.connections; ++i) warm.push_back(store->Acquire());
+  }
   store->listener_ = std::thread([s = store.get()] { s->Listen(); });
   return store;
 }

@@ -2,7 +2,7 @@
 # deploy/compose.yaml as an operator runs it: PostgreSQL, two imucald replicas and
 # haproxy built and started; a key made in a replica, a run uploaded and looked up
 # through the load balancer; one replica stopped, the lookup still answered by the
-# other; everything torn down with its volume.
+# other; a pg_dump as the README shows it; everything torn down with its volume.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 suite=bookworm
@@ -43,6 +43,8 @@ lookup() {
 first=$(lookup) || fail "lookup"
 "${compose[@]}" logs imucald-a imucald-b | grep -q '"password"' && fail "a log line names a password"
 "${compose[@]}" logs imucald-a imucald-b | grep -qF "$IMUCAL_DB_PASSWORD" && fail "a log line holds the password"
+"${compose[@]}" exec -T postgres pg_dump -U postgres imucal | grep -q "CREATE TABLE public.runs" \
+  || fail "pg_dump in the postgres container"
 "${compose[@]}" stop -t 10 imucald-a >/dev/null 2>&1
 for _ in $(seq 10); do
   [ "$(lookup)" = "$first" ] || fail "a lookup failed with one replica stopped"
