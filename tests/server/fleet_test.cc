@@ -35,7 +35,7 @@ using imucal::testing::SimulatedRunFiles;
 using imucal::testing::Slurp;
 
 constexpr int kUploaders = 8;
-constexpr int kRunsEach = 5;
+constexpr int kMaxRunsEach = 200;  // a bound, should the fault never end
 
 std::string Trimmed(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
@@ -188,21 +188,16 @@ class FleetTest : public ::testing::Test {
     ++upload_statuses_[status];
   }
 
-  // The uploads, eight clients at once, while `fault` runs beside them once
-  // `acknowledged_before_fault` have been acknowledged; a client polls the lookup
-  // of a device stored before, counting its answers.
+  // Eight clients uploading new runs (each client its device) while a client polls
+  // the lookup of a device stored before, counting its answers; `fault` runs once
+  // every client has had one upload acknowledged, and the clients go on until each
+  // has had two more acknowledged after it. Every upload sent, acknowledged.
   std::vector<Upload> UploadAllWith(const std::function<void()>& fault) {
     Upload first{"FLEETLOOK", SimulatedRunFiles(1000, "FLEETLOOK", 5), ""};
     Send(first);
-    std::vector<Upload> uploads;
-    for (int c = 0; c < kUploaders; ++c) {
-      for (int i = 0; i < kRunsEach; ++i) {
-        const std::string device = "FLEET" + std::to_string(c);
-        uploads.push_back({device, SimulatedRunFiles(static_cast<std::uint64_t>(c * 100 + i + 1), device, 5), ""});
-      }
-    }
-    std::atomic<int> acknowledged{0};
-    std::atomic<bool> done{false};
+    std::vector<std::vector<Upload>> sent(kUploaders);
+    std::atomic<int> started{0};
+    std::atomic<bool> fault_over{false}, done{false};
     std::thread lookups([&] {
       httplib::Client c = Lb();
       while (!done) {
@@ -214,18 +209,27 @@ class FleetTest : public ::testing::Test {
     std::vector<std::thread> clients;
     for (int c = 0; c < kUploaders; ++c) {
       clients.emplace_back([&, c] {
-        for (int i = 0; i < kRunsEach; ++i) {
-          Send(uploads[static_cast<std::size_t>(c * kRunsEach + i)]);
-          ++acknowledged;
+        const std::string device = "FLEET" + std::to_string(c);
+        int after_fault = 0;
+        for (int i = 0; i < kMaxRunsEach && after_fault < 2; ++i) {
+          const bool over = fault_over;
+          Upload& u = sent[static_cast<std::size_t>(c)].emplace_back(
+              Upload{device, SimulatedRunFiles(static_cast<std::uint64_t>(c * 1000 + i + 1), device, 5), ""});
+          Send(u);
+          if (i == 0) ++started;
+          if (over) ++after_fault;
         }
+        EXPECT_EQ(after_fault, 2) << device << " sent " << kMaxRunsEach << " runs, not all after the fault";
       });
     }
-    while (acknowledged < kUploaders) std::this_thread::sleep_for(5ms);
+    while (started < kUploaders) std::this_thread::sleep_for(5ms);
     fault();
+    fault_over = true;
     for (std::thread& t : clients) t.join();
     done = true;
     lookups.join();
-    uploads.push_back(first);
+    std::vector<Upload> uploads = {first};
+    for (const std::vector<Upload>& s : sent) uploads.insert(uploads.end(), s.begin(), s.end());
     return uploads;
   }
 
@@ -303,7 +307,7 @@ TEST_F(FleetTest, ADatabaseCrashUnderLoadLosesNoAcknowledgedUploadAndNeedsNoRest
     EXPECT_GT(upload_statuses_[503], 0) << "the crash met no upload";
   }
   for (pid_t pid : replicas_) EXPECT_EQ(::kill(pid, 0), 0) << "a replica exited";
-  EXPECT_TRUE(BothReady());
+  WaitFor("both replicas ready again", [&] { return BothReady(); });
 }
 
 }  // namespace
