@@ -8,21 +8,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-
 #include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "tests/file_helpers.h"
+#include "tests/server/raw_connection.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {
@@ -33,6 +29,7 @@ using namespace std::chrono_literals;
 using imucal::testing::RunFiles;
 using imucal::testing::SimulatedRunFiles;
 using imucal::testing::Slurp;
+using imucal::testing::UnusedPort;
 
 constexpr int kUploaders = 8;
 constexpr int kMaxRunsEach = 200;  // a bound, should the fault never end
@@ -40,18 +37,6 @@ constexpr int kMaxRunsEach = 200;  // a bound, should the fault never end
 std::string Trimmed(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
   return s;
-}
-
-int UnusedPort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t size = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  ::close(fd);
-  return ntohs(a.sin_port);
 }
 
 // A child process, its stderr in `log`, killed when the test ends.

@@ -1,9 +1,6 @@
 // The imucald and imucal binaries as an operator and a lab use them: keys made on
 // the command line, `imucald serve` in its own process, `imucal upload`, SIGTERM.
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -28,6 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using imucal::testing::Slurp;
+using imucal::testing::UnusedPort;
 
 struct Output {
   int exit_code;
@@ -213,19 +211,6 @@ TEST_F(ImucaldProcessTest, EveryLineTheServerWritesIsAJsonObject) {
   }
   EXPECT_EQ(lines, 6);  // serving, three requests, stopping, stopped
   EXPECT_EQ(messages, (std::set<std::string>{"serving", "stopping", "stopped"}));
-}
-
-// A port nothing listens on now (the kernel's choice, released at once).
-int UnusedPort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t size = sizeof a;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
-  ::close(fd);
-  return ntohs(a.sin_port);
 }
 
 TEST_F(ImucaldProcessTest, AnUploadNobodyTookIsSentAgainUntilItIsStored) {

@@ -1,5 +1,5 @@
 // A client TCP connection to a loopback port that sends and reads raw bytes, for
-// tests that must control exactly what goes on the wire.
+// tests that must control exactly what goes on the wire; and a free loopback port.
 #pragma once
 
 #include <arpa/inet.h>
@@ -15,6 +15,20 @@
 #include <string_view>
 
 namespace imucal::testing {
+
+// A loopback port nothing listens on now (the kernel's choice, released at once),
+// for a server that must be given its port.
+inline int UnusedPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof a;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
 
 class RawConnection {
  public:
