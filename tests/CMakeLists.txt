@@ -79,7 +79,11 @@ add_dependencies(server_tests imucald imucal imucal-upload)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)
 # The store and service tests again on PostgreSQL: a server of the tests' own
 # (test_postgres.sh), started before them and stopped after (a ctest fixture).
-set(IMUCAL_TEST_PG_DIR "${CMAKE_CURRENT_BINARY_DIR}/postgresql")
+# In /tmp, not the build directory: as root the server runs as the user postgres,
+# which may not enter a checkout under /root. One per build directory.
+string(MD5 IMUCAL_BUILD_HASH "${CMAKE_CURRENT_BINARY_DIR}")
+string(SUBSTRING "${IMUCAL_BUILD_HASH}" 0 12 IMUCAL_BUILD_HASH)
+set(IMUCAL_TEST_PG_DIR "/tmp/imucal-test-postgresql-${IMUCAL_BUILD_HASH}")
 add_test(NAME postgresql_start
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/test_postgres.sh start ${IMUCAL_TEST_PG_DIR})
 add_test(NAME postgresql_stop

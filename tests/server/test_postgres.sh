@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# A PostgreSQL server for the tests: Debian's postgresql-15 (initdb, pg_ctl) in a
-# directory of the build, on a free loopback port, with a role `imucal` that logs in
-# with a password (scram-sha-256) and may create databases. `start DIR` writes
+# A PostgreSQL server for the tests: Debian's postgresql-15 (initdb, pg_ctl) in the
+# directory DIR (which the user postgres must be able to enter), on a free loopback
+# port, with a role `imucal` that logs in with a password (scram-sha-256) and may
+# create databases. `start DIR` writes
 # DIR/uri, the server's base URI (postgresql://imucal:PASSWORD@127.0.0.1:PORT), which
 # the tests read (IMUCAL_TEST_POSTGRES=DIR/uri); `crash DIR` stops it as a crash
 # would (immediate mode: no checkpoint, every backend killed), `resume DIR` starts it
 # again on the same port; `stop DIR` stops it and removes DIR.
 # As root, the server runs as the user postgres (initdb refuses root).
 set -euo pipefail
-command=${1:?start or stop}
+command=${1:?start, crash, resume or stop}
 dir=$(realpath -m "${2:?a directory}")
 bin=${IMUCAL_PG_BIN:-$(ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -1)}
 [ -x "$bin/initdb" ] || { echo "no PostgreSQL server binaries (apt-get install postgresql-15)" >&2; exit 1; }
