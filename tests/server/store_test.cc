@@ -206,5 +206,23 @@ TEST_F(StoreTest, AChangeThroughOneInstanceReachesTheOtherAndKeysAreAdministered
   EXPECT_EQ(keys->size(), 1u);
 }
 
+// A newer imucald migrated the database (its schema version set as a migration
+// would, with the engine's own shell): a running instance is no longer ready, and
+// a new one is refused, saying why.
+TEST_F(StoreTest, ADatabaseANewerImucaldMigratedIsRefused) {
+  ASSERT_TRUE(a_->CheckReady().ok());
+  const std::string command =
+      testing::TestPostgresUri().empty()
+          ? "sqlite3 '" + db_ + "' 'PRAGMA user_version = 99'"
+          : "psql '" + db_ + "' -qX -v ON_ERROR_STOP=1 -c 'UPDATE schema_migrations SET version = 99' >/dev/null";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const Status ready = a_->CheckReady();
+  EXPECT_EQ(ready.code(), StatusCode::kUnavailable) << ready.message();
+  Result<std::unique_ptr<Store>> newer = OpenStore(db_, {});
+  ASSERT_FALSE(newer.ok());
+  EXPECT_NE(newer.status().message().find("schema version 99, newer than this imucald"), std::string::npos)
+      << newer.status().message();
+}
+
 }  // namespace
 }  // namespace imucal
