@@ -83,7 +83,6 @@ tsan: deps test-deps
 	cmake --build build-tsan --parallel $(JOBS)
 	ctest --test-dir build-tsan --output-on-failure --parallel $(JOBS) --timeout 900
 
-# The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
 # Each libFuzzer target for FUZZ_SECONDS on its seed corpus (a copy: the corpus
 # in the repo is not grown by CI).
 fuzz: deps
@@ -99,6 +98,7 @@ fuzz: deps
 	    -print_final_stats=1 $$corpus || exit 1; \
 	done
 
+# The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
 run: programs
 	@mkdir -p var
 	@test -s var/admin.key || (umask 077 && $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
@@ -111,9 +111,10 @@ run: programs
 	@echo "The dashboard: http://127.0.0.1:8080/ (enter the key at the top of the page)."
 	$(BUILD_DIR)/server/imucald serve --db var/imucal.db --listen 127.0.0.1:8080
 
-bench: build bench-deps
+bench: build bench-deps test-deps
 	bench/run.sh $(BUILD_DIR)
 	bench/load.sh $(BUILD_DIR)
+	bench/replicas.sh $(BUILD_DIR)
 	bench/allan.sh $(BUILD_DIR)
 	bench/multipos.sh $(BUILD_DIR)
 
