@@ -12,6 +12,7 @@ add_library(imucal_core
   simulator.cc
   sensor_series.cc
   six_position.cc
+  thermal.cc
   triaxial_reader.cc
   units.cc
   xsens_reader.cc

@@ -3,6 +3,7 @@
 #include "core/simulator.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -105,12 +106,20 @@ class BiasInstability {
   double decay_[kProcesses] = {}, drive_[kProcesses] = {}, state_[kProcesses] = {};
 };
 
+// Biases that do not change but as the error model says.
+struct NoBiasChange {
+  std::array<Eigen::Vector3d, 2> operator()(double) const {
+    return {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  }
+};
+
 // One recording in the MT Manager layout (PacketCounter, SampleTimeFine, Acc,
-// FreeAcc, Gyr, Mag, Euler) of `n` samples, the body moving as motion(t) says.
-template <typename MotionAt>
+// FreeAcc, Gyr, Mag, Euler) of `n` samples, the body moving as motion(t) says, the
+// biases changed by bias_change(t) (accelerometer, gyroscope) besides.
+template <typename MotionAt, typename BiasAt = NoBiasChange>
 XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate_hz,
                   std::size_t n, const std::string& device_id, std::mt19937_64& rng,
-                  const MotionAt& motion) {
+                  const MotionAt& motion, const BiasAt& bias_change = {}) {
   const double lat = earth.latitude_deg * kRadPerDeg;
   const Eigen::Vector3d gravity_n(0, 0, earth.gravity_m_s2);  // specific force at rest, ENU
   const Eigen::Vector3d earth_rate_n(0, kEarthRate_rad_s * std::cos(lat),
@@ -145,12 +154,13 @@ XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate
   Eigen::Vector3d drift[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   for (std::size_t i = 0; i < n; ++i) {
     const Motion m = motion(i * dt);
+    const std::array<Eigen::Vector3d, 2> change = bias_change(i * dt);
     const Eigen::Vector3d truth[2] = {m.c_nb.transpose() * gravity_n,
                                       m.c_nb.transpose() * earth_rate_n + m.rate_rad_s};
     Eigen::Vector3d u[2];
     for (int s = 0; s < 2; ++s) {
       for (int a = 0; a < 3; ++a) drift[s][a] += walk[s] * normal(rng);
-      u[s] = gain[s] * truth[s] + bias[s] + drift[s];
+      u[s] = gain[s] * truth[s] + bias[s] + change[s] + drift[s];
       for (int a = 0; a < 3; ++a) {
         u[s][a] += sigma[s] * normal(rng) + flicker[3 * s + a].Next(normal, rng);
         if (unit(rng) < imu.spike_probability) {
@@ -344,6 +354,60 @@ SimulatedMultiPosition SimulateMultiPosition(const MultiPositionSimulation& sim)
     hold(sim.pose_min_s + unit(rng) * (sim.pose_max_s - sim.pose_min_s));
   }
   return out;
+}
+
+ThermalTruth RandomThermalTruth(int order, std::uint64_t seed) {
+  std::mt19937_64 rng(seed * 1000003 + 41);
+  std::uniform_real_distribution<double> unit(0, 1);
+  // The size of each term 20 °C from the reference: a MEMS gyroscope's bias moves by
+  // up to a few tenths of a deg/s over that, its accelerometer's by up to 0.1 m/s².
+  constexpr double kGyro_rad_s[3] = {0.5 * kRadPerDeg, 0.1 * kRadPerDeg, 0.03 * kRadPerDeg};
+  constexpr double kAccel_m_s2[3] = {0.1, 0.02, 0.006};
+  ThermalTruth truth;
+  for (ThermalModel* m : {&truth.accel, &truth.gyro}) {
+    m->order = order;
+    m->reference_temperature_c = 25;
+    m->temperature_range_c = {-std::numeric_limits<double>::infinity(),
+                              std::numeric_limits<double>::infinity()};
+  }
+  for (int a = 0; a < 3; ++a) {
+    for (int k = 1; k <= order; ++k) {
+      const double size = (0.3 + 0.7 * unit(rng)) * (unit(rng) < 0.5 ? -1 : 1) / std::pow(20.0, k);
+      truth.accel.coefficients[a].push_back(size * kAccel_m_s2[std::min(k, 3) - 1]);
+      truth.gyro.coefficients[a].push_back(size * kGyro_rad_s[std::min(k, 3) - 1]);
+    }
+  }
+  return truth;
+}
+
+XsensTable SimulateThermal(const ImuErrorModel& imu, const ThermalSimulation& sim) {
+  const EarthAtRig earth{sim.latitude_deg, NormalGravity(sim.latitude_deg, 0)};
+  std::mt19937_64 rng(sim.seed * 1000003 + 37);
+  std::uniform_real_distribution<double> heading(0, 2 * kPi);
+  const Eigen::Matrix3d c_nb = PoseAttitude(sim.up, heading(rng), 0, 0);
+  const auto temperature = [&](double t) {
+    return sim.end_c + (sim.start_c - sim.end_c) * std::exp(-t / sim.time_constant_s);
+  };
+  const std::size_t n = static_cast<std::size_t>(std::llround(sim.seconds * sim.rate_hz));
+  XsensTable table = Record(
+      imu, earth, sim.rate_hz, n, sim.device_id, rng,
+      [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; },
+      [&](double t) {
+        const double tc = temperature(t);
+        return std::array<Eigen::Vector3d, 2>{sim.truth.accel.Change(tc), sim.truth.gyro.Change(tc)};
+      });
+  // The reading trails the true temperature as a first-order lag, with its noise.
+  std::normal_distribution<double> normal(0, 1);
+  XsensColumn reading{"Temperature", std::vector<double>(n), 4};
+  const double dt = 1 / sim.rate_hz;
+  double lagged = temperature(0);
+  for (std::size_t i = 0; i < n; ++i) {
+    lagged += sim.sensor_lag_s > 0 ? (temperature(i * dt) - lagged) * (1 - std::exp(-dt / sim.sensor_lag_s))
+                                   : temperature(i * dt) - lagged;
+    reading.values[i] = lagged + sim.sensor_noise_c * normal(rng);
+  }
+  table.columns.insert(table.columns.begin() + 2, std::move(reading));
+  return table;
 }
 
 }  // namespace imucal

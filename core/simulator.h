@@ -1,6 +1,7 @@
 // Simulated IMU recordings with known errors: the truth that estimator tests compare with.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "core/multi_position.h"
 #include "core/orientation.h"
 #include "core/status.h"
+#include "core/thermal.h"
 #include "core/triaxial_reader.h"
 #include "core/xsens_writer.h"
 
@@ -96,6 +98,33 @@ struct SimulatedRateStep {
 };
 std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
                                                  const RateTableSimulation& sim);
+
+// A thermal run's truth: each sensor's Δb(T) (core/thermal.h), about 25 °C and not
+// clamped to a range.
+struct ThermalTruth {
+  ThermalModel accel, gyro;
+};
+// Coefficients of order `order`, each term the size a MEMS IMU's has (a few tenths
+// of a deg/s and up to 0.1 m/s² 20 °C from the reference), signs at random.
+ThermalTruth RandomThermalTruth(int order, std::uint64_t seed);
+
+// A warm-up held still: the true temperature goes from start_c towards end_c as
+// end − (end − start) e^(−t/θ), the biases follow `truth`, and the recorded
+// Temperature column trails it as a first-order lag with its own noise.
+struct ThermalSimulation {
+  double seconds = 3600;
+  double rate_hz = 100;
+  double start_c = -10, end_c = 35;
+  double time_constant_s = 900;  // θ of the warm-up
+  double sensor_lag_s = 5;       // of the temperature reading
+  double sensor_noise_c = 0.05;  // per reading
+  ThermalTruth truth;
+  Orientation up{2, 1};
+  double latitude_deg = 52.239;
+  std::uint64_t seed = 1;
+  std::string device_id = "SIM00001";
+};
+XsensTable SimulateThermal(const ImuErrorModel& imu, const ThermalSimulation& sim);
 
 // One continuous multi-position recording (the method of core/multi_position.h):
 // an initial static period with +z up, then poses at random orientations, each
