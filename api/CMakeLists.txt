@@ -14,6 +14,7 @@ add_library(imucal_json
   kinds/rate_table.cc
   kinds/six_position.cc
   noise_json.cc
+  thermal_json.cc
   rfc3339.cc
   run_fields.cc
   run_kind.cc

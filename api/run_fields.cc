@@ -44,7 +44,8 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
   for (const FieldSpec& f : CommonFields()) specs.push_back(&f);
   for (const FieldSpec& f : kind_fields) specs.push_back(&f);
   RunFields out;
-  for (const auto& [name, value] : values) {
+  for (const auto& [field_name, value] : values) {
+    const std::string& name = field_name;  // a structured binding cannot be captured in C++17
     const auto spec = std::find_if(specs.begin(), specs.end(),
                                    [&](const FieldSpec* f) { return f->name == name; });
     if (spec == specs.end()) {

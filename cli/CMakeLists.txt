@@ -12,6 +12,7 @@ add_executable(imucal
   ratetable.cc
   report.cc
   simulate.cc
+  thermal.cc
 )
 # The offline tool links the core and the JSON mapping only: no HTTP, no TLS.
 target_link_libraries(imucal PRIVATE imucal_json)

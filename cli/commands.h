@@ -13,6 +13,7 @@ int Simulate(int argc, char** argv);
 int Allan(int argc, char** argv);
 int RateTable(int argc, char** argv);
 int MultiPosition(int argc, char** argv);
+int Thermal(int argc, char** argv);
 int Export(int argc, char** argv);
 // Runs imucal-upload, installed beside imucal, with the same arguments.
 int Upload(int argc, char** argv);

@@ -35,6 +35,7 @@ constexpr const char* kUsage =
     "  allan      Allan deviation and noise terms (N, B, K) of a long static recording\n"
     "  ratetable  gyroscope calibration from rate-table recordings\n"
     "  multipos   multi-position calibration of one continuous recording (imu_tk's method)\n"
+    "  thermal    each bias's change with temperature, from one still warm-up\n"
     "  apply      correct a recording with a saved calibration\n"
     "  export     a saved calibration as PX4 or ArduPilot parameters, or Kalibr's imu.yaml\n"
     "  simulate   write simulated recordings with known errors\n"
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
   if (command == "allan") return Allan(argc - 2, argv + 2);
   if (command == "ratetable") return RateTable(argc - 2, argv + 2);
   if (command == "multipos") return MultiPosition(argc - 2, argv + 2);
+  if (command == "thermal") return Thermal(argc - 2, argv + 2);
   if (command == "export") return Export(argc - 2, argv + 2);
   if (command == "simulate") return Simulate(argc - 2, argv + 2);
   if (command == "upload") return Upload(argc - 2, argv + 2);

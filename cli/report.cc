@@ -252,4 +252,36 @@ std::string Report(const MultiPositionCalibration& cal, const std::string& accel
   return out;
 }
 
+std::string Report(const ThermalCalibration& cal) {
+  std::string out;
+  Add(&out, "imucal thermal calibration: %.0f s, %zu bins of %.2g °C, temperature smoothed over %.3g s\n",
+      cal.duration_s, cal.bins.size(), cal.bin_width_c, cal.smoothing_s);
+  Add(&out, "largest rate %.2f °C/min; reading's lag %.1f s (%s)\n", cal.max_rate_c_per_min,
+      cal.temperature_lag_s, cal.lag_source.c_str());
+  const struct {
+    const char* name;
+    const ThermalModel* model;
+    const char* unit;
+    double to_unit;  // SI to the unit shown
+  } sensors[] = {{"accelerometer", &cal.accelerometer, "mg", 1000 / kStandardGravity_m_s2},
+                 {"gyroscope", &cal.gyroscope, "deg/s", 1 / kRadPerDeg}};
+  for (const auto& s : sensors) {
+    const ThermalModel& m = *s.model;
+    Add(&out, "\n%s: order %d (%s), about %.2f °C, over %.2f to %.2f °C\n", s.name, m.order,
+        cal.order_criterion.c_str(), m.reference_temperature_c, m.temperature_range_c[0],
+        m.temperature_range_c[1]);
+    for (int a = 0; a < 3; ++a) {
+      Add(&out, "  %c:", 'x' + a);
+      for (std::size_t k = 0; k < m.coefficients[a].size(); ++k) {
+        Add(&out, "  c%zu %+.4e ± %.1e", k + 1, m.coefficients[a][k] * s.to_unit,
+            m.coefficient_std_errors[a][k] * s.to_unit);
+      }
+      const Eigen::Vector3d low = m.Change(m.temperature_range_c[0]), high = m.Change(m.temperature_range_c[1]);
+      Add(&out, "  %s/°C^k; change %+.4g to %+.4g %s, residual %.2g %s\n", s.unit, low[a] * s.to_unit,
+          high[a] * s.to_unit, s.unit, m.residual_rms[a] * s.to_unit, s.unit);
+    }
+  }
+  return out;
+}
+
 }  // namespace imucal::cli

@@ -8,6 +8,7 @@
 #include "core/rate_table.h"
 #include "core/run_to_run.h"
 #include "core/six_position.h"
+#include "core/thermal.h"
 
 namespace imucal::cli {
 
@@ -17,5 +18,6 @@ std::string Report(const RecordingAllan& allan);
 std::string Report(const RateTableCalibration& calibration);
 std::string Report(const MultiPositionCalibration& calibration, const std::string& accel_unit,
                    const std::string& gyro_unit);
+std::string Report(const ThermalCalibration& calibration);
 
 }  // namespace imucal::cli

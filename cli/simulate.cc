@@ -20,7 +20,7 @@ namespace imucal::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucal simulate --out DIR [--kind six_position|static|rate_table|multi_position]\n"
+    "usage: imucal simulate --out DIR [--kind six_position|static|rate_table|multi_position|thermal]\n"
     "                       [--seed N] [--unit U]\n"
     "                       [--seconds S] [--rate-hz R] [--grade mems|tactical]\n"
     "                       [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
@@ -29,7 +29,7 @@ constexpr const char* kUsage =
     "                       [--names shuffled|seed] [--prefix P]\n"
     "                       [--gyro-n N] [--gyro-b B] [--gyro-k K] [--accel-n N] [--accel-b B]\n"
     "                       [--accel-k K] [--rates-deg-s R1,R2,...] [--no-static-step]\n"
-    "                       [--poses N] [--counts]\n"
+    "                       [--poses N] [--counts] [--order N]\n"
     "six_position (default): six Xsens text exports, one per pose (--seconds each, 60);\n"
     "static: one recording (--seconds, default 10800) with the noise figures N (unit/sqrt(Hz)),\n"
     "  B (unit) and K (unit/sqrt(s)) in SI, the grade's where not given;\n"
@@ -37,6 +37,9 @@ constexpr const char* kUsage =
     "  default 36, rounded to whole turns), and manifest.json for imucal ratetable / upload;\n"
     "multi_position: one continuous recording (--seconds, default 600) of a 50 s still start\n"
     "  and --poses poses (40), as acc.txt and gyro.txt ('t x y z'; --counts: 16-bit ADC counts);\n"
+    "thermal: one still warm-up (--seconds, default 3600) from -10 towards 35 °C, the biases\n"
+    "  changing as polynomials of order --order (3), the Temperature column lagging 5 s, as\n"
+    "  warmup.txt;\n"
     "and truth.json, into DIR. The IMU's errors come from --unit (default: --seed), its\n"
     "noise from --seed: repeated runs of one unit keep --unit and change --seed\n"
     "(multi_position draws all of its truth from --seed)";
@@ -61,7 +64,8 @@ int Simulate(int argc, char** argv) {
        {"device-id", true}, {"delimiter", true}, {"header", true}, {"names", true},
        {"prefix", true}, {"kind", true}, {"gyro-n", true}, {"gyro-b", true}, {"gyro-k", true},
        {"accel-n", true}, {"accel-b", true}, {"accel-k", true}, {"rates-deg-s", true},
-       {"no-static-step", false}, {"poses", true}, {"counts", false}, {"help", false}});
+       {"no-static-step", false}, {"poses", true}, {"counts", false}, {"order", true},
+       {"help", false}});
   if (!args.ok()) return Fail("simulate", args.status().message() + "\n" + kUsage, 2);
   if (args->Has("help")) {
     std::cout << kUsage << "\n";
@@ -72,13 +76,14 @@ int Simulate(int argc, char** argv) {
 
   const std::string kind = args->Get("kind").value_or("six_position");
   if (kind != "six_position" && kind != "static" && kind != "rate_table" &&
-      kind != "multi_position") {
-    return Fail("simulate", "--kind must be six_position, static, rate_table or multi_position", 2);
+      kind != "multi_position" && kind != "thermal") {
+    return Fail("simulate", "--kind must be six_position, static, rate_table, multi_position or thermal", 2);
   }
   SixPositionSimulation sim;
   const double default_seconds = kind == "static"           ? StaticSimulation{}.seconds
                                  : kind == "rate_table"     ? RateTableSimulation{}.seconds
                                  : kind == "multi_position" ? 600
+                                 : kind == "thermal"        ? ThermalSimulation{}.seconds
                                                             : sim.seconds;
   Result<double> seed = args->Number("seed", 1);
   Result<double> unit = args->Number("unit", seed.ok() ? *seed : 0);
@@ -177,6 +182,37 @@ int Simulate(int argc, char** argv) {
     }
     files["static"] = prefix + "static.txt";
     written = 1;
+  } else if (kind == "thermal") {
+    Result<double> order = args->Number("order", 3);
+    if (!order.ok() || !(*order >= 1 && *order <= 5) || *order != std::floor(*order)) {
+      return Fail("simulate", "--order must be a whole number from 1 to 5", 2);
+    }
+    ThermalSimulation th;
+    th.seconds = sim.seconds;
+    th.rate_hz = sim.rate_hz;
+    th.latitude_deg = sim.latitude_deg;
+    th.seed = sim.seed;
+    th.device_id = sim.device_id;
+    th.truth = RandomThermalTruth(static_cast<int>(*order), static_cast<std::uint64_t>(*unit));
+    if (Status s = write("warmup.txt", SimulateThermal(imu, th)); !s.ok()) return Fail("simulate", s.message());
+    const auto polynomial = [](const ThermalModel& m) {
+      return nlohmann::json{{"order", m.order},
+                            {"reference_temperature_c", m.reference_temperature_c},
+                            {"coefficients", {m.coefficients[0], m.coefficients[1], m.coefficients[2]}}};
+    };
+    const nlohmann::json truth = {
+        {"kind", kind}, {"seed", sim.seed}, {"unit", *unit},
+        {"files", {{"warmup", prefix + "warmup.txt"}}},
+        {"temperature", {{"start_c", th.start_c}, {"end_c", th.end_c}, {"time_constant_s", th.time_constant_s},
+                         {"sensor_lag_s", th.sensor_lag_s}, {"sensor_noise_c", th.sensor_noise_c}}},
+        {"accelerometer", {{"bias_walk_m_s2_sqrt_s", imu.accel_bias_walk},
+                           {"thermal", polynomial(th.truth.accel)}}},
+        {"gyroscope", {{"bias_walk_rad_s_sqrt_s", imu.gyro_bias_walk},
+                       {"thermal", polynomial(th.truth.gyro)}}}};
+    const std::string truth_path = (std::filesystem::path(*out) / (prefix + "truth.json")).string();
+    if (Status st = WriteFile(truth_path, truth.dump(2) + "\n"); !st.ok()) return Fail("simulate", st.message());
+    std::cout << "wrote 1 recording and " << truth_path << "\n";
+    return 0;
   } else if (kind == "multi_position") {
     Result<double> poses = args->Number("poses", 40);
     if (!poses.ok() || !(*poses >= 1 && *poses <= 1000)) {

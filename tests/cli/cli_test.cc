@@ -1,6 +1,7 @@
 // The imucal binary end to end: simulate, calibrate, drift, apply, and its errors.
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -342,6 +343,64 @@ TEST_F(CliTest, ExportWritesAutopilotParametersFromASavedCalibration) {
   const Output bad = Imucal("export --format px4");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("needs --calibration"), std::string::npos) << bad.err;
+}
+
+// Δb(T) = Σ c_k (T − T_ref)^k of a {order, reference_temperature_c, coefficients} object.
+double ThermalChange(const nlohmann::json& model, int axis, double temperature_c) {
+  const double d = temperature_c - model["reference_temperature_c"].get<double>();
+  double change = 0, power = 1;
+  for (const nlohmann::json& c : model["coefficients"][axis]) {
+    power *= d;
+    change += c.get<double>() * power;
+  }
+  return change;
+}
+
+TEST_F(CliTest, ThermalRecoversTheSimulatedBiasChangeAndRefusesBadInput) {
+  const std::string out = (dir_ / "th").string();
+  ASSERT_EQ(Imucal("simulate --kind thermal --out " + out + " --rate-hz 20 --seed 5").exit_code, 0);
+  const Output o = Imucal("thermal --json " + out + "/warmup.txt");
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const nlohmann::json fit = nlohmann::json::parse(o.out);
+  const nlohmann::json truth = nlohmann::json::parse(Slurp(out + "/truth.json"));
+  for (const char* sensor : {"accelerometer", "gyroscope"}) {
+    const nlohmann::json& f = fit[sensor]["thermal"];
+    const nlohmann::json& t = truth[sensor]["thermal"];
+    ASSERT_EQ(f["order"], 3);
+    const double low = f["temperature_range_c"][0], high = f["temperature_range_c"][1];
+    EXPECT_GT(high - low, 40) << sensor;  // -10 towards 35 °C
+    for (int a = 0; a < 3; ++a) {
+      // Both polynomials' change from the bottom of the range: the fit's reference
+      // (the middle of the range) differs from the truth's (25 °C).
+      const double span = std::abs(ThermalChange(t, a, high) - ThermalChange(t, a, low));
+      for (double temp = low; temp <= high; temp += 5) {
+        const double true_change = ThermalChange(t, a, temp) - ThermalChange(t, a, low);
+        const double fitted = ThermalChange(f, a, temp) - ThermalChange(f, a, low);
+        EXPECT_NEAR(fitted, true_change, 0.02 * span) << sensor << " axis " << a << " at " << temp;
+      }
+    }
+  }
+  const Output text = Imucal("thermal --order auto " + out + "/warmup.txt");
+  EXPECT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("(bic)"), std::string::npos) << text.out;
+
+  const std::string six = SimulatedRun("six", 2);
+  const std::string one_pose = six.substr(0, six.find(' '));
+  const struct {
+    std::string args;
+    int exit_code;
+    std::string expected;
+  } cases[] = {
+      {"thermal " + one_pose, 1, one_pose + ": no temperature column"},
+      {"thermal --order 7 " + out + "/warmup.txt", 2, "--order must be 1, 2, 3, 4, 5 or auto"},
+      {"thermal --temperature-lag-s -1 " + out + "/warmup.txt", 2, "--temperature-lag-s must be"},
+      {"thermal", 2, "give one recording"},
+  };
+  for (const auto& c : cases) {
+    const Output r = Imucal(c.args);
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
 }
 
 }  // namespace
