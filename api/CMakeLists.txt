@@ -13,6 +13,7 @@ add_library(imucal_json
   kinds/multi_position.cc
   kinds/rate_table.cc
   kinds/six_position.cc
+  kinds/thermal.cc
   noise_json.cc
   thermal_json.cc
   rfc3339.cc

@@ -47,6 +47,7 @@ json PositionJson(const CalibratedPosition& p) {
             {"gyro_std_error", have_err ? Vec(std_err[1]) : json(nullptr)},
             {"accel_residual_m_s2", Vec(p.accel_residual_m_s2)}};
   if (!s.device_id.empty()) j["device_id"] = s.device_id;
+  j["temperature_c"] = Opt(s.temperature_c);
   return j;
 }
 
@@ -123,6 +124,7 @@ json ToJson(const SixPositionCalibration& cal) {
       {"gravity_m_s2", cal.gravity_m_s2},
       {"gravity_source", Name(cal.gravity_source)},
       {"earth_rate_up_rad_s", cal.earth_rate_up_rad_s},
+      {"temperature_c", Opt(cal.temperature_c)},
       {"accelerometer",
        {{"unit", "m/s2"},
         {"method", Name(a.method)},
@@ -271,6 +273,9 @@ Result<RunParameters> RunParametersFromJson(const json& doc, const std::string& 
     Result<Eigen::Vector3d> v = ReadVec(doc, "gyroscope.scale_factor", source);
     if (!v.ok()) return v.status();
     run.gyro_scale_factor = *v;
+  }
+  if (doc.contains("temperature_c") && doc["temperature_c"].is_number()) {
+    run.temperature_c = doc["temperature_c"].get<double>();
   }
   return run;
 }

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "api/rfc3339.h"
+#include "api/thermal_json.h"
 
 namespace imucal {
 namespace {
@@ -64,15 +65,116 @@ std::string Header(const json& lookup, const char* comment) {
   return h + "\n";
 }
 
+// The thermal models of a lookup for an autopilot's compensation, with the
+// temperatures at which the biases it serves were measured: [0] accelerometer,
+// [1] gyroscope.
+struct ThermalExport {
+  ThermalModel model[2];
+  double calibration_c[2];
+};
+
+// nullopt when the lookup has no thermal model. Errors (kInvalidInput): an order
+// above 3 (neither autopilot holds it; the model is not truncated), a bias whose
+// run has no temperature (the correction is relative to it).
+Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
+  if (!lookup.contains("thermal") || !lookup["thermal"].is_object()) return std::optional<ThermalExport>();
+  ThermalExport t;
+  for (int s = 0; s < 2; ++s) {
+    const char* sensor = s ? "gyroscope" : "accelerometer";
+    Result<ThermalModel> m = ThermalModelFromJson(lookup["thermal"][sensor]);
+    if (!m.ok()) return m.status();
+    if (m->order > 3) {
+      return Status::InvalidInput("the " + std::string(sensor) + "'s thermal model is of order " +
+                                  std::to_string(m->order) + "; PX4 and ArduPilot correct with "
+                                  "polynomials of order 3 at most: fit the thermal run with "
+                                  "order 1 to 3 (imucal does not truncate a model)");
+    }
+    const json& source = lookup["sources"][sensor];
+    if (!source["temperature_c"].is_number()) {
+      return Status::InvalidInput(
+          "the thermal model corrects from the temperature at which the " + std::string(sensor) +
+          "'s biases were measured, and its run (" + source.value("run_id", "?") + ", " +
+          source.value("kind", "?") + ") has none: record that run's files with their "
+          "Temperature column");
+    }
+    t.model[s] = std::move(m.value());
+    t.calibration_c[s] = source["temperature_c"].get<double>();
+  }
+  return std::optional<ThermalExport>(std::move(t));
+}
+
+// How a parameter file writes one parameter.
+using LineFormat = std::string (*)(const std::string& name, const std::string& value, bool integer);
+
+// PX4's thermal compensation (TemperatureCompensation.cpp): offset = X0 + X1 dT +
+// X2 dT² + X3 dT³, dT = clamp(T, TMIN, TMAX) − TREF, subtracted from the reading
+// before CAL_ACC0_xOFF. imucal corrects Δb(T) − Δb(T_cal), both clamped to the
+// range: TREF = T_ref, Xk = c_k, X0 = −Δb(T_cal).
+std::string Px4Thermal(const ThermalExport& t, LineFormat line) {
+  std::string out;
+  for (int s = 0; s < 2; ++s) {
+    const ThermalModel& m = t.model[s];
+    const std::string p = s ? "TC_G" : "TC_A";
+    out += line(p + "_ENABLE", "1", true);
+    out += line(p + "0_TREF", Number(m.reference_temperature_c), false);
+    out += line(p + "0_TMIN", Number(m.temperature_range_c[0]), false);
+    out += line(p + "0_TMAX", Number(m.temperature_range_c[1]), false);
+    const Eigen::Vector3d at_calibration = m.Change(t.calibration_c[s]);
+    for (int k = 0; k <= 3; ++k) {
+      for (int a = 0; a < 3; ++a) {
+        const double x = k == 0 ? -at_calibration[a] : k <= m.order ? m.coefficients[a][k - 1] : 0.0;
+        out += line(p + "0_X" + std::to_string(k) + "_" + std::to_string(a), Number(x), false);
+      }
+    }
+  }
+  return out;
+}
+
+// ArduPilot's (AP_InertialSensor_tempcal.cpp, the form with a fixed reference of
+// 35 °C): v −= P(clamp(T) − 35); v += P(clamp(T_cal) − 35), P(d) = (c1 + (c2 +
+// c3 d) d) d · 1e-6, T and T_cal clamped to [TMIN, TMAX], before the offsets. The
+// polynomial about T_ref re-centred on 35 °C: a_j = Σ_{k≥j} c_k C(k, j) (35 −
+// T_ref)^(k−j); its constant cancels in the difference.
+std::string ArduPilotThermal(const ThermalExport& t, LineFormat line) {
+  constexpr double kReference_c = 35, kScale = 1e6;
+  // One TMIN, TMAX per IMU: both models come from one thermal run, over one range.
+  const ThermalModel& accel = t.model[0];
+  std::string out = line("INS_TCAL1_ENABLE", "1", true);
+  out += line("INS_TCAL1_TMIN", Number(accel.temperature_range_c[0]), false);
+  out += line("INS_TCAL1_TMAX", Number(accel.temperature_range_c[1]), false);
+  for (int s = 0; s < 2; ++s) {
+    const ThermalModel& m = t.model[s];
+    const double e = kReference_c - m.reference_temperature_c;
+    for (int j = 1; j <= 3; ++j) {
+      for (int a = 0; a < 3; ++a) {
+        double aj = 0, binomial = 1;  // C(k, j), from k = j
+        for (int k = j; k <= m.order; ++k) {
+          aj += m.coefficients[a][k - 1] * binomial * std::pow(e, k - j);
+          binomial = binomial * (k + 1) / (k + 1 - j);
+        }
+        out += line(std::string("INS_TCAL1_") + (s ? "GYR" : "ACC") + std::to_string(j) + "_" +
+                        "XYZ"[a],
+                    Number(aj * kScale), false);
+      }
+    }
+  }
+  out += line("INS_ACC1_CALTEMP", Number(t.calibration_c[0]), false);
+  out += line("INS_GYR1_CALTEMP", Number(t.calibration_c[1]), false);
+  return out;
+}
+
 // An autopilot's parameter file: the accelerometer's offsets and scales and the
-// gyroscope's offsets, one `line(name, value)` each, after the comment lines.
+// gyroscope's offsets, one `line` each, after the comment lines; the thermal
+// compensation after them when the lookup has a thermal model.
 struct AutopilotFormat {
   const char* convention;  // comment: how the autopilot applies the parameters
   const char* accel_offset;  // names with 'x' where the axis letter goes
   const char* accel_scale;
   const char* gyro_offset;
   const char* trailer;  // comment lines after the convention
-  std::string (*line)(const std::string& name, const std::string& value);
+  LineFormat line;
+  const char* thermal_convention;  // comment before the thermal parameters
+  std::string (*thermal)(const ThermalExport& t, LineFormat line);
 };
 
 Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
@@ -80,7 +182,10 @@ Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
   if (!a.ok()) return a.status();
   Result<Diagonal> g = DiagonalOf(lookup["gyroscope"], "gyroscope");
   if (!g.ok()) return g.status();
+  Result<std::optional<ThermalExport>> thermal = ThermalOf(lookup);
+  if (!thermal.ok()) return thermal.status();
   std::string out = Header(lookup, "#") + f.convention +
+                    (*thermal ? f.thermal_convention : "") +
                     "# Not representable: accelerometer misalignment up to " +
                     Number(a->dropped) + ", gyroscope scale and misalignment.\n" + f.trailer;
   const auto name = [](const char* pattern, char axis) {
@@ -93,24 +198,35 @@ Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
     const double* values;
   } rows[] = {{f.accel_offset, a->offset}, {f.accel_scale, a->scale}, {f.gyro_offset, g->offset}};
   for (const auto& r : rows) {
-    for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]));
+    for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
   }
+  if (*thermal) out += f.thermal(**thermal, f.line);
   return Exported{out, "text/plain; charset=utf-8"};
 }
 
-// QGroundControl's file: vehicle 1, component 1, name, value, type 9 (float).
+// QGroundControl's file: vehicle 1, component 1, name, value, type (6 int32, 9 float).
 const AutopilotFormat kPx4 = {
     "# corrected = (raw - CAL_ACC0_xOFF) * CAL_ACC0_xSCALE; gyroscope raw - CAL_GYRO0_xOFF.\n",
     "CAL_ACC0_xOFF", "CAL_ACC0_xSCALE", "CAL_GYRO0_xOFF",
-    "# Set CAL_ACC0_ID and CAL_GYRO0_ID to the sensors' device ids before loading.\n"
-    "#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n",
-    [](const std::string& n, const std::string& v) { return "1\t1\t" + n + "\t" + v + "\t9\n"; }};
+    "# Set CAL_ACC0_ID and CAL_GYRO0_ID (and TC_A0_ID, TC_G0_ID) to the sensors' device ids\n"
+    "# before loading.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n",
+    [](const std::string& n, const std::string& v, bool integer) {
+      return "1\t1\t" + n + "\t" + v + (integer ? "\t6\n" : "\t9\n");
+    },
+    "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
+    "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
+    "# temperature the offsets were measured at.\n",
+    Px4Thermal};
 
 // Mission Planner's file: NAME,VALUE.
 const AutopilotFormat kArduPilot = {
     "# corrected = (raw - INS_ACCOFFS) * INS_ACCSCAL; gyroscope raw - INS_GYROFFS.\n",
     "INS_ACCOFFS_x", "INS_ACCSCAL_x", "INS_GYROFFS_x", "",
-    [](const std::string& n, const std::string& v) { return n + "," + v + "\n"; }};
+    [](const std::string& n, const std::string& v, bool) { return n + "," + v + "\n"; },
+    "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
+    "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
+    "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n",
+    ArduPilotThermal};
 
 // The largest of a term over a sensor's three axes (Kalibr takes one value per
 // sensor); an unresolved axis is an error.

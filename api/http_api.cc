@@ -53,6 +53,7 @@ const std::vector<HttpApi::Route>& Table() {
       {"POST", "/v1/devices/{serial}/runs/{run_id}/release", Release, nullptr, Scope::kAdmin, {}},
       {"POST", "/v1/devices/{serial}/runs/{run_id}/reject", Reject, nullptr, Scope::kAdmin, {}},
       {"GET", "/v1/devices/{serial}/drift", Drift, nullptr, Scope::kRead, {}},
+      {"GET", "/v1/devices/{serial}/thermal", Thermal, nullptr, Scope::kRead, {}},
       {"GET", "/v1/devices/{serial}/runs/{run_id}/samples", RunSamples, nullptr, Scope::kRead,
        {"file"}},
       {"GET", "/", DashboardPage, nullptr, std::nullopt, {}},

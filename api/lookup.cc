@@ -27,11 +27,14 @@ Lookup Tagged(std::string body, std::string content_type) {
   return lookup;
 }
 
-json Source(const StoredRun& r) {
+// Where a part comes from; temperature_c: the run's mean temperature (null when
+// its files had none, or for a thermal run, which covers a range).
+json Source(const StoredRun& r, const json& document) {
   return {{"run_id", std::to_string(r.run_id)},
           {"kind", r.kind},
           {"source", r.released ? "released" : "latest_accepted"},
-          {"recorded_at", FormatRfc3339(r.recorded_at_unix_s)}};
+          {"recorded_at", FormatRfc3339(r.recorded_at_unix_s)},
+          {"temperature_c", document.value("temperature_c", json(nullptr))}};
 }
 
 }  // namespace
@@ -73,7 +76,9 @@ Result<std::optional<json>> ComposeLookup(Store& store, const std::string& seria
   if (accel.from == nullptr) return std::optional<json>();
   const Chosen gyro = choose(Part::kGyroscope);
   const Chosen noise = choose(Part::kNoise);
+  const Chosen thermal = choose(Part::kThermal);
   const StoredRun& run = accel.from->run;
+  const json accel_source = Source(run, accel.from->document);
   json body = {{"device", serial},
                {"run_id", std::to_string(run.run_id)},
                {"source", run.released ? "released" : "latest_accepted"},
@@ -83,9 +88,13 @@ Result<std::optional<json>> ComposeLookup(Store& store, const std::string& seria
                {"accelerometer", accel.part},
                {"gyroscope", gyro.from ? gyro.part : json(nullptr)},
                {"noise", noise.from ? noise.part : json(nullptr)},
-               {"sources", {{"accelerometer", Source(run)}}}};
-  if (gyro.from) body["sources"]["gyroscope"] = Source(gyro.from->run);
-  if (noise.from) body["sources"]["noise"] = Source(noise.from->run);
+               {"thermal", thermal.from ? thermal.part : json(nullptr)},
+               {"calibration_temperature_c", accel_source["temperature_c"]},
+               {"sources", {{"accelerometer", accel_source}}}};
+  for (const auto& [part, chosen] : {std::pair{"gyroscope", &gyro}, std::pair{"noise", &noise},
+                                     std::pair{"thermal", &thermal}}) {
+    if (chosen->from) body["sources"][part] = Source(chosen->from->run, chosen->from->document);
+  }
   return std::optional<json>(std::move(body));
 }
 

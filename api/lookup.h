@@ -1,5 +1,5 @@
 // What a device applies now (GET /v1/devices/{serial}/calibration): each part,
-// accelerometer, gyroscope and noise, from the current run of the kinds that
+// accelerometer, gyroscope, noise and thermal, from the current run of the kinds that
 // supply it (RunKind::LookupPart, rank); composed once per format and kept until
 // the store changes; its ETag, and If-None-Match.
 #pragma once
@@ -24,7 +24,10 @@ struct Lookup {
 
 // The lookup document: {device, run_id, source, recorded_at, mode, gravity_m_s2
 // (of the accelerometer's run), accelerometer, gyroscope, noise (null without an
-// Allan run), sources {part: {run_id, kind, source, recorded_at}}}. Current run of
+// Allan run), thermal ({accelerometer, gyroscope} models, null without a thermal
+// run), calibration_temperature_c (the accelerometer's run's mean temperature, at
+// which its biases hold; null when unknown), sources {part: {run_id, kind, source,
+// recorded_at, temperature_c}}}. Current run of
 // a kind: its released run, else its latest accepted one. Among kinds supplying a
 // part the highest rank wins, then a released run, then the most recent.
 // nullopt when no run supplies the accelerometer.

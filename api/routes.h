@@ -93,6 +93,7 @@ Reply GetDevice(ApiContext&, const Call&);
 Reply CurrentCalibration(ApiContext&, const Call&);
 std::optional<Reply> CurrentCalibrationFromMemory(ApiContext&, const Call&);
 Reply Drift(ApiContext&, const Call&);
+Reply Thermal(ApiContext&, const Call&);
 
 // Runs (routes_runs.cc).
 Reply Upload(ApiContext&, const Call&);

@@ -1,4 +1,5 @@
-// Devices: the fleet list, one device, what it applies now (the lookup) and its drift.
+// Devices: the fleet list, one device, what it applies now (the lookup), its drift and
+// its parameters against temperature.
 #include <algorithm>
 
 #include "api/drift.h"
@@ -27,6 +28,17 @@ Reply LookupReply(const Lookup& lookup, const Call& call) {
   return std::move(Reply::Content(lookup.body, lookup.content_type)
                        .Header("ETag", lookup.etag)
                        .Header("Cache-Control", "no-cache"));
+}
+
+// A document composed from the device's accepted runs (ComposeDrift, ComposeThermal).
+Reply Composed(ApiContext& c, const Call& call,
+               Result<std::optional<json>> (*compose)(Store&, const std::string&)) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return Problem(serial.status());
+  Result<std::optional<json>> body = compose(c.store, *serial);
+  if (!body.ok()) return Problem(body.status());
+  if (!*body) return Problem(Status::NotFound("device " + *serial + " has no accepted run"));
+  return Reply::Json(**body);
 }
 
 }  // namespace
@@ -88,13 +100,8 @@ std::optional<Reply> CurrentCalibrationFromMemory(ApiContext& c, const Call& cal
   return LookupReply(*lookup, call);
 }
 
-Reply Drift(ApiContext& c, const Call& call) {
-  Result<std::string> serial = Serial(call);
-  if (!serial.ok()) return Problem(serial.status());
-  Result<std::optional<json>> drift = ComposeDrift(c.store, *serial);
-  if (!drift.ok()) return Problem(drift.status());
-  if (!*drift) return Problem(Status::NotFound("device " + *serial + " has no accepted run"));
-  return Reply::Json(**drift);
-}
+Reply Drift(ApiContext& c, const Call& call) { return Composed(c, call, ComposeDrift); }
+
+Reply Thermal(ApiContext& c, const Call& call) { return Composed(c, call, ComposeThermal); }
 
 }  // namespace imucal::routes

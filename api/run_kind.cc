@@ -9,14 +9,16 @@ std::string_view Name(Part part) {
   switch (part) {
     case Part::kAccelerometer: return "accelerometer";
     case Part::kGyroscope: return "gyroscope";
-    case Part::kNoise: break;
+    case Part::kNoise: return "noise";
+    case Part::kThermal: break;
   }
-  return "noise";
+  return "thermal";
 }
 
 const std::vector<const RunKind*>& RunKinds() {
   static const std::vector<const RunKind*> kinds = {&SixPositionKind(), &AllanKind(),
-                                                    &RateTableKind(), &MultiPositionKind()};
+                                                    &RateTableKind(), &MultiPositionKind(),
+                                                    &ThermalKind()};
   return kinds;
 }
 

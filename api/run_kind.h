@@ -1,7 +1,7 @@
-// A kind of calibration run (six_position, allan, rate_table, multi_position): one
-// module per kind (api/kinds/NAME.cc) owns its option fields and their bounds, its
-// computation over the core, its JSON, and its part in the device's lookup and
-// drift. The rest of the service asks the registry (FindKind, RunKinds) and never
+// A kind of calibration run (six_position, allan, rate_table, multi_position,
+// thermal): one module per kind (api/kinds/NAME.cc) owns its option fields and
+// their bounds, its computation over the core, its JSON, and its part in the
+// device's lookup and drift. The rest of the service asks the registry (FindKind, RunKinds) and never
 // compares kind names. The README's layout section lists what a new kind adds.
 #pragma once
 
@@ -38,8 +38,8 @@ struct ComputedRun {
 
 // The parts of what a device applies (GET /v1/devices/{serial}/calibration), each
 // fed by the runs of the kinds that supply it.
-enum class Part { kAccelerometer, kGyroscope, kNoise };
-std::string_view Name(Part part);  // "accelerometer", "gyroscope", "noise"
+enum class Part { kAccelerometer, kGyroscope, kNoise, kThermal };
+std::string_view Name(Part part);  // "accelerometer", "gyroscope", "noise", "thermal"
 
 class RunKind {
  public:
@@ -85,7 +85,7 @@ class RunKind {
 const std::vector<const RunKind*>& RunKinds();
 // The kind called `name`, or nullptr.
 const RunKind* FindKind(std::string_view name);
-// "six_position, allan, rate_table, multi_position".
+// "six_position, allan, rate_table, multi_position, thermal".
 std::string KindNames();
 // The kinds that supply `part`, "six_position or multi_position".
 std::string KindsSupplying(Part part);
@@ -95,5 +95,6 @@ const RunKind& SixPositionKind();
 const RunKind& AllanKind();
 const RunKind& RateTableKind();
 const RunKind& MultiPositionKind();
+const RunKind& ThermalKind();
 
 }  // namespace imucal

@@ -44,11 +44,11 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
   for (const auto& [key, value] : pose.items()) {
     static const std::vector<std::string> kKnown = {"file",     "orientation", "samples",
                                                     "accel_mean", "gyro_mean", "accel_std",
-                                                    "gyro_std"};
+                                                    "gyro_std", "temperature_c"};
     if (std::find(kKnown.begin(), kKnown.end(), key) == kKnown.end()) {
       return Status::Malformed("field " + where + "." + key + " is not one a pose summary has "
                                "(file, orientation, samples, accel_mean, gyro_mean, accel_std, "
-                               "gyro_std)");
+                               "gyro_std, temperature_c)");
     }
   }
   PositionSummary p;
@@ -75,6 +75,12 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
     }
     samples = n.get<std::size_t>();
     p.rows = *samples;
+  }
+  if (pose.contains("temperature_c")) {
+    if (!pose["temperature_c"].is_number()) {
+      return Status::Malformed("field " + where + ".temperature_c must be a number (°C)");
+    }
+    p.temperature_c = pose["temperature_c"].get<double>();
   }
   for (int sensor = 0; sensor < 2; ++sensor) {
     Result<Eigen::Vector3d> mean = PoseVector(pose, sensor ? "gyro_mean" : "accel_mean", where);
@@ -107,6 +113,7 @@ json SummaryIdentity(const std::vector<PositionSummary>& summaries) {
                      {"gyro_mean", {p.channels[3].mean, p.channels[4].mean, p.channels[5].mean}},
                      {"accel_std_error", {se(0), se(1), se(2)}},
                      {"gyro_std_error", {se(3), se(4), se(5)}}});
+    if (p.temperature_c) poses.back()["temperature_c"] = *p.temperature_c;
   }
   return poses;
 }
@@ -167,7 +174,7 @@ Result<UploadRequest> ReadJsonUpload(std::string_view body) {
   if (!doc.contains("positions") || !doc["positions"].is_array() || doc["positions"].empty() ||
       doc["positions"].size() > 64) {
     return Status::Malformed("field positions must be an array of 1 to 64 pose summaries "
-                             "({accel_mean, gyro_mean, accel_std?, gyro_std?, samples?})");
+                             "({accel_mean, gyro_mean, accel_std?, gyro_std?, samples?, temperature_c?})");
   }
   for (std::size_t i = 0; i < doc["positions"].size(); ++i) {
     Result<PositionSummary> p = ReadPose(doc["positions"][i], i);

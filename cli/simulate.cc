@@ -29,8 +29,9 @@ constexpr const char* kUsage =
     "                       [--names shuffled|seed] [--prefix P]\n"
     "                       [--gyro-n N] [--gyro-b B] [--gyro-k K] [--accel-n N] [--accel-b B]\n"
     "                       [--accel-k K] [--rates-deg-s R1,R2,...] [--no-static-step]\n"
-    "                       [--poses N] [--counts] [--order N]\n"
-    "six_position (default): six Xsens text exports, one per pose (--seconds each, 60);\n"
+    "                       [--poses N] [--counts] [--order N] [--temperature-c T]\n"
+    "six_position (default): six Xsens text exports, one per pose (--seconds each, 60), with\n"
+    "  --temperature-c a Temperature column and the biases moved to that temperature;\n"
     "static: one recording (--seconds, default 10800) with the noise figures N (unit/sqrt(Hz)),\n"
     "  B (unit) and K (unit/sqrt(s)) in SI, the grade's where not given;\n"
     "rate_table: for +x, +y, +z up, a static step and each rate both ways (--seconds per step,\n"
@@ -54,6 +55,13 @@ std::string SeedName(Orientation o) {
          (o.sign > 0 ? "_up" : "_down") + ".txt";
 }
 
+// A truth's Δb(T) polynomial: {order, reference_temperature_c, coefficients [x, y, z]}.
+nlohmann::json Polynomial(const ThermalModel& m) {
+  return {{"order", m.order},
+          {"reference_temperature_c", m.reference_temperature_c},
+          {"coefficients", {m.coefficients[0], m.coefficients[1], m.coefficients[2]}}};
+}
+
 }  // namespace
 
 int Simulate(int argc, char** argv) {
@@ -65,7 +73,7 @@ int Simulate(int argc, char** argv) {
        {"prefix", true}, {"kind", true}, {"gyro-n", true}, {"gyro-b", true}, {"gyro-k", true},
        {"accel-n", true}, {"accel-b", true}, {"accel-k", true}, {"rates-deg-s", true},
        {"no-static-step", false}, {"poses", true}, {"counts", false}, {"order", true},
-       {"help", false}});
+       {"temperature-c", true}, {"help", false}});
   if (!args.ok()) return Fail("simulate", args.status().message() + "\n" + kUsage, 2);
   if (args->Has("help")) {
     std::cout << kUsage << "\n";
@@ -149,6 +157,19 @@ int Simulate(int argc, char** argv) {
     if (!(*v >= 0)) return Fail("simulate", std::string("--") + n.flag + " must be >= 0", 2);
     *n.value = *v;
   }
+  // The unit's change of bias with temperature, from --unit as well.
+  Result<double> order = args->Number("order", 3);
+  Result<std::optional<double>> temperature = args->OptionalNumber("temperature-c");
+  if (!order.ok() || !(*order >= 1 && *order <= 5) || *order != std::floor(*order)) {
+    return Fail("simulate", "--order must be a whole number from 1 to 5", 2);
+  }
+  if (!temperature.ok() || (*temperature && !(**temperature >= -40 && **temperature <= 85))) {
+    return Fail("simulate", "--temperature-c must be a number in -40..85", 2);
+  }
+  const ThermalTruth thermal =
+      RandomThermalTruth(static_cast<int>(*order), static_cast<std::uint64_t>(*unit));
+  sim.temperature_c = *temperature;
+  sim.thermal = thermal;
   const auto write = [&](const std::string& name, const XsensTable& table) {
     return WriteFile((std::filesystem::path(*out) / (prefix + name)).string(),
                      WriteXsensText(table, format));
@@ -183,32 +204,23 @@ int Simulate(int argc, char** argv) {
     files["static"] = prefix + "static.txt";
     written = 1;
   } else if (kind == "thermal") {
-    Result<double> order = args->Number("order", 3);
-    if (!order.ok() || !(*order >= 1 && *order <= 5) || *order != std::floor(*order)) {
-      return Fail("simulate", "--order must be a whole number from 1 to 5", 2);
-    }
     ThermalSimulation th;
     th.seconds = sim.seconds;
     th.rate_hz = sim.rate_hz;
     th.latitude_deg = sim.latitude_deg;
     th.seed = sim.seed;
     th.device_id = sim.device_id;
-    th.truth = RandomThermalTruth(static_cast<int>(*order), static_cast<std::uint64_t>(*unit));
+    th.truth = thermal;
     if (Status s = write("warmup.txt", SimulateThermal(imu, th)); !s.ok()) return Fail("simulate", s.message());
-    const auto polynomial = [](const ThermalModel& m) {
-      return nlohmann::json{{"order", m.order},
-                            {"reference_temperature_c", m.reference_temperature_c},
-                            {"coefficients", {m.coefficients[0], m.coefficients[1], m.coefficients[2]}}};
-    };
     const nlohmann::json truth = {
         {"kind", kind}, {"seed", sim.seed}, {"unit", *unit},
         {"files", {{"warmup", prefix + "warmup.txt"}}},
         {"temperature", {{"start_c", th.start_c}, {"end_c", th.end_c}, {"time_constant_s", th.time_constant_s},
                          {"sensor_lag_s", th.sensor_lag_s}, {"sensor_noise_c", th.sensor_noise_c}}},
         {"accelerometer", {{"bias_walk_m_s2_sqrt_s", imu.accel_bias_walk},
-                           {"thermal", polynomial(th.truth.accel)}}},
+                           {"thermal", Polynomial(th.truth.accel)}}},
         {"gyroscope", {{"bias_walk_rad_s_sqrt_s", imu.gyro_bias_walk},
-                       {"thermal", polynomial(th.truth.gyro)}}}};
+                       {"thermal", Polynomial(th.truth.gyro)}}}};
     const std::string truth_path = (std::filesystem::path(*out) / (prefix + "truth.json")).string();
     if (Status st = WriteFile(truth_path, truth.dump(2) + "\n"); !st.ok()) return Fail("simulate", st.message());
     std::cout << "wrote 1 recording and " << truth_path << "\n";
@@ -294,7 +306,7 @@ int Simulate(int argc, char** argv) {
     files = manifest;
   }
   const double g = sim.gravity_m_s2.value_or(NormalGravity(sim.latitude_deg, sim.height_m));
-  const nlohmann::json truth = {
+  nlohmann::json truth = {
       {"kind", kind},
       {"grade", Name(*grade)},
       {"seed", sim.seed},
@@ -323,6 +335,11 @@ int Simulate(int argc, char** argv) {
         {"bias_walk", imu.gyro_bias_walk}}},
       {"spike_probability", imu.spike_probability},
   };
+  if (sim.temperature_c) {  // the biases above are at 25 °C; at temperature_c add Δb
+    truth["temperature_c"] = *sim.temperature_c;
+    truth["accelerometer"]["thermal"] = Polynomial(thermal.accel);
+    truth["gyroscope"]["thermal"] = Polynomial(thermal.gyro);
+  }
   const std::string truth_path = (std::filesystem::path(*out) / (prefix + "truth.json")).string();
   if (Status s = WriteFile(truth_path, truth.dump(2) + "\n"); !s.ok()) {
     return Fail("simulate", s.message());

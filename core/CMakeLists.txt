@@ -9,6 +9,7 @@ add_library(imucal_core
   rate_table.cc
   position_summary.cc
   run_to_run.cc
+  temperature_trend.cc
   simulator.cc
   sensor_series.cc
   six_position.cc

@@ -185,6 +185,11 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
                               norm_std, options.max_accel_norm_std_m_s2));
     }
   }
+  if (!rec.temperature_c.empty()) {
+    double sum = 0;
+    for (double t : rec.temperature_c) sum += t;
+    summary.temperature_c = sum / rec.temperature_c.size();
+  }
   if (Status s = CheckSummary(summary, options); !s.ok()) return s;
   return summary;
 }
@@ -205,6 +210,13 @@ Status CheckSummary(const PositionSummary& p, const SummaryOptions& options) {
                                   " samples; at least " + std::to_string(options.min_samples) +
                                   " are needed");
     }
+  }
+  if (p.temperature_c && !(*p.temperature_c >= options.min_temperature_c &&
+                           *p.temperature_c <= options.max_temperature_c)) {
+    return Status::InvalidInput(
+        p.file + Format(": a mean temperature of %.3g °C is not one of an IMU at work (%.0f to "
+                        "%.0f °C): the column is likely in another unit or not a temperature",
+                        *p.temperature_c, options.min_temperature_c, options.max_temperature_c));
   }
   const double rate = p.gyro_mean().stableNorm();  // no overflow of 1e300 to inf
   if (!(rate <= options.max_rate_rad_s)) {

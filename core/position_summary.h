@@ -33,6 +33,7 @@ struct PositionSummary {
   std::string device_id;             // from the file header, when it had one
   std::size_t rows = 0;              // samples in the file (0 for client summaries)
   std::array<ChannelSummary, kChannelCount> channels;
+  std::optional<double> temperature_c;  // mean of the file's temperature, when it has one
 
   Eigen::Vector3d accel_mean() const;
   Eigen::Vector3d gyro_mean() const;
@@ -44,6 +45,7 @@ struct SummaryOptions {
   double max_motion_deg = 2.0;          // largest change of the gravity direction
   double max_rate_rad_s = 0.1;          // largest mean rate over any window
   double max_accel_norm_std_m_s2 = 0.5; // largest spread of |f| (shaking)
+  double min_temperature_c = -60, max_temperature_c = 130;  // plausible IMU temperatures
 };
 
 // Filters each channel (ZScoreFilter), averages it, and rejects a recording that
@@ -60,7 +62,8 @@ Result<PositionSummary> SummarizePosition(const Recording& recording,
 // static pose does not turn; a larger one is likely deg/s declared as rad/s);
 // standard deviations that are finite, not negative, and within what a still IMU
 // shows (max_accel_norm_std_m_s2 per accelerometer axis, max_rate_rad_s per
-// gyroscope axis); at least min_samples samples where a count is given. Errors
+// gyroscope axis); at least min_samples samples where a count is given; a
+// temperature, where given, within the plausible range. Errors
 // (kInvalidInput) name the file (or positions[i]) and the field.
 Status CheckSummary(const PositionSummary& summary, const SummaryOptions& options);
 

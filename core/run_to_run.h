@@ -20,6 +20,7 @@ struct RunParameters {
   Eigen::Vector3d accel_scale_factor = Eigen::Vector3d::Zero();  // dimensionless
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();           // rad/s
   std::optional<Eigen::Vector3d> gyro_scale_factor;              // when observable
+  std::optional<double> temperature_c;  // the run's mean temperature, when its files had one
 };
 
 // A run is flagged when a parameter is farther than its tolerance from the median

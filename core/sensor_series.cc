@@ -34,6 +34,11 @@ Result<TriaxialSeries> ReadSensorText(std::string_view text, const std::string& 
   TriaxialSeries out;
   out.source = source;
   out.device_id = recording->device_id;
+  if (!recording->temperature_c.empty()) {
+    double sum = 0;
+    for (double t : recording->temperature_c) sum += t;
+    out.mean_temperature_c = sum / recording->temperature_c.size();
+  }
   const int first = sensor == Sensor::kAccelerometer ? 0 : 3;
   for (int a = 0; a < 3; ++a) {
     out.axes[a] = std::move(recording->channels[first + a]);

@@ -228,8 +228,20 @@ std::vector<SimulatedPose> SimulateSixPosition(const ImuErrorModel& imu,
     pose.orientation = Orientation::FromIndex(index);
     const Eigen::Matrix3d c_nb =
         PoseAttitude(pose.orientation, angle(rng), sim.tilt_deg * kRadPerDeg, angle(rng));
-    pose.table = Record(imu, earth, sim.rate_hz, n, sim.device_id, rng,
-                        [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; });
+    const std::array<Eigen::Vector3d, 2> change =
+        sim.temperature_c ? std::array<Eigen::Vector3d, 2>{sim.thermal.accel.Change(*sim.temperature_c),
+                                                           sim.thermal.gyro.Change(*sim.temperature_c)}
+                          : std::array<Eigen::Vector3d, 2>{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    pose.table = Record(
+        imu, earth, sim.rate_hz, n, sim.device_id, rng,
+        [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; },
+        [&](double) { return change; });
+    if (sim.temperature_c) {
+      std::normal_distribution<double> noise(0, 0.05);
+      XsensColumn reading{"Temperature", std::vector<double>(n), 4};
+      for (double& t : reading.values) t = *sim.temperature_c + noise(rng);
+      pose.table.columns.insert(pose.table.columns.begin() + 2, std::move(reading));
+    }
     poses.push_back(std::move(pose));
   }
   return poses;

@@ -49,6 +49,12 @@ std::string_view Name(ImuGrade grade);
 // ranges, with the grade's noise figures. Deterministic for a given seed.
 ImuErrorModel RandomErrorModel(ImuGrade grade, std::uint64_t seed);
 
+// A thermal run's truth: each sensor's Δb(T) (core/thermal.h), about 25 °C and not
+// clamped to a range.
+struct ThermalTruth {
+  ThermalModel accel, gyro;
+};
+
 struct SixPositionSimulation {
   double seconds = 60;       // per pose
   double rate_hz = 100;
@@ -58,6 +64,10 @@ struct SixPositionSimulation {
   double tilt_deg = 0;       // fixture error: each pose tilted by this angle, random azimuth
   std::uint64_t seed = 1;
   std::string device_id = "SIM00001";
+  // The IMU's temperature during the test: the files get a Temperature column
+  // (0.05 °C noise) and the biases move by `thermal`'s Δb at it.
+  std::optional<double> temperature_c;
+  ThermalTruth thermal;
 };
 
 struct SimulatedPose {
@@ -99,11 +109,6 @@ struct SimulatedRateStep {
 std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
                                                  const RateTableSimulation& sim);
 
-// A thermal run's truth: each sensor's Δb(T) (core/thermal.h), about 25 °C and not
-// clamped to a range.
-struct ThermalTruth {
-  ThermalModel accel, gyro;
-};
 // Coefficients of order `order`, each term the size a MEMS IMU's has (a few tenths
 // of a deg/s and up to 0.1 m/s² 20 °C from the reference), signs at random.
 ThermalTruth RandomThermalTruth(int order, std::uint64_t seed);

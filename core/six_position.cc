@@ -286,6 +286,14 @@ Result<SixPositionCalibration> CalibrateSixPosition(std::vector<PositionSummary>
   if (!ordered.ok()) return ordered.status();
   cal.positions = std::move(ordered.value());
   const auto& ps = cal.positions;
+  double temperature_sum = 0;
+  int with_temperature = 0;
+  for (const CalibratedPosition& p : ps) {
+    if (!p.summary.temperature_c) continue;
+    temperature_sum += *p.summary.temperature_c;
+    ++with_temperature;
+  }
+  if (with_temperature > 0) cal.temperature_c = temperature_sum / with_temperature;
 
   AccelCalibration& acc = cal.accelerometer;
   acc.two_position = TwoPosition(ps, 0, cal.gravity_m_s2);

@@ -95,6 +95,9 @@ struct SixPositionCalibration {
   AccelCalibration accelerometer;
   GyroCalibration gyroscope;
   std::vector<CalibratedPosition> positions;  // in the order +x, -x, +y, -y, +z, -z
+  // The mean temperature of the poses that have one (the biases were measured at
+  // it; a thermal model corrects from it), nullopt when none has.
+  std::optional<double> temperature_c;
 };
 
 // Calibrates from six static poses given in any order. Each pose's orientation is

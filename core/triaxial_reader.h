@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,8 @@ struct TriaxialSeries {
   std::string device_id;  // an Xsens export's DeviceId header (ReadSensorText); else empty
   std::vector<double> time_s;
   std::array<std::vector<double>, 3> axes;
+  // The mean of an Xsens export's Temperature column (ReadSensorText); else none.
+  std::optional<double> mean_temperature_c;
 
   std::size_t size() const { return time_s.size(); }
 };

@@ -92,6 +92,9 @@ class MultiPosition final : public RunKind {
     out.device_id = accel->device_id.empty() ? gyro->device_id : accel->device_id;
     out.document = ToJson(*cal, accel_counts ? "counts" : "m/s2", gyro_counts ? "counts" : "rad/s");
     if (!site.gravity_m_s2) kinds::NoteSite(site, &out.document);
+    const std::optional<double> temperature =
+        accel->mean_temperature_c ? accel->mean_temperature_c : gyro->mean_temperature_c;
+    out.document["temperature_c"] = temperature ? json(*temperature) : json(nullptr);
     out.options = kinds::CanonicalOptions(name(), "standard", site, units, 2.5);
     if (accel_counts) out.options["accel_unit"] = "counts";
     if (gyro_counts) out.options["gyro_unit"] = "counts";

@@ -1,5 +1,8 @@
 #include "api/exports.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <map>
 #include <regex>
 #include <sstream>
@@ -8,6 +11,8 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "api/thermal_json.h"
 
 namespace imucal {
 namespace {
@@ -105,6 +110,116 @@ TEST(ExportsTest, ArduPilotParametersAreNameCommaValueWithItsNames) {
     if (kind == "scale") return std::string("INS_ACCSCAL_") + axis;
     return std::string("INS_GYROFFS_") + axis;
   });
+}
+
+// A thermal model of `order` about `reference_c` over [-8.5, 47.2] °C, each term
+// of a MEMS size at 20 °C from the reference.
+ThermalModel Model(int order, double reference_c, double size) {
+  ThermalModel m;
+  m.order = order;
+  m.reference_temperature_c = reference_c;
+  m.temperature_range_c = {-8.5, 47.2};
+  for (int a = 0; a < 3; ++a) {
+    for (int k = 1; k <= order; ++k) {
+      m.coefficients[a].push_back(size * (a % 2 ? -1 : 1) * (1 + 0.3 * a + 0.2 * k) / std::pow(20.0, k));
+      m.coefficient_std_errors[a].push_back(0);
+    }
+  }
+  return m;
+}
+
+json ThermalLookup(const ThermalModel& accel, const ThermalModel& gyro, json accel_c, json gyro_c) {
+  json l = Lookup();
+  l["thermal"] = {{"accelerometer", ThermalModelJson(accel, "m/s2")},
+                  {"gyroscope", ThermalModelJson(gyro, "rad/s")}};
+  l["sources"] = {{"accelerometer", {{"run_id", "7"}, {"kind", "six_position"}, {"temperature_c", accel_c}}},
+                  {"gyroscope", {{"run_id", "8"}, {"kind", "rate_table"}, {"temperature_c", gyro_c}}},
+                  {"thermal", {{"run_id", "9"}, {"kind", "thermal"}, {"temperature_c", nullptr}}}};
+  return l;
+}
+
+// Name -> value of a parameter file: QGroundControl's (tab-separated, 5 fields)
+// or Mission Planner's (NAME,VALUE).
+std::map<std::string, double> Parameters(const std::string& body, char separator) {
+  std::map<std::string, double> p;
+  for (const std::string& line : Lines(body)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> f = Split(line, separator);
+    p[f[separator == '\t' ? 2 : 0]] = std::stod(f[separator == '\t' ? 3 : 1]);
+  }
+  return p;
+}
+
+// The autopilots' documented onboard formulas, applied to the exported parameters,
+// against imucal's correction Δb(T) − Δb(T_cal) (both clamped to the range), from
+// below the range to above it, for orders 1 to 3, references inside and outside
+// the range, and calibration temperatures inside, above and below it.
+TEST(ExportsTest, ThermalParametersReproduceTheCorrectionAsPx4AndArduPilotApplyThem) {
+  const struct {
+    int order;
+    double reference_c, accel_cal_c, gyro_cal_c;
+  } cases[] = {{1, 20.35, 21.7, 21.7}, {2, 12.3, 55, 30.1}, {3, 40, -20, 3.5}, {3, 35, 24.9, 24.9}};
+  for (const auto& c : cases) {
+    const ThermalModel models[2] = {Model(c.order, c.reference_c, 0.05), Model(c.order, c.reference_c - 3, 0.005)};
+    const double cal_c[2] = {c.accel_cal_c, c.gyro_cal_c};
+    const json lookup = ThermalLookup(models[0], models[1], cal_c[0], cal_c[1]);
+    Result<Exported> px4 = ExportLookup(lookup, ExportFormat::kPx4);
+    ASSERT_TRUE(px4.ok()) << px4.status().message();
+    Result<Exported> ardupilot = ExportLookup(lookup, ExportFormat::kArduPilot);
+    ASSERT_TRUE(ardupilot.ok()) << ardupilot.status().message();
+    const std::map<std::string, double> p = Parameters(px4->body, '\t');
+    const std::map<std::string, double> a = Parameters(ardupilot->body, ',');
+    EXPECT_EQ(p.at("TC_A_ENABLE"), 1);
+    EXPECT_EQ(p.at("TC_G_ENABLE"), 1);
+    EXPECT_EQ(a.at("INS_TCAL1_ENABLE"), 1);
+    EXPECT_NE(px4->body.find("1\t1\tTC_A_ENABLE\t1\t6\n"), std::string::npos) << "an int32";
+    for (int s = 0; s < 2; ++s) {
+      const std::string tc = s ? "TC_G0_" : "TC_A0_", ins = s ? "GYR" : "ACC";
+      const double ap_cal = std::clamp(a.at("INS_" + ins + "1_CALTEMP"), a.at("INS_TCAL1_TMIN"),
+                                       a.at("INS_TCAL1_TMAX"));
+      for (int axis = 0; axis < 3; ++axis) {
+        const std::string ax = std::to_string(axis);
+        const auto px4_offset = [&](double t) {  // TemperatureCompensation::calc_thermal_offsets_3D
+          const double dt = std::clamp(t, p.at(tc + "TMIN"), p.at(tc + "TMAX")) - p.at(tc + "TREF");
+          return p.at(tc + "X0_" + ax) + p.at(tc + "X1_" + ax) * dt + p.at(tc + "X2_" + ax) * dt * dt +
+                 p.at(tc + "X3_" + ax) * dt * dt * dt;
+        };
+        const auto poly = [&](double d) {  // AP_InertialSensor_TCal::polynomial_eval
+          const std::string n = "INS_TCAL1_" + ins;
+          const std::string x(1, "XYZ"[axis]);
+          return (a.at(n + "1_" + x) + (a.at(n + "2_" + x) + a.at(n + "3_" + x) * d) * d) * d * 1e-6;
+        };
+        const auto ardupilot_offset = [&](double t) {  // what correct_sensor subtracts
+          const double clamped = std::clamp(t, a.at("INS_TCAL1_TMIN"), a.at("INS_TCAL1_TMAX"));
+          return poly(clamped - 35) - poly(ap_cal - 35);
+        };
+        double largest = 0;
+        for (double t = -30; t <= 70; t += 0.25) {
+          largest = std::max(largest, std::abs(models[s].Change(t)[axis] - models[s].Change(cal_c[s])[axis]));
+        }
+        ASSERT_GT(largest, 0);
+        for (double t = -30; t <= 70; t += 0.25) {
+          const double ours = models[s].Change(t)[axis] - models[s].Change(cal_c[s])[axis];
+          EXPECT_NEAR(px4_offset(t), ours, 1e-6 * largest) << tc << ax << " at " << t << " °C";
+          EXPECT_NEAR(ardupilot_offset(t), ours, 1e-6 * largest) << ins << ax << " at " << t << " °C";
+        }
+      }
+    }
+  }
+}
+
+TEST(ExportsTest, ThermalExportsRefuseAnOrderAbove3AndAnUnknownCalibrationTemperature) {
+  for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
+    Result<Exported> order4 = ExportLookup(ThermalLookup(Model(4, 20, 0.05), Model(3, 20, 0.005), 20, 20), f);
+    EXPECT_EQ(order4.status().code(), StatusCode::kInvalidInput);
+    EXPECT_NE(order4.status().message().find("accelerometer's thermal model is of order 4"), std::string::npos)
+        << order4.status().message();
+    Result<Exported> unknown = ExportLookup(ThermalLookup(Model(3, 20, 0.05), Model(3, 20, 0.005), 20, nullptr), f);
+    EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidInput);
+    EXPECT_NE(unknown.status().message().find("gyroscope's biases were measured, and its run (8, rate_table) has none"),
+              std::string::npos)
+        << unknown.status().message();
+  }
 }
 
 TEST(ExportsTest, AutopilotsRefuseACalibrationInCounts) {

@@ -96,7 +96,10 @@ TEST_P(ThermalTruthTest, RecoversTheBiasChangeOfASimulatedWarmup) {
 INSTANTIATE_TEST_SUITE_P(
     OrdersSitesAndOrientations, ThermalTruthTest,
     ::testing::Values(Case{1, {2, 1}, 52.239, 1}, Case{2, {0, -1}, 0.0, 2}, Case{3, {1, 1}, -33.9, 3},
-                      Case{3, {2, -1}, 64.1, 4}, Case{2, {1, -1}, 35.7, 5}, Case{1, {0, 1}, -12.0, 6}));
+                      Case{3, {2, -1}, 64.1, 4}, Case{2, {1, -1}, 35.7, 5}, Case{1, {0, 1}, -12.0, 6}),
+    [](const ::testing::TestParamInfo<Case>& info) {  // "Order3_Seed4"
+      return "Order" + std::to_string(info.param.order) + "_Seed" + std::to_string(info.param.seed);
+    });
 
 // Heating then cooling shows the reading's lag as hysteresis: τ is estimated, and
 // the change recovered as well as with τ given.

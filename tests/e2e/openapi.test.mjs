@@ -187,6 +187,18 @@ test('runs of every kind, through every route, match the spec', async () => {
     key: w, form: formOf(mpc, { kind: 'multi_position', accel_file: 'acc.txt', gyro_file: 'gyro.txt',
                                 accel_unit: 'counts', gyro_unit: 'counts' }) });
   assert.equal(counts.status, 201, counts.text);
+  // SIM00003: six-position runs at three temperatures and a thermal run.
+  for (const [i, t] of ['5', '20', '35'].entries()) {
+    const hot = simulate(`six${t}`, '--unit', '3', '--seed', String(10 + i), '--seconds', '20',
+                         '--temperature-c', t, '--device-id', 'SIM00003');
+    const run = await call('POST', '/v1/devices/SIM00003/runs', { key: w, form: formOf(hot) });
+    assert.equal(run.status, 201, run.text);
+  }
+  const warmup = simulate('warmup', '--kind', 'thermal', '--unit', '3', '--seconds', '1800', '--rate-hz', '10',
+                          '--device-id', 'SIM00003');
+  const thermal = await call('POST', '/v1/devices/SIM00003/runs', { key: w, form: formOf(warmup, { kind: 'thermal' }) });
+  assert.equal(thermal.status, 201, thermal.text);
+  assert.equal((await call('POST', '/v1/calibrate', { key: w, form: formOf(warmup, { kind: 'thermal', order: 'auto' }) })).status, 200);
 
   for (const form of [formOf(six), formOf(stat, { kind: 'allan' })]) {
     assert.equal((await call('POST', '/v1/calibrate', { key: w, form })).status, 200);
@@ -196,6 +208,8 @@ test('runs of every kind, through every route, match the spec', async () => {
   for (const run of [up, seed, summaries, allan, table, multi]) {
     assert.equal((await call('GET', `/v1/devices/SIM00001/runs/${run.json.run_id}`, { key: r })).status, 200);
   }
+  assert.equal((await call('GET', `/v1/devices/SIM00003/runs/${thermal.json.run_id}`, { key: r })).status, 200);
+  assert.equal((await call('GET', '/v1/devices/SIM00003/runs', { key: r })).status, 200);
   assert.equal((await call('GET', `/v1/devices/SIM00002/runs/${counts.json.run_id}`, { key: r })).status, 200);
   const page = await call('GET', '/v1/devices/SIM00001/runs?limit=3', { key: r });
   assert.equal(page.status, 200);
@@ -203,12 +217,21 @@ test('runs of every kind, through every route, match the spec', async () => {
   assert.equal((await call('GET', '/v1/devices', { key: r })).status, 200);
   assert.equal((await call('GET', '/v1/devices?limit=1', { key: r })).status, 200);
   assert.equal((await call('GET', '/v1/devices/SIM00001', { key: r })).status, 200);
-  for (const device of ['SIM00001', 'SIM00002']) {
+  for (const device of ['SIM00001', 'SIM00002', 'SIM00003']) {
     const lookup = await call('GET', `/v1/devices/${device}/calibration`, { key: r });
     assert.equal(lookup.status, 200);
     const etag = lookup.headers.get('etag');
     assert.equal((await call('GET', `/v1/devices/${device}/calibration`, { key: r, headers: { 'If-None-Match': etag } })).status, 304);
     assert.equal((await call('GET', `/v1/devices/${device}/drift`, { key: r })).status, 200);
+    assert.equal((await call('GET', `/v1/devices/${device}/thermal`, { key: r })).status, 200);
+  }
+  const trend = await call('GET', '/v1/devices/SIM00003/thermal', { key: r });
+  assert.notEqual(trend.json.trend, null, trend.text);
+  assert.notEqual(trend.json.thermal_model.explains, null, trend.text);
+  for (const format of ['px4', 'ardupilot']) {
+    const e = await call('GET', `/v1/devices/SIM00003/calibration?format=${format}`, { key: r });
+    assert.equal(e.status, 200, `${format}: ${e.text}`);
+    assert.match(e.text, format === 'px4' ? /TC_A0_X3_2/ : /INS_TCAL1_GYR3_Z/);
   }
   for (const format of ['json', 'px4', 'ardupilot', 'kalibr', 'csv']) {
     const e = await call('GET', `/v1/devices/SIM00001/calibration?format=${format}`, { key: r });
@@ -243,6 +266,9 @@ test('errors of every kind match the spec', async () => {
     ['GET', '/v1/devices/NOPE', { key: r }, 404],
     ['GET', '/v1/devices/NOPE/calibration', { key: r }, 404],
     ['GET', '/v1/devices/NOPE/drift', { key: r }, 404],
+    ['GET', '/v1/devices/NOPE/thermal', { key: r }, 404],
+    ['POST', '/v1/devices/SIM00001/runs', { key: w, form: formOf(six, { kind: 'thermal' }, (f) => f.endsWith('1.txt')) }, 422],
+    ['POST', '/v1/devices/SIM00001/runs', { key: w, form: formOf(six, { kind: 'thermal', order: '7' }, (f) => f.endsWith('1.txt')) }, 400],
     ['GET', '/v1/devices/SIM00001/runs/999', { key: r }, 404],
     ['GET', '/v1/devices/SIM00001/runs/1/samples?file=nope.txt', { key: r }, 404],
     ['GET', '/v1/devices/SIM00001/runs/1/samples', { key: r }, 400],

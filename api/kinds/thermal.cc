@@ -1,0 +1,78 @@
+// Kind thermal: each bias's change with temperature from one still warm-up
+// (core/thermal.h); the lookup's thermal part.
+#include "api/kinds/kind_fields.h"
+#include "api/run_kind.h"
+#include "api/thermal_json.h"
+#include "core/thermal.h"
+#include "core/xsens_reader.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+using FieldType = FieldSpec::Type;
+
+class Thermal final : public RunKind {
+ public:
+  std::string_view name() const override { return "thermal"; }
+  std::string_view description() const override { return "thermal"; }
+
+  const std::vector<FieldSpec>& fields() const override {
+    static const std::vector<FieldSpec> fields = {
+        {.name = "order", .type = FieldType::kChoice, .choices = {"1", "2", "3", "4", "5", "auto"}},
+        {.name = "reference_temperature_c", .type = FieldType::kNumber, .min = -60, .max = 130},
+        {.name = "temperature_lag_s", .type = FieldType::kNumber, .min = 0, .max = 3600},
+        {.name = "bin_width_c", .type = FieldType::kNumber, .min = 0.05, .max = 5},
+        kinds::GyroUnitField(false),
+        kinds::AccelUnitField(false),
+    };
+    return fields;
+  }
+
+  Result<ComputedRun> Compute(const RunInputs& in) const override {
+    if (in.recordings.size() != 1) {
+      return Status::InvalidInput("kind thermal takes one recording (a still warm-up or "
+                                  "chamber ramp); got " + std::to_string(in.recordings.size()));
+    }
+    ThermalOptions options;
+    const std::string order = in.fields.Text("order").value_or("3");
+    options.order = order == "auto" ? std::nullopt : std::optional<int>(order[0] - '0');
+    options.reference_temperature_c = in.fields.Number("reference_temperature_c");
+    options.temperature_lag_s = in.fields.Number("temperature_lag_s");
+    options.bin_width_c = in.fields.Number("bin_width_c").value_or(options.bin_width_c);
+    const InputUnits units = kinds::ReadUnits(in.fields);
+    const RecordingText& text = in.recordings[0];
+    Result<Recording> recording = ReadXsensText(text.text, text.name, units);
+    if (!recording.ok()) return recording.status();
+    Result<ThermalCalibration> fit = FitThermal(*recording, options);
+    if (!fit.ok()) return fit.status();
+    ComputedRun out;
+    out.device_id = recording->device_id;
+    out.document = ToJson(*fit);
+    out.document["mode"] = "standard";
+    out.options = kinds::CanonicalOptions(name(), "standard", kinds::ReadSite(in.fields), units, 2.5);
+    const auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+    out.options["order"] = order;
+    out.options["reference_temperature_c"] = optional(options.reference_temperature_c);
+    out.options["temperature_lag_s"] = optional(options.temperature_lag_s);
+    out.options["bin_width_c"] = options.bin_width_c;
+    return out;
+  }
+
+  std::optional<json> LookupPart(Part part, const json& doc) const override {
+    if (part != Part::kThermal) return std::nullopt;
+    return json{{"accelerometer", doc["accelerometer"]["thermal"]},
+                {"gyroscope", doc["gyroscope"]["thermal"]}};
+  }
+
+  int rank(Part part) const override { return part == Part::kThermal ? 1 : 0; }
+};
+
+}  // namespace
+
+const RunKind& ThermalKind() {
+  static const Thermal kind;
+  return kind;
+}
+
+}  // namespace imucal
