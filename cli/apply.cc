@@ -1,7 +1,8 @@
-// imucal apply: corrects a recording with a saved calibration.
+// imucal apply: corrects a recording with a saved calibration (and its thermal model).
 #include <iostream>
 
 #include "api/calibration_json.h"
+#include "api/thermal_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
@@ -14,7 +15,9 @@ int Apply(int argc, char** argv) {
   constexpr const char* kUsage =
       "usage: imucal apply --calibration RESULT.json [--out FILE] [--gyro-unit rad/s|deg/s]\n"
       "                    [--accel-unit m/s2|g] FILE\n"
-      "writes FILE corrected (x = C (raw - b)) as an Xsens text export in SI units";
+      "writes FILE corrected (x = C (raw - b)) as an Xsens text export in SI units; when\n"
+      "RESULT.json (a device's lookup) has a thermal model, each sample's reading first\n"
+      "loses the biases' change since calibration_temperature_c, at its Temperature";
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"calibration", true}, {"out", true}, {"gyro-unit", true},
                                    {"accel-unit", true}, {"help", false}});
@@ -42,6 +45,21 @@ int Apply(int argc, char** argv) {
   if (!content.ok()) return Fail("apply", content.status().message());
   Result<Recording> recording = ReadXsensText(*content, path, units);
   if (!recording.ok()) return Fail("apply", recording.status().message());
+  if (doc.contains("thermal") && doc["thermal"].is_object()) {
+    Result<ThermalModel> accel = ThermalModelFromJson(doc["thermal"]["accelerometer"]);
+    Result<ThermalModel> gyro = ThermalModelFromJson(doc["thermal"]["gyroscope"]);
+    for (const Status& s : {accel.status(), gyro.status()}) {
+      if (!s.ok()) return Fail("apply", *calibration_path + ": " + s.message());
+    }
+    const nlohmann::json& at = doc.value("calibration_temperature_c", nlohmann::json());
+    if (!at.is_number()) {
+      return Fail("apply", *calibration_path + ": a thermal model, but calibration_temperature_c "
+                           "is missing or null: the biases' own temperature is unknown");
+    }
+    if (Status s = RemoveThermalChange(*accel, *gyro, at.get<double>(), &recording.value()); !s.ok()) {
+      return Fail("apply", s.message());
+    }
+  }
   ApplyToRecording(corrections->accel, corrections->gyro, &recording.value());
   const std::string out = WriteXsensText(TableFromRecording(*recording), XsensFormat{});
   std::cerr << "imucal apply: wrote Acc_X..Gyr_Z corrected, and the time and Temperature "

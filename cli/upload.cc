@@ -26,9 +26,11 @@ constexpr const char* kUsage =
     "                     [--gravity-m-s2 G] [--gyro-unit rad/s|deg/s|counts]\n"
     "                     [--accel-unit m/s2|g|counts] [--outlier-threshold Z]\n"
     "                     [--manifest FILE] [--rate-hz R] [--accel-file NAME] [--gyro-file NAME]\n"
-    "                     [--init-static-s S] [--recorded-at RFC3339] [--operator NAME]\n"
-    "                     [--rig NAME] [--notes TEXT] [--retries N] [--json] FILE...\n"
-    "KIND: six_position (default), allan, rate_table, multi_position; the server says\n"
+    "                     [--init-static-s S] [--order 1..5|auto] [--reference-temperature-c T]\n"
+    "                     [--temperature-lag-s S] [--bin-width-c W] [--recorded-at RFC3339]\n"
+    "                     [--operator NAME] [--rig NAME] [--notes TEXT] [--retries N] [--json]\n"
+    "                     FILE...\n"
+    "KIND: six_position (default), allan, rate_table, multi_position, thermal; the server says\n"
     "which fields a kind takes. The key may come from IMUCAL_KEY instead (keeps it out\n"
     "of the process list); the device defaults to the files' DeviceId header; a\n"
     "rate-table run's --manifest (JSON [{file, axis, rate_deg_s}], as imucal simulate\n"
@@ -44,7 +46,9 @@ constexpr std::pair<const char*, const char*> kFieldFlags[] = {
     {"outlier-threshold", "outlier_threshold"}, {"recorded-at", "recorded_at"},
     {"operator", "operator"},   {"rig", "rig"},                   {"notes", "notes"},
     {"kind", "kind"},           {"rate-hz", "rate_hz"},           {"accel-file", "accel_file"},
-    {"gyro-file", "gyro_file"}, {"init-static-s", "init_static_s"}};
+    {"gyro-file", "gyro_file"}, {"init-static-s", "init_static_s"},
+    {"order", "order"},         {"reference-temperature-c", "reference_temperature_c"},
+    {"temperature-lag-s", "temperature_lag_s"}, {"bin-width-c", "bin_width_c"}};
 
 // What a failed exchange means to someone at the keyboard.
 std::string Unreachable(const std::string& server, httplib::Error error) {
@@ -78,6 +82,8 @@ int Upload(int argc, char** argv) {
        {"outlier-threshold", true}, {"recorded-at", true}, {"operator", true}, {"rig", true},
        {"notes", true}, {"kind", true}, {"manifest", true}, {"rate-hz", true},
        {"accel-file", true}, {"gyro-file", true}, {"init-static-s", true}, {"retries", true},
+       {"order", true}, {"reference-temperature-c", true}, {"temperature-lag-s", true},
+       {"bin-width-c", true},
        {"json", false},
        {"help", false}});
   if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUsage, 2);

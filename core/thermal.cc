@@ -358,6 +358,25 @@ Eigen::Vector3d ThermalModel::Change(double temperature_c) const {
   return change;
 }
 
+Status RemoveThermalChange(const ThermalModel& accel, const ThermalModel& gyro,
+                           double calibration_c, Recording* recording) {
+  if (recording->temperature_c.size() != recording->size()) {
+    return Status::InvalidInput(recording->source + ": no temperature column, and the "
+                                "calibration has a thermal model: the correction needs each "
+                                "sample's temperature");
+  }
+  const Eigen::Vector3d accel_at_cal = accel.Change(calibration_c), gyro_at_cal = gyro.Change(calibration_c);
+  for (std::size_t i = 0; i < recording->size(); ++i) {
+    const double t = recording->temperature_c[i];
+    const Eigen::Vector3d da = accel.Change(t) - accel_at_cal, dg = gyro.Change(t) - gyro_at_cal;
+    for (int a = 0; a < 3; ++a) {
+      recording->channels[a][i] -= da[a];
+      recording->channels[3 + a][i] -= dg[a];
+    }
+  }
+  return Status::Ok();
+}
+
 Result<ThermalCalibration> FitThermal(const Recording& recording, const ThermalOptions& options) {
   if (options.order && (*options.order < 1 || *options.order > 5)) {
     return Status::InvalidInput("order " + std::to_string(*options.order) + " is not 1 to 5 (or auto)");

@@ -93,6 +93,13 @@ struct ThermalCalibration {
   std::vector<ThermalBin> bins;
 };
 
+// Removes the change of the biases since they were measured at `calibration_c`
+// from every sample, Δb(T) − Δb(T_cal) at the sample's temperature reading (both
+// clamped to the model's range), before a calibration's bias and matrix apply.
+// kInvalidInput, naming the recording, when it has no temperature column.
+Status RemoveThermalChange(const ThermalModel& accel, const ThermalModel& gyro,
+                           double calibration_c, Recording* recording);
+
 // Fits both sensors' models. kInvalidInput, naming `recording.source`: no
 // temperature column, a temperature outside the plausible range (where), a range
 // under min_range_c or a constant temperature, the IMU moved (when, and by how

@@ -13,6 +13,7 @@ add_executable(core_tests
   core/position_summary_test.cc
   core/rate_table_test.cc
   core/run_to_run_test.cc
+  core/temperature_trend_test.cc
   core/seed_report_test.cc
   core/six_position_test.cc
   core/text_scan_test.cc

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -400,6 +401,63 @@ TEST_F(CliTest, ThermalRecoversTheSimulatedBiasChangeAndRefusesBadInput) {
     const Output r = Imucal(c.args);
     EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.err;
     EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
+}
+
+// A lookup with a thermal model corrects a warm-up for temperature: the gyroscope's
+// mean at the cold start and at the warm end agree once the change is removed.
+TEST_F(CliTest, ApplyRemovesTheBiasChangeWithTemperature) {
+  const std::string six = (dir_ / "six").string(), warm = (dir_ / "warm").string();
+  ASSERT_EQ(Imucal("simulate --out " + six + " --unit 5 --seconds 30 --temperature-c 25").exit_code, 0);
+  ASSERT_EQ(Imucal("simulate --kind thermal --out " + warm + " --unit 5 --rate-hz 20").exit_code, 0);
+  std::string files;
+  for (const auto& entry : fs::directory_iterator(six)) {
+    if (entry.path().extension() == ".txt") files += entry.path().string() + " ";
+  }
+  const Output cal = Imucal("calibrate --json --latitude-deg 52.239 " + files);
+  ASSERT_EQ(cal.exit_code, 0) << cal.err;
+  const Output fit = Imucal("thermal --json " + warm + "/warmup.txt");
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  nlohmann::json lookup = nlohmann::json::parse(cal.out);
+  EXPECT_NEAR(lookup["temperature_c"].get<double>(), 25, 0.01);
+  const nlohmann::json thermal = nlohmann::json::parse(fit.out);
+  lookup["thermal"] = {{"accelerometer", thermal["accelerometer"]["thermal"]},
+                       {"gyroscope", thermal["gyroscope"]["thermal"]}};
+  const std::string without = (dir_ / "without.json").string(), with = (dir_ / "with.json").string();
+  std::ofstream(without) << lookup.dump();
+  lookup["calibration_temperature_c"] = lookup["temperature_c"];
+  std::ofstream(with) << lookup.dump();
+
+  const Output refused = Imucal("apply --calibration " + without + " " + warm + "/warmup.txt");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("calibration_temperature_c is missing or null"), std::string::npos) << refused.err;
+  const std::string plain = SimulatedRun("plain", 2);  // no Temperature column
+  const Output no_column = Imucal("apply --calibration " + with + " " + plain.substr(0, plain.find(' ')));
+  EXPECT_EQ(no_column.exit_code, 1);
+  EXPECT_NE(no_column.err.find("no temperature column, and the calibration has a thermal model"),
+            std::string::npos) << no_column.err;
+
+  // Gyroscope means of the first and last 5 minutes, raw and corrected.
+  const auto ends = [](const std::string& text) {
+    Result<Recording> r = ReadXsensText(text, "warmup", {});
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    const std::size_t n = r->size(), window = 20 * 300;
+    Eigen::Vector3d cold = Eigen::Vector3d::Zero(), warm_end = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < window; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        cold[a] += r->channels[3 + a][i] / window;
+        warm_end[a] += r->channels[3 + a][n - 1 - i] / window;
+      }
+    }
+    return (warm_end - cold).eval();
+  };
+  const Eigen::Vector3d raw = ends(Slurp(warm + "/warmup.txt"));
+  const Output corrected = Imucal("apply --calibration " + with + " " + warm + "/warmup.txt");
+  ASSERT_EQ(corrected.exit_code, 0) << corrected.err;
+  const Eigen::Vector3d after = ends(corrected.out);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_GT(std::abs(raw[a]), 3e-3) << "the warm-up moves the bias by a few tenths of a deg/s";
+    EXPECT_LT(std::abs(after[a]), 0.05 * std::abs(raw[a])) << "axis " << a;
   }
 }
 
