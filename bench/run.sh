@@ -4,7 +4,8 @@
 #  2. `imucal calibrate` on five simulated 60 s, 100 Hz six-position runs, whole
 #     process, against the pandas port of the seed's Appendix C script on the same
 #     files: target >= 30 times faster; peak memory of imucal, target < 64 MB.
-#  3. the service on loopback: median time of one six-position upload (six 60 s,
+#  3. `imucal thermal` on a one-hour, 100 Hz warm-up, whole process: target < 1 s;
+#  4. the service on loopback: median time of one six-position upload (six 60 s,
 #     100 Hz files) end to end, and of one calibration lookup (bench/service_latency).
 # Usage: bench/run.sh [BUILD_DIR]   (needs python3-pandas, python3-scipy, time, hyperfine)
 set -euo pipefail
@@ -48,6 +49,13 @@ awk -v i="$imucal_s" -v p="$python_s" -v kb="$peak_kb" 'BEGIN {
   printf "speed-up:                 %8.1f x   (target >= 30)\n", p / i
   printf "imucal peak RSS:          %8.1f MB  (target < 64)\n", kb / 1024
 }'
+
+echo "== thermal: one-hour, 100 Hz warm-up (hyperfine median of 10, whole process)"
+"$imucal" simulate --kind thermal --out "$work/thermal" --seconds 3600 --rate-hz 100 >/dev/null
+du -h "$work/thermal/warmup.txt" | awk '{print "data: " $1}'
+hyperfine --style basic --warmup 1 --runs 10 --export-json "$work/thermal.json" \
+  "$imucal thermal $work/thermal/warmup.txt" >/dev/null
+awk -v t="$(mean_s "$work/thermal.json")" 'BEGIN { printf "imucal thermal:           %8.1f ms  (target < 1000)\n", t * 1000 }'
 
 echo "== service on loopback"
 "$build/server/imucald" keys add --db "$work/service.db" --scope write >"$work/key" 2>/dev/null
