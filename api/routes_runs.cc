@@ -211,8 +211,13 @@ Reply RunSamples(ApiContext& c, const Call& call) {
                                    {"mean", mean},  {"values", values},
                                    {"kept", keep}};
   }
+  json temperature = nullptr;  // the file's Temperature column, when it has one
+  if (recording->temperature_c.size() == n) {
+    temperature = json::array();
+    for (std::size_t i = 0; i < n; i += stride) temperature.push_back(recording->temperature_c[i]);
+  }
   return Reply::Json({{"run_id", id_text}, {"file", file}, {"samples", n}, {"stride", stride},
-                      {"threshold", threshold}, {"channels", channels}});
+                      {"threshold", threshold}, {"channels", channels}, {"temperature_c", temperature}});
 }
 
 }  // namespace imucal::routes

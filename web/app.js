@@ -39,7 +39,7 @@ async function api(path, options = {}) {
 }
 
 function show(...nodes) {
-  main().replaceChildren(...nodes);
+  main().replaceChildren(...nodes.flat(Infinity));
 }
 
 function date(rfc3339) {
@@ -154,10 +154,51 @@ async function adminAction(serial, runId, action) {
   }
 }
 
+// The device's biases against the temperature of each run, with the straight
+// line across runs, and the share of their spread the thermal model explains.
+function temperatureNodes(thermal) {
+  const nodes = [h('h2', {}, 'Biases against run temperature')];
+  if (!thermal.runs.length) {
+    return nodes.concat(h('p', {}, 'No accepted run has a temperature (files without a Temperature column).'));
+  }
+  const trend = thermal.trend;
+  const figure = (title, unit, pick, line, scale) => {
+    const points = {}, curves = {};
+    ['x', 'y', 'z'].forEach((a, i) => {
+      points[a] = thermal.runs.map((r) => [r.temperature_c, pick(r)[i] * scale]);
+      if (line) {
+        curves[a] = trend.temperature_range_c.map((t) => [t, (line.at_mean_temperature[i] +
+          line.slope_per_c[i] * (t - trend.mean_temperature_c)) * scale]);
+      }
+    });
+    return Charts.xy({ title, xlabel: 'run temperature (°C)', unit, points, curves });
+  };
+  nodes.push(h('div', { class: 'charts' },
+    figure('Accelerometer bias', 'mg', (r) => r.accelerometer.bias, trend && trend.accelerometer.bias, MG),
+    figure('Gyroscope bias', 'deg/h', (r) => r.gyroscope.bias, trend && trend.gyroscope.bias, DEG_H)));
+  const rows = [];
+  if (trend) {
+    rows.push(['straight line across runs (R²)', ...trend.accelerometer.bias.explained_fraction,
+               ...trend.gyroscope.bias.explained_fraction]);
+  }
+  const explains = thermal.thermal_model && thermal.thermal_model.explains;
+  if (explains) {
+    rows.push([`thermal run ${thermal.thermal_model.run_id}'s model`, ...explains.accel_bias_fraction,
+               ...explains.gyro_bias_fraction]);
+  }
+  if (rows.length) {
+    nodes.push(h('p', {}, 'Share of the run-to-run spread of the biases that temperature explains:'),
+      Charts.table(['by', 'accel x', 'y', 'z', 'gyro x', 'y', 'z'], rows));
+  }
+  if (thermal.notes.length) nodes.push(h('p', { class: 'muted' }, thermal.notes.join('; ')));
+  return nodes;
+}
+
 async function deviceView(serial) {
   document.title = `${serial} - imucal`;
   const enc = encodeURIComponent(serial);
-  const [device, drift] = await Promise.all([api(`/v1/devices/${enc}`), api(`/v1/devices/${enc}/drift`)]);
+  const [device, drift, thermal] = await Promise.all([api(`/v1/devices/${enc}`), api(`/v1/devices/${enc}/drift`),
+                                                      api(`/v1/devices/${enc}/thermal`)]);
   let runs = [];
   let cursor = null;
   do {
@@ -225,7 +266,7 @@ async function deviceView(serial) {
     six.length ? charts : h('p', {}, 'No accepted run calibrates the accelerometer.'),
     h('p', { class: 'muted' }, 'Bands: mean ± 1σ run-to-run repeatability.'),
     h('h2', {}, 'Run-to-run differences'), diffs.length ? diffTable : h('p', {}, drift.note || 'None.'),
-    noiseNodes);
+    temperatureNodes(thermal), noiseNodes);
 }
 
 // --- Run -----------------------------------------------------------------------
@@ -234,14 +275,51 @@ async function samplesFigure(serial, runId, file, target) {
   target.replaceChildren(h('p', {}, `Loading ${file}…`));
   try {
     const s = await api(`/v1/devices/${encodeURIComponent(serial)}/runs/${runId}/samples?file=${encodeURIComponent(file)}`);
+    const temperature = s.temperature_c ? [Charts.samples({ title: 'Temperature reading', unit: '°C',
+      values: s.temperature_c, kept: s.temperature_c.map(() => true), stride: s.stride })] : [];
     target.replaceChildren(h('p', {}, `${s.samples} samples, every ${s.stride} shown; outlier threshold ${s.threshold} σ (red: removed).`),
-      h('div', { class: 'charts' }, Object.entries(s.channels).map(([name, c]) =>
+      h('div', { class: 'charts' }, temperature, Object.entries(s.channels).map(([name, c]) =>
         Charts.samples({ title: `${name}: before and after outlier removal (${c.outliers} removed)`,
                          unit: c.unit, values: c.values, kept: c.kept, stride: s.stride }))));
   } catch (e) {
     // 422: this kind's recordings are not Xsens exports (the API says which).
     target.replaceChildren(e.status === 422 ? h('p', { class: 'muted' }, e.message) : alertBox(e.message));
   }
+}
+
+// A thermal run: per sensor, the bins' bias change (aligned on the fit by their
+// mean offset, the bins weighted equally as in the fit) with the fitted curve, and
+// the residuals; the coefficients with their standard errors.
+function thermalNodes(r) {
+  const nodes = [h('h2', {}, `Bias against temperature (${r.bins.length} bins of ${r.bin_width_c} °C; reading's lag ${Charts.fmt(r.temperature_lag_s)} s, ${r.lag_source})`)];
+  for (const [sensor, key, unit, scale] of [['accelerometer', 'accel_m_s2', 'mg', MG], ['gyroscope', 'gyro_rad_s', 'deg/h', DEG_H]]) {
+    const m = r[sensor].thermal;
+    const [lo, hi] = m.temperature_range_c;
+    const change = (t, i) => {
+      let p = 1, sum = 0;
+      for (const c of m.coefficients[i]) {
+        p *= Math.min(Math.max(t, lo), hi) - m.reference_temperature_c;
+        sum += c * p;
+      }
+      return sum;
+    };
+    const points = {}, curves = {}, residuals = {};
+    ['x', 'y', 'z'].forEach((a, i) => {
+      const offset = r.bins.reduce((s, b) => s + (b[key][i] - change(b.temperature_c, i)) / r.bins.length, 0);
+      points[a] = r.bins.map((b) => [b.temperature_c, (b[key][i] - offset) * scale]);
+      residuals[a] = r.bins.map((b) => [b.temperature_c, (b[key][i] - offset - change(b.temperature_c, i)) * scale]);
+      curves[a] = Array.from({ length: 101 }, (_, k) => lo + (hi - lo) * k / 100).map((t) => [t, change(t, i) * scale]);
+    });
+    const name = `${sensor[0].toUpperCase()}${sensor.slice(1)}`;
+    nodes.push(h('div', { class: 'charts' },
+      Charts.xy({ title: `${name} bias change: bins and the order ${m.order} fit about ${Charts.fmt(m.reference_temperature_c)} °C`,
+                  xlabel: 'temperature (°C)', unit, points, curves }),
+      Charts.xy({ title: `${name} residuals of the bins`, xlabel: 'temperature (°C)', unit, points: residuals })),
+    Charts.table(['axis', ...m.coefficients[0].map((_, k) => `c${k + 1} (${m.unit}/°C^${k + 1})`), 'residual rms'],
+      ['x', 'y', 'z'].map((a, i) => [a, ...m.coefficients[i].map((c, k) => `${Charts.fmt(c)} ± ${Charts.fmt(m.coefficient_std_errors[i][k])}`),
+                                     m.residual_rms[i]])));
+  }
+  return nodes;
 }
 
 async function runView(serial, runId) {
@@ -256,6 +334,7 @@ async function runView(serial, runId) {
         Object.values(p.outliers_removed || {}).join(' '), p.tilt_deg,
         p.accel_residual_m_s2 ? p.accel_residual_m_s2.map((v) => Charts.fmt(v)).join(' ') : ''])));
   }
+  if (r.kind === 'thermal') nodes.push(...thermalNodes(r));
   if (r.channels) {
     const series = {};
     for (const [name, c] of Object.entries(r.channels)) {

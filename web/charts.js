@@ -1,6 +1,6 @@
 // SVG charts of the imucal dashboard: a series chart over runs (points, optional
-// bands), a line chart of samples, and a log-log chart; each comes with a data
-// table, its text alternative.
+// bands), a line chart of samples, points and curves against a quantity, and a
+// log-log chart; each comes with a data table, its text alternative.
 'use strict';
 
 const Charts = (() => {
@@ -162,6 +162,26 @@ const Charts = (() => {
     return figure(title, svg, ['', unit], rows);
   }
 
+  // Points and curves against a quantity (temperature): points[axis] = [[x, y]],
+  // curves[axis] = [[x, y]] drawn as lines (a fitted model).
+  function xy({ title, xlabel, unit, points, curves }) {
+    const all = (key) => [].concat(...AXES.map((a) => [].concat(points[a] || [], (curves && curves[a]) || []).map((p) => p[key])));
+    const xs = range(all(0)), ys = range(all(1));
+    const svg = frame(title, xlabel, unit);
+    const xt = ticks(xs[0], xs[1], 6).filter((t) => t >= xs[0] && t <= xs[1]).map((t) => [t, fmt(t)]);
+    const { px, py } = axes(svg, xs, ys, xt);
+    AXES.forEach((a, k) => {
+      const c = curves && curves[a];
+      if (c && c.length > 1) el('polyline', { points: c.map(([x, y]) => `${px(x)},${py(y)}`).join(' '), class: `s${a}` }, svg);
+      for (const [x, y] of points[a] || []) el('circle', { cx: px(x), cy: py(y), r: 2.5, class: `s${a} point`, 'data-axis': a }, svg);
+      const lx = W - M.right - 90 + k * 30;
+      el('circle', { cx: lx, cy: M.top + 6, r: 4, class: `s${a}` }, svg);
+      text(svg, lx + 10, M.top + 10, a, 'start');
+    });
+    const rows = (points.x || []).map(([x], i) => [x, ...AXES.map((a) => ((points[a] || [])[i] || [])[1] ?? '')]);
+    return figure(title, svg, [xlabel, `x (${unit})`, `y (${unit})`, `z (${unit})`], rows);
+  }
+
   // log-log: series[name] = [{x, y, lo, hi}].
   function logLog({ title, xlabel, unit, series }) {
     const names = Object.keys(series);
@@ -188,5 +208,5 @@ const Charts = (() => {
     return figure(title, svg, ['channel', xlabel, unit, '68 % low', '68 % high'], rows);
   }
 
-  return { overRuns, samples, logLog, table, fmt };
+  return { overRuns, samples, xy, logLog, table, fmt };
 })();

@@ -5,7 +5,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, mkdirSync, readdirSync, rmSync } from 'node:fs';
+import { mkdtempSync, mkdirSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
@@ -121,6 +121,55 @@ test('the run page shows the positions and each channel before and after outlier
   assert.equal((await page.$$('#samples figure')).length, 6, 'one chart per channel');
   assert.ok((await page.$$('#samples polyline')).length >= 12);
   await shot('run-samples');
+});
+
+// Uploads the .txt files of `dir` as one run of SIM00009 through the API.
+async function uploadDir(dir, fields = {}) {
+  const form = new FormData();
+  for (const f of readdirSync(dir).filter((n) => n.endsWith('.txt'))) {
+    form.append('recording', new Blob([readFileSync(path.join(dir, f))]), f);
+  }
+  for (const [k, v] of Object.entries(fields)) form.append(k, v);
+  const res = await fetch(`${base}/v1/devices/SIM00009/runs`,
+                          { method: 'POST', body: form, headers: { Authorization: `Bearer ${keys.write}` } });
+  const text = await res.text();
+  assert.equal(res.status, 201, text);
+  return JSON.parse(text).run_id;
+}
+
+test('a thermal run shows its bias against temperature, and the device its biases against run temperature', async () => {
+  for (const t of ['5', '20', '35']) {
+    const dir = path.join(work, `hot${t}`);
+    execFileSync(imucal, ['simulate', '--out', dir, '--unit', '9', '--seed', t, '--seconds', '20',
+                          '--temperature-c', t, '--device-id', 'SIM00009']);
+    await uploadDir(dir);
+  }
+  const warm = path.join(work, 'warm');
+  execFileSync(imucal, ['simulate', '--kind', 'thermal', '--out', warm, '--unit', '9', '--seconds', '1800',
+                        '--rate-hz', '10', '--device-id', 'SIM00009']);
+  const thermal = await uploadDir(warm, { kind: 'thermal' });
+
+  await page.goto(`${base}/devices/SIM00009`);
+  await useKey(keys.read);
+  await page.waitForSelector('h2:text("Biases against run temperature")');
+  const againstTemperature = await page.$$('h2:text("Biases against run temperature") + div.charts figure');
+  assert.equal(againstTemperature.length, 2, 'accelerometer and gyroscope bias');
+  for (const f of againstTemperature) {
+    assert.equal((await f.$$('circle.point[data-axis=x]')).length, 3, 'one point per run');
+    assert.equal((await f.$$('polyline')).length, 3, 'the line across runs, per axis');
+  }
+  assert.match(await page.textContent('main'), new RegExp(`thermal run ${thermal}'s model`));
+  await shot('device-temperature');
+
+  await page.goto(`${base}/devices/SIM00009/runs/${thermal}`);
+  await useKey(keys.read);
+  await page.waitForSelector('#samples figure');
+  const fits = await page.$$('h2:text-matches("Bias against temperature") ~ div.charts figure');
+  assert.equal(fits.length, 4, 'bias change and residuals, per sensor');
+  assert.ok((await fits[0].$$('circle.point[data-axis=z]')).length > 20, 'the bins');
+  assert.equal((await fits[0].$$('polyline')).length, 3, 'the fitted curve, per axis');
+  assert.ok(await page.$('#samples figcaption:text("Temperature reading")'), 'the temperature trace');
+  await shot('run-thermal');
 });
 
 test('an error from the API appears on the page in words a user can act on', async () => {
