@@ -50,12 +50,15 @@ class Thermal final : public RunKind {
     out.device_id = recording->device_id;
     out.document = ToJson(*fit);
     out.document["mode"] = "standard";
-    out.options = kinds::CanonicalOptions(name(), "standard", kinds::ReadSite(in.fields), units, 2.5);
     const auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
-    out.options["order"] = order;
-    out.options["reference_temperature_c"] = optional(options.reference_temperature_c);
-    out.options["temperature_lag_s"] = optional(options.temperature_lag_s);
-    out.options["bin_width_c"] = options.bin_width_c;
+    out.options = {{"kind", name()},
+                   {"mode", "standard"},
+                   {"gyro_unit", Name(units.gyro)},
+                   {"accel_unit", Name(units.accel)},
+                   {"order", order},
+                   {"reference_temperature_c", optional(options.reference_temperature_c)},
+                   {"temperature_lag_s", optional(options.temperature_lag_s)},
+                   {"bin_width_c", options.bin_width_c}};
     return out;
   }
 
