@@ -21,12 +21,13 @@ using json_of::Vec;
 
 json PositionJson(const CalibratedPosition& p) {
   const PositionSummary& s = p.summary;
-  json outliers = json::object(), kept = json::object();
+  json outliers = json::object(), kept = json::object(), missing = json::object();
   Eigen::Vector3d std_dev[2], std_err[2];
   bool have_std = true, have_err = true;
   for (int c = 0; c < kChannelCount; ++c) {
     const ChannelSummary& ch = s.channels[c];
     outliers[kChannelNames[c]] = ch.outliers_removed;
+    missing[kChannelNames[c]] = ch.missing;
     kept[kChannelNames[c]] = Opt(ch.samples);
     have_std = have_std && ch.std.has_value();
     have_err = have_err && ch.std_error.has_value() && std::isfinite(*ch.std_error);
@@ -39,6 +40,7 @@ json PositionJson(const CalibratedPosition& p) {
             {"samples", s.rows},
             {"samples_kept", kept},
             {"outliers_removed", outliers},
+            {"samples_missing", missing},
             {"accel_mean", Vec(s.accel_mean())},
             {"gyro_mean", Vec(s.gyro_mean())},
             {"accel_std", have_std ? Vec(std_dev[0]) : json(nullptr)},

@@ -120,12 +120,16 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
     ChannelSummary& s = summary.channels[c];
     double shift = 0;
     s.outliers_removed = ZScoreFilter(x, options.outlier_threshold, &kept[c], &shift);
+    s.missing = rec.missing[c];
     const ChannelPass& pass = passes.emplace_back(x, kept[c], shift);
     const std::size_t n = pass.count();
     if (n < std::max<std::size_t>(options.min_samples, 2)) {
-      return Status::InvalidInput(rec.source + ": column " + kChannelNames[c] + " has " +
-                                  std::to_string(n) + " usable samples, at least " +
-                                  std::to_string(options.min_samples) + " are needed");
+      return Status::InvalidInput(
+          rec.source + ": column " + kChannelNames[c] + " has " + std::to_string(n) +
+          " usable samples (" + std::to_string(s.missing) + " missing, " +
+          std::to_string(s.outliers_removed) + " outliers) of " + std::to_string(rec.size()) +
+          "; at least " + std::to_string(options.min_samples) +
+          " are needed for a mean and its standard error");
     }
     s.mean = pass.mean();
     const double d = s.mean - shift;
@@ -185,11 +189,7 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
                               norm_std, options.max_accel_norm_std_m_s2));
     }
   }
-  if (!rec.temperature_c.empty()) {
-    double sum = 0;
-    for (double t : rec.temperature_c) sum += t;
-    summary.temperature_c = sum / rec.temperature_c.size();
-  }
+  summary.temperature_c = rec.mean_temperature_c();
   if (Status s = CheckSummary(summary, options); !s.ok()) return s;
   return summary;
 }

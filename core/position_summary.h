@@ -22,6 +22,7 @@ struct ChannelSummary {
   std::optional<double> std;           // sample standard deviation of the kept samples
   std::optional<std::size_t> samples;  // kept samples
   std::size_t outliers_removed = 0;
+  std::size_t missing = 0;             // samples the file did not have (empty or NaN)
   std::optional<double> std_error;     // standard error of the mean
 };
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -18,10 +19,16 @@ struct Recording {
   std::string source;  // file name, used in every message about this recording
 
   // channels[0..2]: specific force, m/s²; channels[3..5]: angular rate, rad/s.
-  // A field left empty in the file is NaN; every channel has size() entries.
+  // A field left empty in the file, or NaN, is a missing sample (NaN); every
+  // channel has size() entries.
   std::array<std::vector<double>, kChannelCount> channels;
-  std::vector<double> time_s;         // empty when the file has no time column
-  std::vector<double> temperature_c;  // empty when the file has no temperature
+  std::array<std::size_t, kChannelCount> missing = {};  // missing samples per channel
+  // Empty when the file has no time column, or one with missing values
+  // (time_missing of them), whose times are unknown.
+  std::vector<double> time_s;
+  std::size_t time_missing = 0;
+  // Empty when the file has no temperature; a missing reading is NaN.
+  std::vector<double> temperature_c;
 
   // Facts from the file's header, when it had them.
   std::string device_id;      // Xsens "DeviceId"
@@ -29,6 +36,18 @@ struct Recording {
   std::optional<double> update_rate_hz;  // Xsens "Update Rate"
 
   std::size_t size() const { return channels[0].size(); }
+
+  // The mean of the temperature readings present; nullopt without any.
+  std::optional<double> mean_temperature_c() const {
+    double sum = 0;
+    std::size_t n = 0;
+    for (double t : temperature_c) {
+      if (std::isnan(t)) continue;
+      sum += t;
+      ++n;
+    }
+    return n > 0 ? std::optional<double>(sum / n) : std::nullopt;
+  }
 };
 
 }  // namespace imucal

@@ -34,11 +34,7 @@ Result<TriaxialSeries> ReadSensorText(std::string_view text, const std::string& 
   TriaxialSeries out;
   out.source = source;
   out.device_id = recording->device_id;
-  if (!recording->temperature_c.empty()) {
-    double sum = 0;
-    for (double t : recording->temperature_c) sum += t;
-    out.mean_temperature_c = sum / recording->temperature_c.size();
-  }
+  out.mean_temperature_c = recording->mean_temperature_c();
   const int first = sensor == Sensor::kAccelerometer ? 0 : 3;
   for (int a = 0; a < 3; ++a) {
     out.axes[a] = std::move(recording->channels[first + a]);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -131,6 +132,12 @@ void TicksToSeconds(std::vector<double>* ticks) {
   }
 }
 
+// Whether [p, end) starts with the token NaN (any case), as MT Manager writes for a
+// value it does not have.
+bool IsNanToken(const char* p, const char* end) {
+  return end - p >= 3 && (p[0] | 0x20) == 'n' && (p[1] | 0x20) == 'a' && (p[2] | 0x20) == 'n';
+}
+
 // Reads the rows after the column-name line: field i goes to *target[role_of_field[i]]
 // for the fields up to last_needed. Each field is scanned once; a needed one is
 // parsed where it stands. kDelimiter ' ' stands for runs of blanks.
@@ -161,7 +168,11 @@ Status ReadRows(text::LineCursor* lines, const std::string& source,
         }
         double value = std::numeric_limits<double>::quiet_NaN();
         const char* after = p;
-        if (p != end && !is_separator(*p)) after = text::ParseNumberPrefix(p, end, &value);
+        if (IsNanToken(p, end)) {
+          after = p + 3;  // a missing value, as an empty field is
+        } else if (p != end && !is_separator(*p)) {
+          after = text::ParseNumberPrefix(p, end, &value);
+        }
         if constexpr (!kBlanks) {
           if (after != nullptr) {
             while (after != end && is_padding(*after)) ++after;
@@ -292,6 +303,14 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
     TicksToSeconds(&ticks);
     rec.time_s = std::move(ticks);
   }
+  // A time column with gaps gives no sample times (MT Manager writes NaN into
+  // SampleTimeFine for some devices); the header's update rate still may.
+  const auto missing = [](const std::vector<double>& v) {
+    return static_cast<std::size_t>(std::count_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }));
+  };
+  rec.time_missing = missing(rec.time_s);
+  if (rec.time_missing > 0) rec.time_s.clear();
+  for (int c = 0; c < kChannelCount; ++c) rec.missing[c] = missing(rec.channels[c]);
   const double accel_si = ToSI(units.accel);
   const double gyro_si = ToSI(units.gyro);
   for (int c = 0; c < kChannelCount; ++c) {

@@ -19,6 +19,9 @@ namespace imucal {
 //    spaces) is the delimiter of every row;
 //  - rows. With tab, comma or semicolon every delimiter separates two fields and an
 //    empty field is a missing value (NaN); with spaces, runs of blanks separate fields.
+//    NaN (any case) is a missing value too, counted per channel (Recording::missing);
+//    a time column with a missing value is dropped (Recording::time_missing).
+//    Only the columns below are parsed: the others' content cannot refuse a file.
 // Columns are found by name, case-insensitively: Acc_X/accel_x/acc_x/ax (likewise y,
 // z), Gyr_X/gyro_x/gyr_x/gx, time/time_s/t/timestamp (seconds) or SampleTimeFine
 // (Xsens 10 kHz ticks, unwrapped), Temperature/temp. Readings are converted from

@@ -87,10 +87,12 @@ TEST(PositionSummaryTest, RejectsGyroTurningOrInDegreesPerSecond) {
 TEST(PositionSummaryTest, RejectsChannelWithTooFewValues) {
   Recording r = Static(100, 0.01, [](double) { return 0.0; });
   for (std::size_t i = 5; i < r.size(); ++i) r.channels[4][i] = std::nan("");
+  r.missing[4] = r.size() - 5;  // as the reader counts them
   Result<PositionSummary> s = SummarizePosition(r, {});
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.status().message(),
-            "pose.txt: column Gyr_Y has 5 usable samples, at least 10 are needed");
+            "pose.txt: column Gyr_Y has 5 usable samples (95 missing, 0 outliers) of 100; at least "
+            "10 are needed for a mean and its standard error");
 }
 
 TEST(PositionSummaryTest, RejectsNegativeOutlierThreshold) {

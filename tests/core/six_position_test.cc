@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -242,6 +244,97 @@ int IndexOf(const std::vector<PositionSummary>& poses, int axis, int sign) {
   return -1;
 }
 
+// One pose's samples in an export layout MT Manager (or a lab's script) writes.
+// Every layout prints the same numbers, so each must calibrate exactly alike.
+enum class Layout { kLongTab, kShortSpace, kMtw2Tab, kMtw2Space, kWideEmptyFieldsCrlf, kCsv };
+
+std::string InLayout(const Recording& r, Layout layout) {
+  const bool mtw2 = layout == Layout::kMtw2Tab || layout == Layout::kMtw2Space;
+  const char* d = layout == Layout::kCsv ? "," : (layout == Layout::kShortSpace || layout == Layout::kMtw2Space) ? " " : "\t";
+  const char* eol = layout == Layout::kWideEmptyFieldsCrlf ? "\r\n" : "\n";
+  std::string out;
+  if (layout == Layout::kLongTab || layout == Layout::kWideEmptyFieldsCrlf) {
+    out = std::string("// General information:") + eol + "//  MT Manager version: 2022.0.0" + eol +
+          "// Device information:" + eol + "//  DeviceId: " + r.device_id + eol +
+          "//  ProductCode: MTi-630-8A1G6" + eol + "// Device settings:" + eol +
+          "//  Update Rate: 100.0Hz" + eol + "// Device settings end" + eol;
+  } else if (mtw2) {
+    out = "// Start Time: Unknown  \n// Update Rate: 100.0Hz  \n// Filter Profile: human (46.1)  \n"
+          "// Option Flags: AHS Disabled, ICC Disabled  \n// Firmware Version: 4.0.2  \n";
+  } else if (layout == Layout::kShortSpace) {
+    out = "// Start Time: Unknown\n// Update Rate: 100.0Hz\n";
+  }
+  std::vector<std::string> before, after;  // columns around the six channels
+  if (mtw2) {
+    before = {"PacketCounter", "SampleTimeFine", "Year", "Month", "Day", "Second"};
+    after = {"Roll", "Pitch", "Yaw"};
+  } else if (layout == Layout::kWideEmptyFieldsCrlf) {
+    before = {"PacketCounter", "SampleTimeFine", "UTC_Nano", "UTC_Year", "UTC_Month", "UTC_Day", "FreeAcc_X",
+              "FreeAcc_Y", "FreeAcc_Z"};
+    after = {"Mag_X", "Mag_Y", "Mag_Z", "Status"};
+  } else if (layout != Layout::kCsv) {
+    before = {"PacketCounter"};
+  }
+  std::string names;
+  for (const std::string& c : before) names += c + d;
+  for (int c = 0; c < kChannelCount; ++c) names += std::string(kChannelNames[c]) + (c < 5 ? d : "");
+  for (const std::string& c : after) names += d + c;
+  out += names + eol;
+  char number[32];
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    std::string row;
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      // MTw2: NaN time and date; the wide layout: empty UTC and free acceleration.
+      row += (k == 0 ? std::to_string(i) : mtw2 ? "NaN" : k == 1 ? std::to_string(1000 + 100 * i) : "") + d;
+    }
+    for (int c = 0; c < kChannelCount; ++c) {
+      std::snprintf(number, sizeof number, "%.9g", r.channels[c][i]);
+      row += number + std::string(c < 5 ? d : "");
+    }
+    for (std::size_t k = 0; k < after.size(); ++k) row += std::string(d) + (mtw2 && k == 2 ? "NaN" : "0.5");
+    out += row + eol;
+  }
+  return out;
+}
+
+TEST(SixPositionTest, EveryExportLayoutCalibratesAlike) {
+  const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 21);
+  SixPositionSimulation sim;
+  sim.seed = 21;
+  sim.seconds = 20;
+  std::vector<Recording> originals;
+  for (const SimulatedPose& pose : SimulateSixPosition(imu, sim)) {
+    Result<Recording> r = ReadXsensText(WriteXsensText(pose.table, {}), "sim.txt", {});
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    originals.push_back(std::move(r.value()));
+  }
+  std::optional<SixPositionCalibration> reference;
+  for (Layout layout : {Layout::kLongTab, Layout::kShortSpace, Layout::kMtw2Tab, Layout::kMtw2Space,
+                        Layout::kWideEmptyFieldsCrlf, Layout::kCsv}) {
+    SCOPED_TRACE(static_cast<int>(layout));
+    std::vector<PositionSummary> poses;
+    for (const Recording& original : originals) {
+      Result<Recording> r = ReadXsensText(InLayout(original, layout), "pose.txt", {});
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      EXPECT_EQ(r->size(), original.size());
+      Result<PositionSummary> p = SummarizePosition(*r, {});
+      ASSERT_TRUE(p.ok()) << p.status().message();
+      poses.push_back(*p);
+    }
+    SixPositionOptions options;
+    options.latitude_deg = sim.latitude_deg;
+    Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, options);
+    ASSERT_TRUE(cal.ok()) << cal.status().message();
+    if (!reference) {
+      reference = *cal;
+      continue;
+    }
+    EXPECT_TRUE(IsNear(cal->accelerometer.bias, reference->accelerometer.bias, 1e-12));
+    EXPECT_TRUE(IsNear(cal->accelerometer.scale_factor, reference->accelerometer.scale_factor, 1e-12));
+    EXPECT_TRUE(IsNear(cal->gyroscope.bias, reference->gyroscope.bias, 1e-12));
+  }
+}
+
 TEST(SixPositionTest, RefusesFiveRecordings) {
   std::vector<PositionSummary> poses = CleanRun().poses;
   poses.pop_back();
@@ -306,7 +399,7 @@ TEST(SixPositionTest, RefusesOptionsOutOfRange) {
 TEST(SixPositionTest, SummariesWithoutStdErrorsCalibrateButCannotJudgeTheGyroScale) {
   std::vector<PositionSummary> poses = CleanRun().poses;
   for (PositionSummary& p : poses) {
-    for (ChannelSummary& c : p.channels) c = ChannelSummary{c.mean, {}, {}, 0, {}};
+    for (ChannelSummary& c : p.channels) c = ChannelSummary{c.mean, {}, {}, 0, 0, {}};
   }
   Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, {});
   ASSERT_TRUE(cal.ok()) << cal.status().message();

@@ -108,6 +108,42 @@ TEST(XsensReaderTest, UnwrapsSampleTimeFineCounter) {
   EXPECT_NEAR(r.time_s[1] - r.time_s[0], 100e-4, 1e-9);
 }
 
+// MT Manager 2022.2's MTw2 export: header lines with trailing blanks, an Option
+// Flags line, NaN in SampleTimeFine and the date columns, orientation columns.
+constexpr const char* kMtw2Header =
+    "// Start Time: Unknown  \n"
+    "// Update Rate: 100.0Hz  \n"
+    "// Filter Profile: human (46.1)  \n"
+    "// Option Flags: AHS Disabled, ICC Disabled  \n"
+    "// Firmware Version: 4.0.2  \n";
+
+TEST(XsensReaderTest, NanIsAMissingSampleAndATimeColumnWithGapsIsDropped) {
+  for (const char* delimiter : {"\t", " "}) {
+    SCOPED_TRACE(delimiter[0] == '\t' ? "tab" : "space");
+    std::string text = kMtw2Header;
+    for (const char* column : {"PacketCounter", "SampleTimeFine", "Year", "Month", "Day", "Second", "Acc_X",
+                               "Acc_Y", "Acc_Z", "Gyr_X", "Gyr_Y", "Gyr_Z", "Roll", "Pitch", "Yaw"}) {
+      text += std::string(column) + (std::string(column) == "Yaw" ? "\n" : delimiter);
+    }
+    const auto row = [&](const char* counter, const char* accel_x) {
+      return std::string(counter) + delimiter + "NaN" + delimiter + "NaN" + delimiter + "NaN" + delimiter +
+             "NaN" + delimiter + "NaN" + delimiter + accel_x + delimiter + "-0.0132" + delimiter + "9.8112" +
+             delimiter + "0.0021" + delimiter + "-0.0011" + delimiter + "0.0007" + delimiter + "0.41" + delimiter +
+             "-0.39" + delimiter + "NaN\n";
+    };
+    const Recording r = MustRead(text + row("51400", "0.069663") + row("51401", "NaN") + row("51402", "0.069701"));
+    ASSERT_EQ(r.size(), 3u);
+    EXPECT_DOUBLE_EQ(r.channels[0][0], 0.069663);
+    EXPECT_TRUE(std::isnan(r.channels[0][1]));
+    EXPECT_EQ(r.missing[0], 1u);
+    EXPECT_EQ(r.missing[2], 0u);
+    EXPECT_DOUBLE_EQ(r.channels[2][2], 9.8112);
+    EXPECT_TRUE(r.time_s.empty()) << "SampleTimeFine is NaN throughout";
+    EXPECT_EQ(r.time_missing, 3u);
+    EXPECT_DOUBLE_EQ(*r.update_rate_hz, 100.0);
+  }
+}
+
 struct Malformed {
   const char* name;
   std::string text;
@@ -127,8 +163,10 @@ TEST(XsensReaderTest, MalformedFilesNameWhatAndWhere) {
       {"text in a number field",
        "ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n1,2,abc,4,5,6\n",
        "f.txt:3:5: column 'Acc_Z': 'abc' is not a finite number"},
-      {"nan spelled out", "ax ay az gx gy gz\n1 2 3 nan 5 6\n",
-       "f.txt:2:7: column 'Gyr_X': 'nan' is not a finite number"},
+      {"nan with more", "ax ay az gx gy gz\n1 2 3 nano 5 6\n",
+       "f.txt:2:7: column 'Gyr_X': 'nano' is not a finite number"},
+      {"infinity", "ax ay az gx gy gz\n1 2 3 inf 5 6\n",
+       "f.txt:2:7: column 'Gyr_X': 'inf' is not a finite number"},
       {"decimal comma", "ax;ay;az;gx;gy;gz\n1;2;9,81;4;5;6\n",
        "f.txt:2:5: column 'Acc_Z': '9,81' is not a finite number"},
       {"truncated row",
