@@ -68,7 +68,7 @@ int Allan(int argc, char** argv) {
   if (!file.ok()) return Fail("allan", file.status().message());
   const std::optional<std::string> triaxial = args->Get("triaxial");
   Result<Recording> recording = triaxial ? ReadTriaxial(file->text(), path, *triaxial, *units)
-                                         : ReadXsensText(file->text(), path, *units);
+                                         : ReadXsensText(file->text(), path, *units, {.temperature = false});
   if (!recording.ok()) return Fail("allan", recording.status().message());
   Result<double> tau0 = *rate_hz ? Result<double>(1 / **rate_hz) : SampleInterval(*recording);
   if (!tau0.ok()) return Fail("allan", tau0.status().message() + " (--rate-hz)");

@@ -28,6 +28,9 @@ std::string Span(const Recording& rec, std::size_t begin, std::size_t end) {
     const double t0 = rec.time_s.front();
     return Format("%.1f-%.1f s", rec.time_s[begin] - t0, rec.time_s[end - 1] - t0);
   }
+  if (rec.update_rate_hz) {
+    return Format("%.1f-%.1f s", begin / *rec.update_rate_hz, (end - 1) / *rec.update_rate_hz);
+  }
   return Format("samples %.0f-%.0f", double(begin + 1), double(end));
 }
 
@@ -234,7 +237,9 @@ Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<Recor
                                                          const SummaryOptions& options) {
   std::vector<std::optional<Result<PositionSummary>>> results(inputs.size());
   ParallelFor(inputs.size(), [&](std::size_t i) {
-    Result<Recording> recording = ReadXsensText(inputs[i].text, inputs[i].name, units);
+    // The sample times are not read: a pose's statistics do not use them (messages
+    // give times from the header's update rate).
+    Result<Recording> recording = ReadXsensText(inputs[i].text, inputs[i].name, units, {.time = false});
     if (!recording.ok()) {
       results[i] = recording.status();
       return;

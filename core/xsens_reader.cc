@@ -224,7 +224,7 @@ Status ReadRows(text::LineCursor* lines, const std::string& source,
 }  // namespace
 
 Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,
-                                const InputUnits& units) {
+                                const InputUnits& units, ReadColumns columns) {
   Recording rec;
   rec.source = source;
   text::LineCursor lines(file_text);
@@ -260,10 +260,17 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
     if (role >= 0) field_of_role[role] = static_cast<int>(index);
     role_of_field.push_back(role);
   }
-  if (field_of_role[kTime] >= 0 && field_of_role[kTicks] >= 0) {
-    role_of_field[field_of_role[kTicks]] = -1;  // seconds win over ticks
-    field_of_role[kTicks] = -1;
+  const auto skip = [&](int role) {
+    if (field_of_role[role] < 0) return;
+    role_of_field[field_of_role[role]] = -1;
+    field_of_role[role] = -1;
+  };
+  if (field_of_role[kTime] >= 0) skip(kTicks);  // seconds win over ticks
+  if (!columns.time) {
+    skip(kTime);
+    skip(kTicks);
   }
+  if (!columns.temperature) skip(kTemperature);
   for (int role = kAccX; role <= kGyrZ; ++role) {
     if (field_of_role[role] < 0) {
       return Status::InvalidInput(

@@ -26,7 +26,13 @@ namespace imucal {
 // z), Gyr_X/gyro_x/gyr_x/gx, time/time_s/t/timestamp (seconds) or SampleTimeFine
 // (Xsens 10 kHz ticks, unwrapped), Temperature/temp. Readings are converted from
 // `units` to SI. Errors name the source, the line, the column and the field.
+// `columns` says which columns besides the six channels the caller uses; the rest
+// are skipped unread.
+struct ReadColumns {
+  bool time = true;
+  bool temperature = true;
+};
 Result<Recording> ReadXsensText(std::string_view text, const std::string& source,
-                                const InputUnits& units);
+                                const InputUnits& units, ReadColumns columns = {});
 
 }  // namespace imucal

@@ -34,7 +34,7 @@ class Allan final : public RunKind {
     }
     const InputUnits units = kinds::ReadUnits(in.fields);
     const RecordingText& text = in.recordings[0];
-    Result<Recording> recording = ReadXsensText(text.text, text.name, units);
+    Result<Recording> recording = ReadXsensText(text.text, text.name, units, {.temperature = false});
     if (!recording.ok()) return recording.status();
     const std::optional<double> rate_hz = in.fields.Number("rate_hz");
     Result<double> tau0 = rate_hz ? Result<double>(1 / *rate_hz) : SampleInterval(*recording);

@@ -144,6 +144,20 @@ TEST(XsensReaderTest, NanIsAMissingSampleAndATimeColumnWithGapsIsDropped) {
   }
 }
 
+TEST(XsensReaderTest, ColumnsTheCallerDoesNotUseAreNotRead) {
+  const std::string text = "SampleTimeFine\tTemperature\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n"
+                           "12:00:01\twarm\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03\n";
+  Result<Recording> all = ReadXsensText(text, "f.txt", {});
+  ASSERT_FALSE(all.ok());
+  EXPECT_NE(all.status().message().find("f.txt:2:1: column 'sampletimefine': '12:00:01' is not a finite number"),
+            std::string::npos) << all.status().message();
+  Result<Recording> channels = ReadXsensText(text, "f.txt", {}, {.time = false, .temperature = false});
+  ASSERT_TRUE(channels.ok()) << channels.status().message();
+  EXPECT_DOUBLE_EQ(channels->channels[2][0], 9.8);
+  EXPECT_TRUE(channels->time_s.empty());
+  EXPECT_TRUE(channels->temperature_c.empty());
+}
+
 struct Malformed {
   const char* name;
   std::string text;
