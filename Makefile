@@ -117,6 +117,7 @@ bench: build bench-deps test-deps
 	bench/replicas.sh $(BUILD_DIR)
 	bench/allan.sh $(BUILD_DIR)
 	bench/multipos.sh $(BUILD_DIR)
+	bench/layouts.sh $(BUILD_DIR)
 
 clean:
 	rm -rf $(BUILD_DIR)

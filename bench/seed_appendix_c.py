@@ -11,7 +11,9 @@ input() prompt (the run to report is argv[2], default 2); the Windows Desktop pa
 (the folder is argv[1]); and os.listdir is sorted, since an unsorted listing is the
 very flaw the seed suffers from and would pair the wrong files.
 Added: with argv[3], the per-run results are also written there as JSON, for
-tests/cli/seed_script_test.cc to compare with `imucal calibrate --mode seed`.
+tests/cli/seed_script_test.cc to compare with `imucal calibrate --mode seed`; and
+for other export layouts (bench/layouts.sh), IMUCAL_SEED_SEP and IMUCAL_SEED_SKIPROWS
+give read_csv's sep and skiprows, the columns then chosen by name.
 """
 import json
 import os
@@ -42,8 +44,15 @@ def detect_and_remove_outliers(data, threshold=2.5):
     return cleaned_data
 
 
+SEP = os.environ.get("IMUCAL_SEED_SEP")
+SKIPROWS = int(os.environ.get("IMUCAL_SEED_SKIPROWS", "12"))
+NAMES = {"Acc_X", "Acc_Y", "Acc_Z", "Gyr_X", "Gyr_Y", "Gyr_Z"}
+
+
 def read(name):
-    return pd.read_csv(name, sep=" ", header=0, skiprows=12, usecols=USECOLS)
+    if SEP is None:
+        return pd.read_csv(name, sep=" ", header=0, skiprows=12, usecols=USECOLS)
+    return pd.read_csv(name, sep=SEP, header=0, skiprows=SKIPROWS, usecols=lambda c: c in NAMES)
 
 
 def filtered_mean(name, column):
