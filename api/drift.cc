@@ -90,14 +90,19 @@ Result<json> TemperatureJson(Store& store, const std::string& serial,
     return out;
   }
   const json doc = json::parse((*thermal)->calibration_json, nullptr, false);
-  Result<ThermalModel> accel = ThermalModelFromJson(doc.is_object() ? doc["accelerometer"]["thermal"] : json());
-  Result<ThermalModel> gyro = ThermalModelFromJson(doc.is_object() ? doc["gyroscope"]["thermal"] : json());
+  const auto model_of = [&doc](const char* sensor) {
+    return doc.is_object() && doc.contains(sensor) && doc[sensor].is_object() && doc[sensor].contains("thermal")
+               ? doc[sensor]["thermal"]
+               : json();
+  };
+  Result<ThermalModel> accel = ThermalModelFromJson(model_of("accelerometer"));
+  Result<ThermalModel> gyro = ThermalModelFromJson(model_of("gyroscope"));
   if (!accel.ok() || !gyro.ok()) {
     return Status::Internal("thermal run " + std::to_string((*thermal)->run_id) + " has no readable model");
   }
   json model = {{"run_id", std::to_string((*thermal)->run_id)},
-                {"accelerometer", doc["accelerometer"]["thermal"]},
-                {"gyroscope", doc["gyroscope"]["thermal"]},
+                {"accelerometer", model_of("accelerometer")},
+                {"gyroscope", model_of("gyroscope")},
                 {"explains", nullptr}};
   Result<ExplainedSpread> spread = ExplainSpread(parameters, *accel, *gyro);
   if (spread.ok()) {

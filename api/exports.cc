@@ -79,9 +79,11 @@ struct ThermalExport {
 Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
   if (!lookup.contains("thermal") || !lookup["thermal"].is_object()) return std::optional<ThermalExport>();
   ThermalExport t;
+  const json& models = lookup["thermal"];
+  const json sources = lookup.contains("sources") ? lookup["sources"] : json::object();
   for (int s = 0; s < 2; ++s) {
     const char* sensor = s ? "gyroscope" : "accelerometer";
-    Result<ThermalModel> m = ThermalModelFromJson(lookup["thermal"][sensor]);
+    Result<ThermalModel> m = ThermalModelFromJson(models.contains(sensor) ? models[sensor] : json());
     if (!m.ok()) return m.status();
     if (m->order > 3) {
       return Status::InvalidInput("the " + std::string(sensor) + "'s thermal model is of order " +
@@ -89,8 +91,10 @@ Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
                                   "polynomials of order 3 at most: fit the thermal run with "
                                   "order 1 to 3 (imucal does not truncate a model)");
     }
-    const json& source = lookup["sources"][sensor];
-    if (!source["temperature_c"].is_number()) {
+    const json source = sources.is_object() && sources.contains(sensor) && sources[sensor].is_object()
+                            ? sources[sensor]
+                            : json::object();
+    if (!source.contains("temperature_c") || !source["temperature_c"].is_number()) {
       return Status::InvalidInput(
           "the thermal model corrects from the temperature at which the " + std::string(sensor) +
           "'s biases were measured, and its run (" + source.value("run_id", "?") + ", " +

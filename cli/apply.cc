@@ -46,8 +46,12 @@ int Apply(int argc, char** argv) {
   Result<Recording> recording = ReadXsensText(*content, path, units);
   if (!recording.ok()) return Fail("apply", recording.status().message());
   if (doc.contains("thermal") && doc["thermal"].is_object()) {
-    Result<ThermalModel> accel = ThermalModelFromJson(doc["thermal"]["accelerometer"]);
-    Result<ThermalModel> gyro = ThermalModelFromJson(doc["thermal"]["gyroscope"]);
+    const nlohmann::json& thermal = doc["thermal"];
+    const auto model_of = [&thermal](const char* sensor) {
+      return thermal.contains(sensor) ? thermal[sensor] : nlohmann::json();
+    };
+    Result<ThermalModel> accel = ThermalModelFromJson(model_of("accelerometer"));
+    Result<ThermalModel> gyro = ThermalModelFromJson(model_of("gyroscope"));
     for (const Status& s : {accel.status(), gyro.status()}) {
       if (!s.ok()) return Fail("apply", *calibration_path + ": " + s.message());
     }

@@ -128,7 +128,7 @@ TEST(SeedReportTest, RunToRunDifferencesAreTheReportsTablesBetweenRuns2To3And3To
     ASSERT_TRUE(cal.ok()) << cal.status().message();
     runs.push_back({"run " + std::to_string(r + 1), std::nullopt, cal->accelerometer.bias,
                     cal->accelerometer.scale_factor, cal->gyroscope.bias,
-                    cal->gyroscope.scale_factor});
+                    cal->gyroscope.scale_factor, std::nullopt});
   }
   Result<RunToRun> drift = ComputeRunToRun(runs, {});
   ASSERT_TRUE(drift.ok()) << drift.status().message();
