@@ -33,10 +33,10 @@ for layout in long-space-19 long-tab-19 short-tab-9 short-comma-9 long-semicolon
     *-tab-*) sep=$'\t' ;; *-space-*) sep=' ' ;; *-comma-*) sep=',' ;; *-semicolon-*) sep=';' ;;
   esac
   runs="for r in 1 2 3 4 5; do $imucal calibrate $dir/run\${r}_*.txt >/dev/null; done"
-  hyperfine --style none --warmup 2 --runs 20 --export-json "$work/i.json" "$runs" >/dev/null
-  hyperfine --style none --warmup 2 --runs 20 --export-json "$work/c.json" "cat $dir/*.txt >/dev/null" >/dev/null
+  hyperfine --style none --warmup 2 --runs 20 --export-json "$work/i.json" "$runs" >/dev/null 2>&1
+  hyperfine --style none --warmup 2 --runs 20 --export-json "$work/c.json" "cat $dir/*.txt >/dev/null" >/dev/null 2>&1
   IMUCAL_SEED_SEP=$sep IMUCAL_SEED_SKIPROWS=$skip hyperfine --style none --warmup 1 --runs 3 \
-    --export-json "$work/p.json" "$python $here/seed_appendix_c.py $dir" >/dev/null
+    --export-json "$work/p.json" "$python $here/seed_appendix_c.py $dir" >/dev/null 2>&1
   kb=$(( $(du -b "$dir"/run1_*.txt | awk '{s += $1} END {print s}') / 6 / 1024 ))
   awk -v l="$layout" -v kb="$kb" -v i="$(median "$work/i.json")" -v p="$(median "$work/p.json")" \
       -v c="$(median "$work/c.json")" 'BEGIN {
