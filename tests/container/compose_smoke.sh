@@ -41,10 +41,13 @@ lookup() {
   curl -sf -H "Authorization: Bearer $key" "$lb/v1/devices/SIM00001/calibration"
 }
 first=$(lookup) || fail "lookup"
-"${compose[@]}" logs imucald-a imucald-b | grep -q '"password"' && fail "a log line names a password"
-"${compose[@]}" logs imucald-a imucald-b | grep -qF "$IMUCAL_DB_PASSWORD" && fail "a log line holds the password"
-"${compose[@]}" exec -T postgres pg_dump -U postgres imucal | grep -q "CREATE TABLE public.runs" \
-  || fail "pg_dump in the postgres container"
+# Outputs are taken whole, then searched: grep -q on a pipe may end the writer by
+# SIGPIPE, which pipefail counts as the pipeline's failure.
+logs=$("${compose[@]}" logs imucald-a imucald-b)
+grep -q '"password"' <<<"$logs" && fail "a log line names a password"
+grep -qF "$IMUCAL_DB_PASSWORD" <<<"$logs" && fail "a log line holds the password"
+dump=$("${compose[@]}" exec -T postgres pg_dump -U postgres imucal) || fail "pg_dump in the postgres container"
+grep -q "CREATE TABLE public.runs" <<<"$dump" || fail "the dump has no runs table"
 "${compose[@]}" stop -t 10 imucald-a >/dev/null 2>&1
 for _ in $(seq 10); do
   [ "$(lookup)" = "$first" ] || fail "a lookup failed with one replica stopped"
