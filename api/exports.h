@@ -9,6 +9,9 @@
 //  - ArduPilot (4.x, AP_InertialSensor_Backend::_rotate_and_correct_accel): the
 //    offset INS_ACCOFFS_x is subtracted first, then INS_ACCSCAL_x multiplies;
 //    gyroscope raw − INS_GYROFFS_x; Mission Planner's NAME,VALUE parameter file.
+//  - Thermal compensation: PX4's TemperatureCompensation.cpp (TC_A*, TC_G*) and
+//    ArduPilot's AP_InertialSensor_tempcal.cpp (INS_TCAL1_*, fixed 35 °C reference),
+//    both subtracted before the offsets (exports.cc says how each is derived).
 //  - Kalibr (imu.yaml of its IMU noise model wiki page): accelerometer_noise_density
 //    (m/s²/√Hz), accelerometer_random_walk (m/s³/√Hz), gyroscope_noise_density
 //    (rad/s/√Hz), gyroscope_random_walk (rad/s²/√Hz), rostopic, update_rate (Hz).
@@ -42,8 +45,11 @@ nlohmann::json NoiseSummary(const nlohmann::json& allan);
 
 // px4, ardupilot or kalibr from a lookup document ({device, accelerometer {bias,
 // correction, unit}, gyroscope {bias, correction, unit}, noise: NoiseSummary or
-// null}). Errors (kInvalidInput): a calibration in ADC counts for an autopilot
-// (they apply offsets in SI units), no Allan run or an unresolved term for Kalibr.
+// null, thermal: {accelerometer, gyroscope} models or null, sources}); the
+// autopilots' files carry their thermal compensation when the lookup has models.
+// Errors (kInvalidInput): a calibration in ADC counts for an autopilot (they apply
+// offsets in SI units), a thermal model of order above 3 or whose biases' run has
+// no temperature_c, no Allan run or an unresolved term for Kalibr.
 Result<Exported> ExportLookup(const nlohmann::json& lookup, ExportFormat format);
 
 // RFC 4180 CSV, one row per run (newest first, as given): run_id, kind,
