@@ -95,8 +95,9 @@ struct ThermalCalibration {
 
 // Removes the change of the biases since they were measured at `calibration_c`
 // from every sample, Δb(T) − Δb(T_cal) at the sample's temperature reading (both
-// clamped to the model's range), before a calibration's bias and matrix apply.
-// kInvalidInput, naming the recording, when it has no temperature column.
+// clamped to the model's range), before a calibration's bias and matrix apply; a
+// sample whose reading is missing becomes missing (NaN). kInvalidInput, naming the
+// recording, when it has no temperature column.
 Status RemoveThermalChange(const ThermalModel& accel, const ThermalModel& gyro,
                            double calibration_c, Recording* recording);
 
