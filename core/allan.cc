@@ -333,8 +333,8 @@ Result<double> SampleInterval(const Recording& recording) {
   }
   const std::vector<double>& t = recording.time_s;
   if (t.size() < 2) {
-    return Status::InvalidInput(recording.source + ": the header gives no update rate and "
-                                "there is no time column: give the sample rate");
+    return Status::InvalidInput(recording.source + ": the header gives no update rate and " +
+                                recording.no_times() + ": give the sample rate");
   }
   std::vector<double> steps(t.size() - 1);
   for (std::size_t k = 0; k + 1 < t.size(); ++k) steps[k] = t[k + 1] - t[k];

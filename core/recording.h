@@ -37,6 +37,14 @@ struct Recording {
 
   std::size_t size() const { return channels[0].size(); }
 
+  // Why time_s is empty, for messages: "no time column", or how many values the
+  // dropped one lacked.
+  std::string no_times() const {
+    return time_missing > 0 ? "the time column has " + std::to_string(time_missing) +
+                                  " missing values (NaN or empty)"
+                            : "no time column";
+  }
+
   // The mean of the temperature readings present; nullopt without any.
   std::optional<double> mean_temperature_c() const {
     double sum = 0;

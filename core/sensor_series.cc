@@ -47,8 +47,8 @@ Result<TriaxialSeries> ReadSensorText(std::string_view text, const std::string& 
       out.time_s.push_back(static_cast<double>(i) / *recording->update_rate_hz);
     }
   } else {
-    return Status::InvalidInput(source + ": no time column and no update rate in the header: "
-                                "the multi-position method needs the sample times");
+    return Status::InvalidInput(source + ": " + recording->no_times() + " and no update rate in the "
+                                "header: the multi-position method needs the sample times");
   }
   return out;
 }

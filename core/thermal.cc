@@ -47,8 +47,8 @@ Result<Samples> StillSamples(const Recording& r, const ThermalOptions& o) {
                                 "CSV column named temperature): a thermal run needs the IMU's temperature");
   }
   if (r.time_s.empty() && !r.update_rate_hz) {
-    return Status::InvalidInput(file + ": no time column (SampleTimeFine or time) and no Update Rate "
-                                "in the header: the temperature's rate cannot be known");
+    return Status::InvalidInput(file + ": " + r.no_times() + " (SampleTimeFine or time) and no Update "
+                                "Rate in the header: the temperature's rate cannot be known");
   }
   Samples s;
   for (std::size_t i = 0; i < r.size(); ++i) {

@@ -164,6 +164,10 @@ TEST(AllanTest, TakesTheSampleIntervalFromTheHeaderElseTheTimeColumn) {
   EXPECT_NEAR(*SampleInterval(r), 0.01, 1e-12);
   r.time_s.clear();
   EXPECT_NE(SampleInterval(r).status().message().find("no time column"), std::string::npos);
+  r.time_missing = 6;  // a time column the reader dropped
+  EXPECT_NE(SampleInterval(r).status().message().find("the time column has 6 missing values"),
+            std::string::npos)
+      << SampleInterval(r).status().message();
 }
 
 }  // namespace
