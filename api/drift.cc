@@ -37,16 +37,17 @@ Result<std::vector<std::pair<const RunKind*, StoredRun>>> RunsSupplying(Store& s
 // The compared parameters of the runs that supply the accelerometer (kinds
 // with DriftParameters), and the ids of those that cannot be compared (ADC counts).
 struct Compared {
-  std::vector<std::pair<const RunKind*, StoredRun>> runs;  // oldest first, all of them
-  std::vector<RunParameters> parameters;
+  std::size_t runs = 0;                   // that supply the accelerometer
+  std::vector<RunParameters> parameters;  // oldest first
+  std::vector<std::string_view> kinds;    // of each run in parameters
   json ids = json::array(), skipped = json::array();
 };
 Result<Compared> CompareRuns(Store& store, const std::string& serial) {
   auto calibrating = RunsSupplying(store, serial, Part::kAccelerometer);
   if (!calibrating.ok()) return calibrating.status();
   Compared c;
-  c.runs = std::move(calibrating.value());
-  for (const auto& [kind, r] : c.runs) {
+  c.runs = calibrating->size();
+  for (const auto& [kind, r] : *calibrating) {
     std::optional<RunParameters> p = kind->DriftParameters(json::parse(r.calibration_json));
     if (!p) {
       c.skipped.push_back(std::to_string(r.run_id));
@@ -55,6 +56,7 @@ Result<Compared> CompareRuns(Store& store, const std::string& serial) {
     p->run_id = std::to_string(r.run_id);
     p->recorded_at_unix_s = r.recorded_at_unix_s;
     c.parameters.push_back(std::move(*p));
+    c.kinds.push_back(kind->name());
     c.ids.push_back(std::to_string(r.run_id));
   }
   return c;
@@ -123,20 +125,18 @@ Result<json> TemperatureJson(Store& store, const std::string& serial,
 Result<std::optional<json>> ComposeThermal(Store& store, const std::string& serial) {
   Result<Compared> compared = CompareRuns(store, serial);
   if (!compared.ok()) return compared.status();
-  if (compared->runs.empty()) return std::optional<json>();
+  if (compared->runs == 0) return std::optional<json>();
   json runs = json::array();
   std::size_t without = 0;
-  for (const RunParameters& p : compared->parameters) {
+  for (std::size_t i = 0; i < compared->parameters.size(); ++i) {
+    const RunParameters& p = compared->parameters[i];
     if (!p.temperature_c) {
       ++without;
       continue;
     }
-    const auto it = std::find_if(compared->runs.begin(), compared->runs.end(), [&](const auto& r) {
-      return std::to_string(r.second.run_id) == p.run_id;
-    });
     runs.push_back({{"run_id", p.run_id},
-                    {"kind", it->second.kind},
-                    {"recorded_at", FormatRfc3339(it->second.recorded_at_unix_s)},
+                    {"kind", compared->kinds[i]},
+                    {"recorded_at", FormatRfc3339(*p.recorded_at_unix_s)},
                     {"temperature_c", *p.temperature_c},
                     {"accelerometer", {{"bias", json_of::Vec(p.accel_bias)},
                                        {"scale_factor", json_of::Vec(p.accel_scale_factor)}}},
@@ -156,7 +156,7 @@ Result<std::optional<json>> ComposeDrift(Store& store, const std::string& serial
   if (!compared.ok()) return compared.status();
   auto noisy = RunsSupplying(store, serial, Part::kNoise);
   if (!noisy.ok()) return noisy.status();
-  if (compared->runs.empty() && noisy->empty()) return std::optional<json>();
+  if (compared->runs == 0 && noisy->empty()) return std::optional<json>();
 
   json noise = json::array();
   for (const auto& [kind, r] : *noisy) {
