@@ -13,7 +13,7 @@ export IMUCAL_PORT=${IMUCAL_COMPOSE_PORT:-18490}
 compose=(docker-compose -p "imucal-smoke-$$" -f deploy/compose.yaml)
 cleanup() {
   "${compose[@]}" down -v --remove-orphans >/dev/null 2>&1 || true
-  [ -n "${dockerd_pid:-}" ] && kill "$dockerd_pid" 2>/dev/null || true
+  if declare -F stop_dockerd >/dev/null; then stop_dockerd; fi
   rm -rf "$work"
 }
 trap cleanup EXIT

@@ -19,7 +19,7 @@ containers=()
 cleanup() {
   for c in "${containers[@]}"; do docker rm -f "$c" >/dev/null 2>&1 || true; done
   docker volume rm "$volume" >/dev/null 2>&1 || true
-  [ -n "${dockerd_pid:-}" ] && kill "$dockerd_pid" 2>/dev/null || true
+  if declare -F stop_dockerd >/dev/null; then stop_dockerd; fi
   rm -rf "$work"
 }
 trap cleanup EXIT
