@@ -2,6 +2,7 @@
 add_library(imucal_core
   allan.cc
   chi_square.cc
+  adjustment.cc
   correction.cc
   earth.cc
   multi_position.cc
@@ -15,6 +16,7 @@ add_library(imucal_core
   six_position.cc
   thermal.cc
   triaxial_reader.cc
+  uncertainty.cc
   units.cc
   xsens_reader.cc
   xsens_writer.cc

@@ -226,8 +226,16 @@ std::vector<SimulatedPose> SimulateSixPosition(const ImuErrorModel& imu,
     std::uniform_real_distribution<double> angle(0, 2 * kPi);
     SimulatedPose pose;
     pose.orientation = Orientation::FromIndex(index);
-    const Eigen::Matrix3d c_nb =
-        PoseAttitude(pose.orientation, angle(rng), sim.tilt_deg * kRadPerDeg, angle(rng));
+    const double heading = angle(rng);
+    double tilt = sim.tilt_deg * kRadPerDeg, azimuth = angle(rng);
+    if (sim.tilt_sd_deg > 0) {  // drawn only when asked: other runs keep their samples
+      std::normal_distribution<double> level_error(0, sim.tilt_sd_deg * kRadPerDeg);
+      const double east = tilt * std::cos(azimuth) + level_error(rng);
+      const double north = tilt * std::sin(azimuth) + level_error(rng);
+      tilt = std::hypot(east, north);
+      azimuth = std::atan2(north, east);
+    }
+    const Eigen::Matrix3d c_nb = PoseAttitude(pose.orientation, heading, tilt, azimuth);
     const std::array<Eigen::Vector3d, 2> change =
         sim.temperature_c ? std::array<Eigen::Vector3d, 2>{sim.thermal.accel.Change(*sim.temperature_c),
                                                            sim.thermal.gyro.Change(*sim.temperature_c)}

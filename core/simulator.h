@@ -62,6 +62,7 @@ struct SixPositionSimulation {
   double height_m = 0;
   std::optional<double> gravity_m_s2;  // default: WGS-84 normal gravity
   double tilt_deg = 0;       // fixture error: each pose tilted by this angle, random azimuth
+  double tilt_sd_deg = 0;    // and by a normal angle of this deviation about each level axis
   std::uint64_t seed = 1;
   std::string device_id = "SIM00001";
   // The IMU's temperature during the test: the files get a Temperature column

@@ -19,6 +19,8 @@ add_executable(core_tests
   core/text_scan_test.cc
   core/thermal_test.cc
   core/triaxial_reader_test.cc
+  core/uncertainty_test.cc
+  core/adjustment_test.cc
   core/xsens_reader_test.cc
 )
 target_link_libraries(core_tests PRIVATE imucal_core GTest::gtest_main)
