@@ -6,9 +6,11 @@ JOBS ?= $(shell nproc)
 # benchmark compare imucal with.
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 libpq-dev \
-                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy
-# The tests' own PostgreSQL server and load balancer (started and stopped by them).
-TEST_PACKAGES := postgresql-15 haproxy
+                libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
+                libcairo2-dev fonts-dejavu-core
+# The tests' own PostgreSQL server and load balancer (started and stopped by them),
+# and poppler-utils to read back the certificates' PDF.
+TEST_PACKAGES := postgresql-15 haproxy poppler-utils
 BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 30

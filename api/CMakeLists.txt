@@ -3,6 +3,7 @@
 # libimucal_api: the HTTP API over a Store (routes, auth, framing), on cpp-httplib.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo cairo-pdf)
 find_package(OpenSSL REQUIRED)
 
 add_library(imucal_json
@@ -14,7 +15,9 @@ add_library(imucal_json
   kinds/rate_table.cc
   kinds/six_position.cc
   kinds/thermal.cc
+  lab_record.cc
   noise_json.cc
+  profiles.cc
   thermal_json.cc
   rfc3339.cc
   run_fields.cc
@@ -25,6 +28,9 @@ target_link_libraries(imucal_json PUBLIC imucal_core nlohmann_json::nlohmann_jso
 add_library(imucal_api
   access_log.cc
   auth.cc
+  calibration_due.cc
+  certificate.cc
+  certificate_pdf.cc
   drift.cc
   http_api.cc
   http_head.cc
@@ -37,6 +43,7 @@ add_library(imucal_api
   query.cc
   router.cc
   routes_devices.cc
+  routes_records.cc
   routes_runs.cc
   routes_service.cc
   run_json.cc
@@ -44,4 +51,4 @@ add_library(imucal_api
 )
 target_link_libraries(imucal_api
   PUBLIC imucal_json PkgConfig::HTTPLIB
-  PRIVATE OpenSSL::Crypto)
+  PRIVATE OpenSSL::Crypto PkgConfig::CAIRO)

@@ -104,9 +104,21 @@ Reply Release(ApiContext&, const Call&);
 Reply Reject(ApiContext&, const Call&);
 Reply RunSamples(ApiContext&, const Call&);
 
-// The serial in the path: 1 to 64 letters, digits, '.', '_' or '-', and not only
-// dots (".", ".." name no device); kMalformed otherwise.
+// Lab records (routes_records.cc): profiles and certificates.
+Reply GetModelProfile(ApiContext&, const Call&);
+Reply AddModelProfile(ApiContext&, const Call&);
+Reply GetDeviceProfile(ApiContext&, const Call&);
+Reply AddDeviceProfile(ApiContext&, const Call&);
+Reply Certificate(ApiContext&, const Call&);
+
+// A name in the path (the parameter `param`): 1 to 64 letters, digits, '.', '_' or
+// '-', and not only dots (".", ".." name nothing); kMalformed naming `what` otherwise.
+Result<std::string> PathName(const Call& call, const char* param, const char* what);
+// The device serial in the path, so checked.
 Result<std::string> Serial(const Call& call);
+
+// The run the path names (serial and run_id checked); kNotFound when there is none.
+Result<StoredRun> NamedRun(ApiContext& c, const Call& call);
 
 }  // namespace routes
 }  // namespace imucal

@@ -2,9 +2,11 @@
 // its parameters against temperature.
 #include <algorithm>
 
+#include "api/calibration_due.h"
 #include "api/drift.h"
 #include "api/paging.h"
 #include "api/routes.h"
+#include "api/rfc3339.h"
 #include "api/run_json.h"
 #include "core/text_scan.h"
 
@@ -41,34 +43,98 @@ Reply Composed(ApiContext& c, const Call& call,
   return Reply::Json(**body);
 }
 
+// ?due_before= (RFC 3339) and ?status= of the fleet list.
+struct DeviceFilter {
+  std::optional<double> due_before_unix_s;
+  std::optional<std::string> status;
+  bool any() const { return due_before_unix_s || status; }
+  bool Matches(const json& device) const {
+    if (status && device["calibration_status"] != *status) return false;
+    if (due_before_unix_s) {
+      const json& due = device["due_at"];
+      if (!due.is_string()) return false;
+      Result<double> at = ParseRfc3339(due.get<std::string>());
+      if (!at.ok() || !(*at < *due_before_unix_s)) return false;
+    }
+    return true;
+  }
+};
+
+Result<DeviceFilter> ReadDeviceFilter(const QueryParams& query) {
+  DeviceFilter f;
+  if (const auto it = query.find("due_before"); it != query.end()) {
+    Result<double> t = ParseRfc3339(it->second);
+    if (!t.ok()) return Status::Malformed("query parameter due_before: " + t.status().message());
+    f.due_before_unix_s = *t;
+  }
+  if (const auto it = query.find("status"); it != query.end()) {
+    if (!IsCalibrationStatus(it->second)) {
+      return Status::Malformed("query parameter status " + text::Quote(it->second) +
+                               " is not one of failed, overdue, uncalibrated, current");
+    }
+    f.status = it->second;
+  }
+  return f;
+}
+
+// The device's JSON with where its calibration stands (api/calibration_due.h).
+Result<json> DeviceWithDue(ApiContext& c, const DeviceRecord& d, double now) {
+  Result<CalibrationDue> due = DeviceDue(c.store, d, now);
+  if (!due.ok()) return due.status();
+  json device = DeviceJson(d);
+  device.update(DueJson(*due));
+  return device;
+}
+
 }  // namespace
 
-Result<std::string> Serial(const Call& call) {
-  const std::string& serial = call.params["serial"];
-  const bool valid = !serial.empty() && serial.size() <= 64 &&
-                     std::all_of(serial.begin(), serial.end(), [](char c) {
+Result<std::string> PathName(const Call& call, const char* param, const char* what) {
+  const std::string& name = call.params[param];
+  const bool valid = !name.empty() && name.size() <= 64 &&
+                     std::all_of(name.begin(), name.end(), [](char c) {
                        return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'Z') ||
                               (c >= 'a' && c <= 'z') || c == '.' || c == '_' || c == '-';
                      }) &&
-                     serial.find_first_not_of('.') != std::string::npos;
+                     name.find_first_not_of('.') != std::string::npos;
   if (!valid) {
-    return Status::Malformed("device serial " + text::Quote(serial) +
+    return Status::Malformed(std::string(what) + " " + text::Quote(name) +
                              " is not valid: use 1 to 64 letters, digits, '.', '_' or '-', not "
                              "only dots");
   }
-  return serial;
+  return name;
 }
+
+Result<std::string> Serial(const Call& call) { return PathName(call, "serial", "device serial"); }
 
 Reply ListDevices(ApiContext& c, const Call& call) {
   Result<PageRequest> page = ReadPage(call.query, c.options.max_page_size);
   if (!page.ok()) return Problem(page.status());
-  Result<std::vector<DeviceRecord>> devices = c.store.ListDevices(page->limit, page->cursor);
-  if (!devices.ok()) return Problem(devices.status());
+  Result<DeviceFilter> filter = ReadDeviceFilter(call.query);
+  if (!filter.ok()) return Problem(filter.status());
+  const double now = c.Now();
+  // A filtered list reads on through the devices until its page is full: a page
+  // holds `limit` matches, and its cursor is the last serial read.
+  const std::size_t limit = static_cast<std::size_t>(page->limit);
+  const int batch = filter->any() ? std::max(page->limit, 200) : page->limit;
   json list = json::array();
-  for (const DeviceRecord& d : *devices) list.push_back(DeviceJson(d));
-  const bool full = static_cast<int>(devices->size()) == page->limit;
-  return Reply::Json(
-      {{"devices", list}, {"next_cursor", full ? json(devices->back().serial) : json(nullptr)}});
+  std::optional<std::string> after = page->cursor;
+  bool more = true;
+  while (more && list.size() < limit) {
+    Result<std::vector<DeviceRecord>> devices = c.store.ListDevices(batch, after);
+    if (!devices.ok()) return Problem(devices.status());
+    more = static_cast<int>(devices->size()) == batch;
+    for (const DeviceRecord& d : *devices) {
+      if (list.size() == limit) {  // devices left unread
+        more = true;
+        break;
+      }
+      Result<json> device = DeviceWithDue(c, d, now);
+      if (!device.ok()) return Problem(device.status());
+      after = d.serial;
+      if (filter->Matches(*device)) list.push_back(std::move(device.value()));
+    }
+  }
+  return Reply::Json({{"devices", list}, {"next_cursor", more ? json(*after) : json(nullptr)}});
 }
 
 Reply GetDevice(ApiContext& c, const Call& call) {
@@ -77,7 +143,9 @@ Reply GetDevice(ApiContext& c, const Call& call) {
   Result<std::optional<DeviceRecord>> d = c.store.GetDevice(*serial);
   if (!d.ok()) return Problem(d.status());
   if (!*d) return Problem(Status::NotFound("no device " + *serial + " (it has no uploaded run)"));
-  return Reply::Json(DeviceJson(**d));
+  Result<json> device = DeviceWithDue(c, **d, c.Now());
+  if (!device.ok()) return Problem(device.status());
+  return Reply::Json(*device);
 }
 
 Reply CurrentCalibration(ApiContext& c, const Call& call) {

@@ -30,16 +30,47 @@ Result<UploadRequest> ReadUpload(const Call& call) {
                         "summaries as application/json");
 }
 
-Result<ComputedUpload> ReadAndCompute(ApiContext& c, const Call& call, UploadRequest* request) {
+Result<ComputedUpload> ReadAndCompute(ApiContext& c, const Call& call, const LabContextSource& lab,
+                                      UploadRequest* request) {
   Result<UploadRequest> read = ReadUpload(call);
   if (!read.ok()) return read.status();
   *request = std::move(read.value());
-  Result<ComputedUpload> computed = ComputeUpload(*request);
+  Result<ComputedUpload> computed = ComputeUpload(*request, lab);
   if (!computed.ok()) c.metrics.RecordCalibrationFailure();
   return computed;
 }
 
-// The run a path names: its serial and run id checked, kNotFound when there is none.
+// The device's profile and the calibration it applies now, read when its new
+// run's kind asks (with the product code of the run's recordings).
+LabContextSource DeviceLab(ApiContext& c, const std::string& serial) {
+  return [&c, serial](const std::string& product_code) -> Result<LabContext> {
+    LabContext lab;
+    Result<std::optional<EffectiveProfile>> profile = DeviceProfile(c.store, serial, product_code);
+    if (!profile.ok()) return profile.status();
+    lab.profile = std::move(profile.value());
+    Result<std::optional<json>> lookup = ComposeLookup(c.store, serial);
+    if (!lookup.ok()) return lookup.status();
+    if (*lookup) {
+      Result<SensorCorrections> applied = CorrectionsFromJson(**lookup, "the device's calibration");
+      if (!applied.ok()) return applied.status();
+      lab.applied = *applied;
+      lab.applied_sources = (**lookup)["sources"];
+    }
+    return lab;
+  };
+}
+
+
+// The run after a release or reject changed it.
+Reply Changed(ApiContext& c, const StoredRun& before) {
+  Result<std::optional<StoredRun>> run = c.store.GetRun(before.device, before.run_id);
+  if (!run.ok()) return Problem(run.status());
+  if (!*run) return Problem(Status::Internal("a run vanished after a change"));
+  return Reply::Json(RunJson(**run, true));
+}
+
+}  // namespace
+
 Result<StoredRun> NamedRun(ApiContext& c, const Call& call) {
   Result<std::string> serial = Serial(call);
   if (!serial.ok()) return serial.status();
@@ -55,21 +86,11 @@ Result<StoredRun> NamedRun(ApiContext& c, const Call& call) {
   return std::move(**run);
 }
 
-// The run after a release or reject changed it.
-Reply Changed(ApiContext& c, const StoredRun& before) {
-  Result<std::optional<StoredRun>> run = c.store.GetRun(before.device, before.run_id);
-  if (!run.ok()) return Problem(run.status());
-  if (!*run) return Problem(Status::Internal("a run vanished after a change"));
-  return Reply::Json(RunJson(**run, true));
-}
-
-}  // namespace
-
 Reply Upload(ApiContext& c, const Call& call) {
   Result<std::string> serial = Serial(call);
   if (!serial.ok()) return Problem(serial.status());
   UploadRequest request;
-  Result<ComputedUpload> computed = ReadAndCompute(c, call, &request);
+  Result<ComputedUpload> computed = ReadAndCompute(c, call, DeviceLab(c, *serial), &request);
   if (!computed.ok()) return Problem(computed.status());
   const ComputedRun& run = computed->run;
   if (!run.device_id.empty() && run.device_id != *serial) {
@@ -104,7 +125,7 @@ Reply Upload(ApiContext& c, const Call& call) {
 
 Reply Calibrate(ApiContext& c, const Call& call) {
   UploadRequest request;
-  Result<ComputedUpload> computed = ReadAndCompute(c, call, &request);
+  Result<ComputedUpload> computed = ReadAndCompute(c, call, nullptr, &request);
   if (!computed.ok()) return Problem(computed.status());
   json body = computed->run.document;
   body["content_sha256"] = computed->content_sha256;

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/lab_record.h"
 #include "api/run_fields.h"
 #include "api/store.h"
 #include "core/position_summary.h"
@@ -25,6 +26,7 @@ struct RunInputs {
   const RunFields& fields;
   std::vector<RecordingText> recordings;  // name (the upload's filename) and text
   std::vector<PositionSummary> summaries;  // JSON pose summaries, checked (CheckSummary)
+  LabContextSource lab = nullptr;          // for a kind that keeps a lab record; empty: none
 };
 
 struct ComputedRun {

@@ -57,6 +57,14 @@ struct NewRun {
   std::string actor;  // key id, for the audit
 };
 
+// The certificate number a run gets when it is first released: unique in the
+// store and never reused, kept by the run when it is released again or rejected.
+struct CertificateRecord {
+  std::int64_t number = 0;
+  double issued_at_unix_s = 0;  // the first release
+  std::string released_by;      // key id of the admin who released it
+};
+
 struct StoredRun {
   std::int64_t run_id = 0;
   std::string device, kind, mode, content_sha256;
@@ -65,6 +73,7 @@ struct StoredRun {
   bool accepted = true;
   std::optional<std::string> reject_reason;
   bool released = false;
+  std::optional<CertificateRecord> certificate;
   std::string operator_name, rig, notes;
   std::string inputs_json, calibration_json;
 };
@@ -77,6 +86,24 @@ struct DeviceRecord {
   std::optional<StoredRun> latest;           // latest accepted run by recorded_at
 };
 
+// One version of a profile (api/profiles.h): what a device model, or one device,
+// is held to. A change is a new version; none is edited or deleted.
+struct ProfileVersion {
+  std::string subject;  // "model:<product code>" or "device:<serial>"
+  std::int64_t version = 0;  // 1, 2, ... per subject
+  std::string document_json;
+  std::string actor;  // key id
+  double created_at_unix_s = 0;
+};
+
+// The serial a "device:<serial>" subject names, nullopt for a model's: what the
+// audit row of a profile change names as its device.
+inline std::optional<std::string> ProfileDevice(const std::string& subject) {
+  constexpr std::string_view kPrefix = "device:";
+  if (subject.compare(0, kPrefix.size(), kPrefix) != 0) return std::nullopt;
+  return subject.substr(kPrefix.size());
+}
+
 // Position in a device's history, newest first: (recorded_at, run_id) of the last
 // run a page returned.
 struct RunCursor {
@@ -87,7 +114,7 @@ struct RunCursor {
 // Rows in the tables that make up the store, for operators and tests.
 struct TableCounts {
   std::int64_t devices = 0, runs = 0, calibrations = 0, positions = 0, raw_files = 0,
-               releases = 0, audit = 0, api_keys = 0;
+               releases = 0, audit = 0, api_keys = 0, profiles = 0, certificates = 0;
 };
 
 // API keys: what `imucald keys` administers and the API checks.
@@ -135,10 +162,19 @@ class Store : public KeyStore {
   virtual Result<std::vector<DeviceRecord>> ListDevices(
       int limit, const std::optional<std::string>& after_serial) = 0;
 
-  // Makes the run the released one of its kind. kNotFound for an unknown run,
-  // kConflict for releasing a rejected run.
+  // Makes the run the released one of its kind and, on its first release, gives it
+  // the next certificate number. kNotFound for an unknown run, kConflict for
+  // releasing a rejected run.
   virtual Status Release(const std::string& device, std::int64_t run_id,
                          const std::string& actor) = 0;
+  // Stores `document_json` as the next version of `subject`'s profile, with an
+  // audit row; returns the version number.
+  virtual Result<std::int64_t> AddProfileVersion(const std::string& subject,
+                                                 const std::string& document_json,
+                                                 const std::string& actor) = 0;
+  // Every version of the subject's profile, newest first; empty when it has none.
+  virtual Result<std::vector<ProfileVersion>> ProfileVersions(const std::string& subject) = 0;
+
   // Marks the run rejected (kept, never deleted); a released run stops being served.
   virtual Status Reject(const std::string& device, std::int64_t run_id,
                         const std::string& reason, const std::string& actor) = 0;

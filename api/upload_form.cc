@@ -185,8 +185,8 @@ Result<UploadRequest> ReadJsonUpload(std::string_view body) {
   return r;
 }
 
-Result<ComputedUpload> ComputeUpload(const UploadRequest& request) {
-  RunInputs inputs{request.fields, {}, request.summaries};
+Result<ComputedUpload> ComputeUpload(const UploadRequest& request, const LabContextSource& lab) {
+  RunInputs inputs{request.fields, {}, request.summaries, lab};
   for (const RawFile& f : request.files) inputs.recordings.push_back({f.name, f.content, std::nullopt});
   Result<ComputedRun> run = request.kind->Compute(inputs);
   if (!run.ok()) return run.status();

@@ -38,8 +38,9 @@ struct ComputedUpload {
   std::string content_sha256;  // of the options and the inputs' content (files in any order)
 };
 
-// Runs the request's kind on it. Errors are the kind's (kInvalidInput: the data
-// cannot be calibrated, naming the file).
-Result<ComputedUpload> ComputeUpload(const UploadRequest& request);
+// Runs the request's kind on it, with `lab` for the device's lab record (empty
+// for /v1/calibrate). Errors are the kind's (kInvalidInput: the data cannot be
+// calibrated, naming the file) or lab's (the store).
+Result<ComputedUpload> ComputeUpload(const UploadRequest& request, const LabContextSource& lab);
 
 }  // namespace imucal

@@ -114,6 +114,7 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
   PositionSummary summary;
   summary.file = rec.source;
   summary.device_id = rec.device_id;
+  summary.product_code = rec.product_code;
   summary.rows = rec.size();
   std::array<std::vector<std::uint8_t>, kChannelCount> kept;
   std::vector<ChannelPass> passes;

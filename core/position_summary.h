@@ -32,6 +32,7 @@ struct PositionSummary {
   std::string file;                  // the recording's name, for messages
   std::optional<Orientation> label;  // the pose the client says this is; checked
   std::string device_id;             // from the file header, when it had one
+  std::string product_code;          // likewise ("MTi-G-710"): the device's model
   std::size_t rows = 0;              // samples in the file (0 for client summaries)
   std::array<ChannelSummary, kChannelCount> channels;
   std::optional<double> temperature_c;  // mean of the file's temperature, when it has one

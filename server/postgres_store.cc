@@ -169,8 +169,10 @@ class Transaction {
 constexpr const char* kRunColumns =
     "SELECT r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
     "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
-    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id) "
-    "FROM runs r JOIN calibrations c ON c.run_id = r.run_id ";
+    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id), k.number, k.issued_at, "
+    "k.released_by "
+    "FROM runs r JOIN calibrations c ON c.run_id = r.run_id "
+    "LEFT JOIN certificates k ON k.run_id = r.run_id ";
 
 std::string RunQuery(const char* where_and_order) { return std::string(kRunColumns) + where_and_order; }
 
@@ -193,6 +195,9 @@ std::vector<StoredRun> ReadRuns(const PGresult* r) {
     run.inputs_json = Text(r, i, 12);
     run.calibration_json = Text(r, i, 13);
     run.released = Bool(r, i, 14);
+    if (!IsNull(r, i, 15)) {
+      run.certificate = CertificateRecord{Int(r, i, 15), Double(r, i, 16), Text(r, i, 17)};
+    }
     runs.push_back(std::move(run));
   }
   return runs;
@@ -207,11 +212,15 @@ Result<std::optional<StoredRun>> OneRun(PGconn* conn, const std::string& sql, co
   return std::optional<StoredRun>(std::move(runs.front()));
 }
 
+// A row of the audit trail; device and run_id are NULL for what concerns neither.
 Status Audit(PGconn* conn, double at, const std::string& actor, const char* action,
-             const std::string& device, std::int64_t run_id, const std::string& detail) {
+             const std::optional<std::string>& device, std::optional<std::int64_t> run_id,
+             const std::string& detail) {
+  const std::optional<std::string> run =
+      run_id ? std::optional<std::string>(std::to_string(*run_id)) : std::nullopt;
   return ExecStatus(conn, "INSERT INTO audit (at, actor, action, device, run_id, detail) "
                           "VALUES ($1, $2, $3, $4, $5, $6)",
-                    Params().Add(at).Add(actor).Add(action).Add(device).Add(run_id).Add(detail),
+                    Params().Add(at).Add(actor).Add(action).Add(device).Add(run).Add(detail),
                     "write the audit row");
 }
 
@@ -627,10 +636,65 @@ Status PostgresStore::Release(const std::string& device, std::int64_t run_id, co
       !s.ok()) {
     return s;
   }
-  if (Status s = Audit(conn, Now(), actor, "release", device, run_id, ""); !s.ok()) return s;
+  const double now = Now();
+  if (Status s = ExecStatus(conn, "INSERT INTO certificates (run_id, issued_at, released_by) "
+                                  "VALUES ($1, $2, $3) ON CONFLICT (run_id) DO NOTHING",
+                            Params().Add(run_id).Add(now).Add(actor), "number the certificate");
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = Audit(conn, now, actor, "release", device, run_id, ""); !s.ok()) return s;
   if (Status s = tx.Commit(); !s.ok()) return s;
   Changed();
   return Status::Ok();
+}
+
+Result<std::int64_t> PostgresStore::AddProfileVersion(const std::string& subject,
+                                                      const std::string& document_json,
+                                                      const std::string& actor) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  PGconn* conn = c->get();
+  Transaction tx(conn);
+  if (!tx.begun().ok()) return tx.begun();
+  // Two writers of one subject: the second waits on the lock, then numbers after the first.
+  if (Status s = ExecStatus(conn, "SELECT pg_advisory_xact_lock(hashtext($1))", Params().Add(subject),
+                            "lock the profile");
+      !s.ok()) {
+    return s;
+  }
+  const double now = Now();
+  Result<ResultPtr> r = Exec(conn, "INSERT INTO profiles (subject, version, document, actor, created_at) "
+                                   "SELECT $1::text, COALESCE(MAX(version), 0) + 1, $2::text, $3::text, "
+                                   "$4::double precision FROM profiles "
+                                   "WHERE subject = $1 RETURNING version",
+                             Params().Add(subject).Add(document_json).Add(actor).Add(now),
+                             "store the profile");
+  if (!r.ok()) return r.status();
+  const std::int64_t version = Int(r->get(), 0, 0);
+  if (Status s = Audit(conn, now, actor, "profile", ProfileDevice(subject), std::nullopt,
+                       subject + " version " + std::to_string(version));
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  Changed();
+  return version;
+}
+
+Result<std::vector<ProfileVersion>> PostgresStore::ProfileVersions(const std::string& subject) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  Result<ResultPtr> r = Exec(c->get(), "SELECT version, document, actor, created_at FROM profiles "
+                                       "WHERE subject = $1 ORDER BY version DESC",
+                             Params().Add(subject), "read the profile");
+  if (!r.ok()) return r.status();
+  std::vector<ProfileVersion> versions;
+  for (int i = 0; i < PQntuples(r->get()); ++i) {
+    versions.push_back({subject, Int(r->get(), i, 0), Text(r->get(), i, 1), Text(r->get(), i, 2),
+                        Double(r->get(), i, 3)});
+  }
+  return versions;
 }
 
 Status PostgresStore::Reject(const std::string& device, std::int64_t run_id, const std::string& reason,
@@ -758,12 +822,13 @@ Result<TableCounts> PostgresStore::Counts() {
                              "(SELECT COUNT(*) FROM calibrations), (SELECT COUNT(*) FROM positions), "
                              "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM releases), "
                              "(SELECT COUNT(*) FROM audit), "
-                             "(SELECT COUNT(*) FROM api_keys)",
+                             "(SELECT COUNT(*) FROM api_keys), (SELECT COUNT(*) FROM profiles), "
+                             "(SELECT COUNT(*) FROM certificates)",
                              {}, "count rows");
   if (!r.ok()) return r.status();
   const PGresult* t = r->get();
-  return TableCounts{Int(t, 0, 0), Int(t, 0, 1), Int(t, 0, 2), Int(t, 0, 3),
-                     Int(t, 0, 4), Int(t, 0, 5), Int(t, 0, 6), Int(t, 0, 7)};
+  return TableCounts{Int(t, 0, 0), Int(t, 0, 1), Int(t, 0, 2), Int(t, 0, 3), Int(t, 0, 4),
+                     Int(t, 0, 5), Int(t, 0, 6), Int(t, 0, 7), Int(t, 0, 8), Int(t, 0, 9)};
 }
 
 Status PostgresStore::Backup(const std::string&) {
@@ -845,6 +910,8 @@ Status PostgresStore::EndCopy() {
   for (const char* sql :
        {"SELECT setval(pg_get_serial_sequence('runs', 'run_id'), COALESCE(MAX(run_id), 0) + 1, false) FROM runs",
         "SELECT setval(pg_get_serial_sequence('audit', 'id'), COALESCE(MAX(id), 0) + 1, false) FROM audit",
+        "SELECT setval(pg_get_serial_sequence('certificates', 'number'), COALESCE(MAX(number), 0) + 1, false) "
+        "FROM certificates",
         "COMMIT"}) {
     if (s = ExecStatus(conn, sql, {}, "end the copy"); !s.ok()) break;
   }

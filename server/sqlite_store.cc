@@ -53,6 +53,9 @@ class Statement {
     return Check(sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()),
                                    SQLITE_TRANSIENT));
   }
+  Statement& Bind(int i, const std::optional<std::int64_t>& v) {
+    return v ? Bind(i, *v) : Check(sqlite3_bind_null(stmt_, i));
+  }
   Statement& Bind(int i, const std::optional<std::string>& v) {
     return v ? Bind(i, *v) : Check(sqlite3_bind_null(stmt_, i));
   }
@@ -125,8 +128,10 @@ class WriteTransaction {
 constexpr const char* kRunColumns =
     "r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
     "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
-    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id) ";
-constexpr const char* kRunJoins = "FROM runs r JOIN calibrations c ON c.run_id = r.run_id ";
+    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id), k.number, k.issued_at, "
+    "k.released_by ";
+constexpr const char* kRunJoins = "FROM runs r JOIN calibrations c ON c.run_id = r.run_id "
+                                  "LEFT JOIN certificates k ON k.run_id = r.run_id ";
 
 StoredRun ReadRun(const Statement& s) {
   StoredRun r;
@@ -145,6 +150,7 @@ StoredRun ReadRun(const Statement& s) {
   r.inputs_json = s.Text(12);
   r.calibration_json = s.Text(13);
   r.released = s.Int(14) != 0;
+  if (!s.IsNull(15)) r.certificate = CertificateRecord{s.Int(15), s.Double(16), s.Text(17)};
   return r;
 }
 
@@ -188,8 +194,10 @@ Result<std::vector<std::string>> ReadTexts(Statement& s, const std::string& what
   return texts;
 }
 
+// A row of the audit trail; device and run_id are NULL for what concerns neither.
 Status Audit(sqlite3* db, double at, const std::string& actor, const char* action,
-             const std::string& device, std::int64_t run_id, const std::string& detail) {
+             const std::optional<std::string>& device, std::optional<std::int64_t> run_id,
+             const std::string& detail) {
   Statement s(db, "INSERT INTO audit (at, actor, action, device, run_id, detail) "
                   "VALUES (?, ?, ?, ?, ?, ?)");
   s.Bind(1, at).Bind(2, actor).Bind(3, std::string(action)).Bind(4, device).Bind(5, run_id)
@@ -514,8 +522,53 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                        "SELECT device, kind, run_id FROM runs WHERE run_id = ?");
   update.Bind(1, run_id);
   if (update.Step() != SQLITE_DONE) return update.status("releasing the run");
-  if (Status a = Audit(db, Now(), actor, "release", device, run_id, ""); !a.ok()) return a;
+  const double now = Now();
+  Statement number(db, "INSERT OR IGNORE INTO certificates (run_id, issued_at, released_by) "
+                       "VALUES (?, ?, ?)");
+  number.Bind(1, run_id).Bind(2, now).Bind(3, actor);
+  if (number.Step() != SQLITE_DONE) return number.status("numbering the certificate");
+  if (Status a = Audit(db, now, actor, "release", device, run_id, ""); !a.ok()) return a;
   return tx.Commit();
+}
+
+Result<std::int64_t> SqliteStore::AddProfileVersion(const std::string& subject,
+                                                    const std::string& document_json,
+                                                    const std::string& actor) {
+  std::lock_guard<std::mutex> writer(write_mutex_);
+  Connection c = Acquire();
+  sqlite3* db = c.get();
+  WriteTransaction tx(db);
+  if (!tx.begun().ok()) return tx.begun();
+  Statement next(db, "SELECT COALESCE(MAX(version), 0) + 1 FROM profiles WHERE subject = ?");
+  next.Bind(1, subject);
+  if (next.Step() != SQLITE_ROW) return next.status("numbering the profile version");
+  const std::int64_t version = next.Int(0);
+  const double now = Now();
+  Statement insert(db, "INSERT INTO profiles (subject, version, document, actor, created_at) "
+                       "VALUES (?, ?, ?, ?, ?)");
+  insert.Bind(1, subject).Bind(2, version).Bind(3, document_json).Bind(4, actor).Bind(5, now);
+  if (insert.Step() != SQLITE_DONE) return insert.status("storing the profile");
+  if (Status a = Audit(db, now, actor, "profile", ProfileDevice(subject), std::nullopt,
+                       subject + " version " + std::to_string(version));
+      !a.ok()) {
+    return a;
+  }
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  return version;
+}
+
+Result<std::vector<ProfileVersion>> SqliteStore::ProfileVersions(const std::string& subject) {
+  Connection c = Acquire();
+  Statement s(c.get(), "SELECT version, document, actor, created_at FROM profiles "
+                       "WHERE subject = ? ORDER BY version DESC");
+  s.Bind(1, subject);
+  std::vector<ProfileVersion> versions;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) {
+    versions.push_back({subject, s.Int(0), s.Text(1), s.Text(2), s.Double(3)});
+  }
+  if (rc != SQLITE_DONE) return s.status("reading the profile");
+  return versions;
 }
 
 Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
@@ -668,9 +721,11 @@ Result<TableCounts> SqliteStore::Counts() {
               "(SELECT COUNT(*) FROM calibrations), (SELECT COUNT(*) FROM positions), "
               "(SELECT COUNT(*) FROM raw_files), (SELECT COUNT(*) FROM releases), "
               "(SELECT COUNT(*) FROM audit), "
-              "(SELECT COUNT(*) FROM api_keys)");
+              "(SELECT COUNT(*) FROM api_keys), (SELECT COUNT(*) FROM profiles), "
+              "(SELECT COUNT(*) FROM certificates)");
   if (s.Step() != SQLITE_ROW) return s.status("counting rows");
-  return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4), s.Int(5), s.Int(6), s.Int(7)};
+  return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4),
+                     s.Int(5), s.Int(6), s.Int(7), s.Int(8), s.Int(9)};
 }
 
 Status SqliteStore::Backup(const std::string& destination) {

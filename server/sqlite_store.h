@@ -49,6 +49,9 @@ class SqliteStore : public Store, public TableRows {
   Result<std::vector<DeviceRecord>> ListDevices(
       int limit, const std::optional<std::string>& after_serial) override;
   Status Release(const std::string& device, std::int64_t run_id, const std::string& actor) override;
+  Result<std::int64_t> AddProfileVersion(const std::string& subject, const std::string& document_json,
+                                         const std::string& actor) override;
+  Result<std::vector<ProfileVersion>> ProfileVersions(const std::string& subject) override;
   Status Reject(const std::string& device, std::int64_t run_id, const std::string& reason,
                 const std::string& actor) override;
   Result<std::optional<std::string>> RawFileContent(const std::string& device,

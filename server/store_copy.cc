@@ -64,7 +64,7 @@ Result<Digests> DigestsOf(TableRows& store) {
 
 std::int64_t Total(const TableCounts& c) {
   return c.devices + c.runs + c.calibrations + c.positions + c.raw_files + c.releases + c.audit +
-         c.api_keys;
+         c.api_keys + c.profiles + c.certificates;
 }
 
 }  // namespace
@@ -125,6 +125,14 @@ const std::vector<TableSpec>& StoreTables() {
        {{"id", Type::kInteger}, {"at", Type::kReal}, {"actor", Type::kText}, {"action", Type::kText},
         {"device", Type::kText}, {"run_id", Type::kInteger}, {"detail", Type::kText}},
        "id"},
+      {"profiles",
+       {{"subject", Type::kText}, {"version", Type::kInteger}, {"document", Type::kText},
+        {"actor", Type::kText}, {"created_at", Type::kReal}},
+       "subject, version"},
+      {"certificates",
+       {{"number", Type::kInteger}, {"run_id", Type::kInteger}, {"issued_at", Type::kReal},
+        {"released_by", Type::kText}},
+       "number"},
   };
   return tables;
 }
@@ -171,7 +179,8 @@ Status CopyStore(const std::string& from, const std::string& to,
       {"devices", &TableCounts::devices},     {"runs", &TableCounts::runs},
       {"calibrations", &TableCounts::calibrations}, {"positions", &TableCounts::positions},
       {"raw_files", &TableCounts::raw_files}, {"releases", &TableCounts::releases},
-      {"audit", &TableCounts::audit},         {"api_keys", &TableCounts::api_keys}};
+      {"audit", &TableCounts::audit},         {"api_keys", &TableCounts::api_keys},
+      {"profiles", &TableCounts::profiles},   {"certificates", &TableCounts::certificates}};
   for (const auto& [name, field] : fields) {
     if ((*after).*field != (*counts).*field) {
       return Status::Internal(std::string("the copy has ") + std::to_string((*after).*field) + " " +

@@ -35,6 +35,9 @@ class SixPosition final : public RunKind {
         kinds::GyroUnitField(false),
         kinds::AccelUnitField(false),
         kinds::OutlierThresholdField(),
+        // The lab's statements for the uncertainty budget (core/uncertainty.h).
+        {.name = "fixture_uncertainty_deg", .type = FieldSpec::Type::kNumber, .min = 0, .max = 5},
+        {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber, .min = 0, .max = 0.1},
     };
     return fields;
   }
@@ -63,18 +66,36 @@ class SixPosition final : public RunKind {
       if (!read.ok()) return read.status();
       poses = std::move(read.value());
     }
+    std::string product_code;
     for (const PositionSummary& p : poses) {
-      if (!p.device_id.empty()) {
-        out.device_id = p.device_id;
-        break;
-      }
+      if (out.device_id.empty()) out.device_id = p.device_id;
+      if (product_code.empty()) product_code = p.product_code;
     }
     Result<SixPositionCalibration> cal = CalibrateSixPosition(std::move(poses), options);
     if (!cal.ok()) return cal.status();
     out.document = ToJson(*cal);
+    out.document["product_code"] = product_code.empty() ? json(nullptr) : json(product_code);
     kinds::NoteSite(site, &out.document);
     out.options = kinds::CanonicalOptions(name(), Name(options.mode), site, units,
                                           summary.outlier_threshold);
+    UncertaintyInputs uncertainty;
+    if (const std::optional<double> fixture = in.fields.Number("fixture_uncertainty_deg")) {
+      uncertainty.fixture_deg = *fixture;
+      out.options["fixture_uncertainty_deg"] = *fixture;
+    }
+    if (const std::optional<double> gravity = in.fields.Number("gravity_uncertainty_m_s2")) {
+      uncertainty.gravity_m_s2 = *gravity;
+      out.options["gravity_uncertainty_m_s2"] = *gravity;
+    }
+    if (options.mode == Mode::kStandard) {
+      LabContext lab;
+      if (in.lab) {
+        Result<LabContext> read = in.lab(product_code);
+        if (!read.ok()) return read.status();
+        lab = std::move(read.value());
+      }
+      AddLabRecord(*cal, options, uncertainty, lab, &out.document);
+    }
     const json& positions = out.document["positions"];
     for (std::size_t i = 0; i < positions.size(); ++i) {
       const json& p = positions[i];

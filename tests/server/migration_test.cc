@@ -60,7 +60,13 @@ TEST_F(MigrationTest, AVersionOneDatabaseIsMigratedForwardWithItsData) {
   Result<std::vector<ApiKey>> keys = (*store)->ListKeys();
   ASSERT_TRUE(keys.ok()) << keys.status().message();
   EXPECT_TRUE(keys->empty());
-  EXPECT_EQ(SqliteStore::SchemaVersion(), 3);
+  // And those of migration 4; the release kept its run, with no certificate (it
+  // was released before certificates were numbered).
+  Result<std::vector<ProfileVersion>> profiles = (*store)->ProfileVersions("device:OLD1");
+  ASSERT_TRUE(profiles.ok()) << profiles.status().message();
+  EXPECT_TRUE(profiles->empty());
+  EXPECT_FALSE((*run)->certificate.has_value());
+  EXPECT_EQ(SqliteStore::SchemaVersion(), 4);
 }
 
 TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
@@ -68,7 +74,7 @@ TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
   Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 1, 1000});
   ASSERT_FALSE(store.ok());
   EXPECT_NE(store.status().message().find("the database has schema version 99, newer than this "
-                                          "imucald knows (3)"),
+                                          "imucald knows (4)"),
             std::string::npos)
       << store.status().message();
 }

@@ -1,0 +1,68 @@
+#include "api/calibration_due.h"
+
+#include "api/profiles.h"
+#include "api/rfc3339.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kKind = "six_position";  // the kind a certificate, and so a due date, covers
+
+std::string ProductCode(const StoredRun& run) {
+  const json doc = json::parse(run.calibration_json, nullptr, false);
+  const auto it = doc.is_object() ? doc.find("product_code") : doc.end();
+  return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+bool FailsAsLeft(const StoredRun& run) {
+  const json doc = json::parse(run.calibration_json, nullptr, false);
+  const json::json_pointer verdict("/as_left/conformity/verdict");
+  return doc.is_object() && doc.contains(verdict) && doc[verdict] == "fail";
+}
+
+}  // namespace
+
+bool IsCalibrationStatus(std::string_view status) {
+  return status == "failed" || status == "overdue" || status == "uncalibrated" || status == "current";
+}
+
+Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, double now_unix_s) {
+  CalibrationDue due;
+  Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, kKind);
+  if (!current.ok()) return current.status();
+  if (*current && (*current)->released) {
+    due.calibrated_at_unix_s = (*current)->recorded_at_unix_s;
+  }
+  Result<std::optional<EffectiveProfile>> profile =
+      DeviceProfile(store, device.serial, *current ? ProductCode(**current) : "");
+  if (!profile.ok()) return profile.status();
+  if (*profile) due.interval_days = (*profile)->profile.calibration_interval_days;
+  if (due.calibrated_at_unix_s && due.interval_days) {
+    due.due_at_unix_s = *due.calibrated_at_unix_s + 86400.0 * *due.interval_days;
+  }
+  if (*current && FailsAsLeft(**current)) {
+    due.status = "failed";
+  } else if (due.due_at_unix_s && *due.due_at_unix_s < now_unix_s) {
+    due.status = "overdue";
+  } else if (!due.calibrated_at_unix_s) {
+    due.status = "uncalibrated";
+  } else {
+    due.status = "current";
+  }
+  return due;
+}
+
+json DueJson(const CalibrationDue& due) {
+  const auto time = [](const std::optional<double>& t) {
+    return t ? json(FormatRfc3339(*t)) : json(nullptr);
+  };
+  return {{"calibrated_at", time(due.calibrated_at_unix_s)},
+          {"calibration_interval_days",
+           due.interval_days ? json(*due.interval_days) : json(nullptr)},
+          {"due_at", time(due.due_at_unix_s)},
+          {"calibration_status", due.status}};
+}
+
+}  // namespace imucal

@@ -1,0 +1,35 @@
+// Where a device's calibration stands: when it falls due (the date of its released
+// six-position run plus its profile's calibration interval) and its status, for
+// the fleet list, its filters (?due_before=, ?status=) and the device page.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "api/store.h"
+
+namespace imucal {
+
+struct CalibrationDue {
+  std::optional<double> calibrated_at_unix_s;  // recorded_at of the released six-position run
+  std::optional<int> interval_days;            // the device's profile's
+  std::optional<double> due_at_unix_s;
+  // "failed": its current six-position run (released, else latest accepted) is
+  // out of tolerance as left; "overdue": due_at has passed; "uncalibrated": no
+  // released six-position run; "current" otherwise. In that order of precedence.
+  std::string status;
+};
+
+// The statuses ?status= accepts.
+bool IsCalibrationStatus(std::string_view status);
+
+Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, double now_unix_s);
+
+// {calibrated_at, calibration_interval_days, due_at, calibration_status}
+nlohmann::json DueJson(const CalibrationDue& due);
+
+}  // namespace imucal

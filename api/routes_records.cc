@@ -1,0 +1,107 @@
+// Lab records: the profiles devices are held to (versions, never edited), and the
+// certificate of a released run.
+#include "api/certificate.h"
+#include "api/json_text.h"
+#include "api/profiles.h"
+#include "api/routes.h"
+
+namespace imucal::routes {
+namespace {
+
+using nlohmann::json;
+
+Result<std::string> Model(const Call& call) { return PathName(call, "model", "product code"); }
+
+// The product code of the device's current six-position run's recordings, or "".
+Result<std::string> ProductCodeOf(ApiContext& c, const std::string& serial) {
+  Result<std::optional<StoredRun>> run = c.store.CurrentRun(serial, "six_position");
+  if (!run.ok()) return run.status();
+  if (!*run) return std::string();
+  const json doc = json::parse((*run)->calibration_json, nullptr, false);
+  const auto it = doc.is_object() ? doc.find("product_code") : doc.end();
+  return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+Result<json> History(ApiContext& c, const std::string& subject) {
+  Result<std::vector<ProfileVersion>> versions = c.store.ProfileVersions(subject);
+  if (!versions.ok()) return versions.status();
+  return ProfileHistoryJson(subject, *versions);
+}
+
+Reply Add(ApiContext& c, const Call& call, const std::string& subject, bool device,
+          const std::string& location) {
+  const std::string_view type = call.Header("Content-Type").value_or("");
+  if (type.substr(0, type.find(';')) != "application/json") {
+    return Problem(Status::Of(StatusCode::kUnsupportedMedia,
+                              "send the profile as application/json"));
+  }
+  Result<json> document = ReadProfileDocument(call.body, device);
+  if (!document.ok()) return Problem(document.status());
+  Result<std::int64_t> version = c.store.AddProfileVersion(subject, Dump(*document), call.actor);
+  if (!version.ok()) return Problem(version.status());
+  Result<json> history = History(c, subject);
+  if (!history.ok()) return Problem(history.status());
+  return Reply::Created(*history, location);
+}
+
+bool WantsHtml(const Call& call) {
+  return call.Header("Accept").value_or("").find("text/html") != std::string_view::npos;
+}
+
+}  // namespace
+
+Reply GetModelProfile(ApiContext& c, const Call& call) {
+  Result<std::string> model = Model(call);
+  if (!model.ok()) return Problem(model.status());
+  Result<json> history = History(c, ModelSubject(*model));
+  if (!history.ok()) return Problem(history.status());
+  return Reply::Json(*history);
+}
+
+Reply AddModelProfile(ApiContext& c, const Call& call) {
+  Result<std::string> model = Model(call);
+  if (!model.ok()) return Problem(model.status());
+  return Add(c, call, ModelSubject(*model), false, "/v1/models/" + *model + "/profile");
+}
+
+Reply GetDeviceProfile(ApiContext& c, const Call& call) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return Problem(serial.status());
+  Result<json> history = History(c, DeviceSubject(*serial));
+  if (!history.ok()) return Problem(history.status());
+  Result<std::string> product_code = ProductCodeOf(c, *serial);
+  if (!product_code.ok()) return Problem(product_code.status());
+  Result<std::optional<EffectiveProfile>> effective = DeviceProfile(c.store, *serial, *product_code);
+  if (!effective.ok()) return Problem(effective.status());
+  (*history)["effective"] =
+      *effective ? json{{"profile", (*effective)->document}, {"sources", (*effective)->sources}}
+                 : json(nullptr);
+  return Reply::Json(*history);
+}
+
+Reply AddDeviceProfile(ApiContext& c, const Call& call) {
+  Result<std::string> serial = Serial(call);
+  if (!serial.ok()) return Problem(serial.status());
+  return Add(c, call, DeviceSubject(*serial), true, "/v1/devices/" + *serial + "/profile");
+}
+
+Reply Certificate(ApiContext& c, const Call& call) {
+  Result<StoredRun> run = NamedRun(c, call);
+  if (!run.ok()) return Problem(run.status());
+  std::string released_by = "-";
+  if (run->certificate) {
+    Result<std::optional<ApiKey>> key = c.store.FindKey(run->certificate->released_by);
+    if (!key.ok()) return Problem(key.status());
+    released_by = (*key ? (*key)->name + " " : std::string()) + "(key " + run->certificate->released_by + ")";
+  }
+  Result<CertificateContent> content = BuildCertificate(*run, released_by);
+  if (!content.ok()) return Problem(content.status());
+  if (WantsHtml(call)) return Reply::Content(CertificateHtml(*content), "text/html; charset=utf-8");
+  Result<std::string> pdf = CertificatePdf(*content);
+  if (!pdf.ok()) return Problem(pdf.status());
+  return std::move(Reply::Content(std::move(pdf.value()), "application/pdf")
+                       .Header("Content-Disposition",
+                               "inline; filename=\"" + content->number + ".pdf\""));
+}
+
+}  // namespace imucal::routes
