@@ -16,9 +16,10 @@ std::string ProductCode(const StoredRun& run) {
   return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
 }
 
-bool FailsAsLeft(const StoredRun& run) {
+// Whether the run's `block` (as_found, as_left) was judged out of tolerance.
+bool Failed(const StoredRun& run, const char* block) {
   const json doc = json::parse(run.calibration_json, nullptr, false);
-  const json::json_pointer verdict("/as_left/conformity/verdict");
+  const json::json_pointer verdict("/" + std::string(block) + "/conformity/verdict");
   return doc.is_object() && doc.contains(verdict) && doc[verdict] == "fail";
 }
 
@@ -42,7 +43,10 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
   if (due.calibrated_at_unix_s && due.interval_days) {
     due.due_at_unix_s = *due.calibrated_at_unix_s + 86400.0 * *due.interval_days;
   }
-  if (*current && FailsAsLeft(**current)) {
+  Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, kKind);
+  if (!latest.ok()) return latest.status();
+  if ((*latest && !(*latest)->released && Failed(**latest, "as_found")) ||
+      (*current && Failed(**current, "as_left"))) {
     due.status = "failed";
   } else if (due.due_at_unix_s && *due.due_at_unix_s < now_unix_s) {
     due.status = "overdue";

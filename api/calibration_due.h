@@ -18,9 +18,11 @@ struct CalibrationDue {
   std::optional<double> calibrated_at_unix_s;  // recorded_at of the released six-position run
   std::optional<int> interval_days;            // the device's profile's
   std::optional<double> due_at_unix_s;
-  // "failed": its current six-position run (released, else latest accepted) is
-  // out of tolerance as left; "overdue": due_at has passed; "uncalibrated": no
-  // released six-position run; "current" otherwise. In that order of precedence.
+  // "failed": out of tolerance with what it applies now: its latest six-position
+  // run found it out as found and is not released (the adjustment is not in use
+  // yet), or its current run (released, else latest) is out as left;
+  // "overdue": due_at has passed; "uncalibrated": no released six-position run;
+  // "current" otherwise. In that order of precedence.
   std::string status;
 };
 

@@ -1,6 +1,7 @@
 // Runs and devices to JSON.
 #include "api/run_json.h"
 
+#include "api/certificate.h"
 #include "api/rfc3339.h"
 
 namespace imucal {
@@ -18,6 +19,11 @@ json RunJson(const StoredRun& run, bool with_positions) {
   j["status"] = run.accepted ? "accepted" : "rejected";
   j["reject_reason"] = run.reject_reason ? json(*run.reject_reason) : json(nullptr);
   j["released"] = run.released;
+  j["certificate"] =
+      run.certificate ? json{{"number", CertificateNumber(run.certificate->number)},
+                             {"issued_at", FormatRfc3339(run.certificate->issued_at_unix_s)},
+                             {"released_by", run.certificate->released_by}}
+                      : json(nullptr);
   j["content_sha256"] = run.content_sha256;
   j["operator"] = run.operator_name;
   j["rig"] = run.rig;

@@ -152,6 +152,9 @@ class Store : public KeyStore {
   // Accepted runs of a kind, oldest first: the input of run-to-run statistics.
   virtual Result<std::vector<StoredRun>> AcceptedRuns(const std::string& device,
                                                       const std::string& kind) = 0;
+  // The device's latest accepted run of a kind (recorded_at, then run_id).
+  virtual Result<std::optional<StoredRun>> LatestRun(const std::string& device,
+                                                     const std::string& kind) = 0;
   // The device's released run of a kind when there is one, else its latest
   // accepted run of that kind.
   virtual Result<std::optional<StoredRun>> CurrentRun(const std::string& device,

@@ -559,13 +559,22 @@ Result<std::vector<StoredRun>> PostgresStore::AcceptedRuns(const std::string& de
 
 Result<std::optional<StoredRun>> PostgresStore::CurrentRun(const std::string& device,
                                                            const std::string& kind) {
+  {
+    Result<Connection> c = Acquire();
+    if (!c.ok()) return c.status();
+    Result<std::optional<StoredRun>> released = OneRun(
+        c->get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases WHERE device = $1 AND kind = $2) "
+                           "AND r.status = 'accepted'"),
+        Params().Add(device).Add(kind), "find the released run");
+    if (!released.ok() || *released) return released;
+  }
+  return LatestRun(device, kind);
+}
+
+Result<std::optional<StoredRun>> PostgresStore::LatestRun(const std::string& device,
+                                                          const std::string& kind) {
   Result<Connection> c = Acquire();
   if (!c.ok()) return c.status();
-  Result<std::optional<StoredRun>> released = OneRun(
-      c->get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases WHERE device = $1 AND kind = $2) "
-                         "AND r.status = 'accepted'"),
-      Params().Add(device).Add(kind), "find the released run");
-  if (!released.ok() || *released) return released;
   return OneRun(c->get(), RunQuery("WHERE r.device = $1 AND r.kind = $2 AND r.status = 'accepted' "
                                    "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1"),
                 Params().Add(device).Add(kind), "find the latest accepted run");

@@ -49,6 +49,8 @@ class PostgresStore : public Store, public TableRows {
                                           const std::optional<RunCursor>& cursor) override;
   Result<std::vector<StoredRun>> AcceptedRuns(const std::string& device,
                                               const std::string& kind) override;
+  Result<std::optional<StoredRun>> LatestRun(const std::string& device,
+                                             const std::string& kind) override;
   Result<std::optional<StoredRun>> CurrentRun(const std::string& device,
                                               const std::string& kind) override;
   Result<std::optional<DeviceRecord>> GetDevice(const std::string& serial) override;

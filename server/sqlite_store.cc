@@ -443,15 +443,24 @@ Result<std::vector<StoredRun>> SqliteStore::AcceptedRuns(const std::string& devi
 
 Result<std::optional<StoredRun>> SqliteStore::CurrentRun(const std::string& device,
                                                           const std::string& kind) {
-  Connection c = Acquire();
   // Two indexed look-ups (the released run by its key, else the newest accepted one
-  // by runs_by_device_kind_time), not a sort over the device's whole history.
-  Statement released(c.get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases "
-                                       "WHERE device = ? AND kind = ?) AND r.status = 'accepted'")
-                                  .c_str());
-  released.Bind(1, device).Bind(2, kind);
-  Result<std::optional<StoredRun>> run = ReadOptionalRun(released, "finding the released run");
-  if (!run.ok() || *run) return run;
+  // by runs_by_device_kind_time), not a sort over the device's whole history. The
+  // connection goes back to the pool before LatestRun takes one.
+  {
+    Connection c = Acquire();
+    Statement released(c.get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases "
+                                         "WHERE device = ? AND kind = ?) AND r.status = 'accepted'")
+                                    .c_str());
+    released.Bind(1, device).Bind(2, kind);
+    Result<std::optional<StoredRun>> run = ReadOptionalRun(released, "finding the released run");
+    if (!run.ok() || *run) return run;
+  }
+  return LatestRun(device, kind);
+}
+
+Result<std::optional<StoredRun>> SqliteStore::LatestRun(const std::string& device,
+                                                         const std::string& kind) {
+  Connection c = Acquire();
   Statement latest(c.get(), RunQuery("WHERE r.device = ? AND r.kind = ? AND r.status = 'accepted' "
                                      "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1")
                                 .c_str());

@@ -66,6 +66,7 @@ add_executable(server_tests
   server/hardening_test.cc
   server/http_edge_test.cc
   server/imucald_process_test.cc
+  server/lab_records_test.cc
   server/migration_test.cc
   server/noise_runs_test.cc
   server/replica_test.cc
@@ -95,7 +96,7 @@ add_test(NAME postgresql_stop
 set_tests_properties(postgresql_start PROPERTIES FIXTURES_SETUP postgresql)
 set_tests_properties(postgresql_stop PROPERTIES FIXTURES_CLEANUP postgresql)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "postgresql."
-  TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*"
+  TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*:LabRecordsTest.*"
   PROPERTIES FIXTURES_REQUIRED postgresql
              ENVIRONMENT "IMUCAL_TEST_POSTGRES=${IMUCAL_TEST_PG_DIR}/uri")
 

@@ -230,6 +230,9 @@ TEST_F(ServiceTest, EverythingIsStillThereAfterARestart) {
   ASSERT_EQ(after->status, 200) << after->body;
   json expected = before;
   expected["released"] = true;
+  ASSERT_TRUE(Json(after)["certificate"].is_object());
+  EXPECT_EQ(Json(after)["certificate"]["number"], "IMUCAL-000001");
+  expected["certificate"] = Json(after)["certificate"];  // numbered on release
   EXPECT_EQ(Json(after), expected);
   EXPECT_EQ(Json(Get("/v1/devices/SIM00001/calibration", reader_))["source"], "released");
 }

@@ -1,0 +1,321 @@
+// Lab records through the real service: versioned profiles that devices inherit,
+// as found / as left with verdicts on simulated devices with known errors, due
+// dates and the fleet's filters, and certificates read back with poppler-utils.
+#include <cstdio>
+#include <fstream>
+#include <set>
+
+#include "api/certificate.h"
+#include "tests/server/service_fixture.h"
+
+namespace imucal::testing {
+namespace {
+
+using nlohmann::json;
+
+// A model profile: accelerometer bias within 0.01 m/s², judged with a guard band.
+constexpr const char* kModelProfile =
+    R"({"owner": "Fleet ops", "calibration_interval_days": 365, "decision_rule": "guarded",
+        "tolerances": {"accelerometer": {"bias_m_s2": 0.01, "scale_factor": 0.01,
+                                         "misalignment_rad": 0.02},
+                       "gyroscope": {"bias_rad_s": 0.05}}})";
+
+// Six exports of the IMU `imu` whose headers name its product code.
+RunFiles Exports(const ImuErrorModel& imu, std::uint64_t seed, const std::string& device,
+                 const std::string& product_code = "MTi-630") {
+  SixPositionSimulation sim;
+  sim.seed = seed;
+  sim.seconds = 20;
+  sim.device_id = device;
+  RunFiles run;
+  int i = 0;
+  for (SimulatedPose& p : SimulateSixPosition(imu, sim)) {
+    p.table.product_code = product_code;
+    run.files.push_back({"pose" + std::to_string(i++) + ".txt", WriteXsensText(p.table, {})});
+  }
+  return run;
+}
+
+// Runs the command, returning what it printed; a failure when it exits non-zero.
+std::string Output(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) {
+    ADD_FAILURE() << "cannot run " << command;
+    return out;
+  }
+  char buffer[4096];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) out.append(buffer, n);
+  EXPECT_EQ(pclose(pipe), 0) << command;
+  return out;
+}
+
+class LabRecordsTest : public ServiceTest {
+ protected:
+  void SetUp() override {
+    ServiceTest::SetUp();
+    ASSERT_NO_FATAL_FAILURE(StartService());
+  }
+
+  json UploadOk(const std::string& serial, const RunFiles& files, const std::string& recorded_at) {
+    httplib::Result r = Upload(serial, files, {{"recorded_at", recorded_at}, {"operator", "A. Tester"},
+                                               {"rig", "cube C-7 on plate P-2"}});
+    EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+    return r ? Json(r) : json();
+  }
+
+  void Release(const json& run) {
+    httplib::Result r = PostJson("/v1/devices/" + run["device"].get<std::string>() + "/runs/" +
+                                     run["run_id"].get<std::string>() + "/release",
+                                 "", admin_);
+    ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "no answer");
+  }
+
+  std::vector<std::string> Serials(const std::string& query) {
+    httplib::Result r = Get("/v1/devices" + query, reader_);
+    EXPECT_TRUE(r && r->status == 200) << query << ": " << (r ? r->body : "no answer");
+    std::vector<std::string> serials;
+    if (!r) return serials;
+    const json body = Json(r);
+    for (const json& d : body["devices"]) serials.push_back(d["serial"]);
+    return serials;
+  }
+};
+
+TEST_F(LabRecordsTest, ProfilesAreVersionedInheritedAndOverridden) {
+  const std::string model = "/v1/models/MTi-630/profile";
+  EXPECT_EQ(PostJson(model, kModelProfile, writer_)->status, 403);
+  httplib::Result first = PostJson(model, kModelProfile, admin_);
+  ASSERT_EQ(first->status, 201) << first->body;
+  EXPECT_EQ(Json(first)["current"]["version"], 1);
+  httplib::Result second = PostJson(model, R"({"calibration_interval_days": 180, "owner": "Lab"})", admin_);
+  ASSERT_EQ(second->status, 201) << second->body;
+  const json history = Json(Get(model, reader_));
+  EXPECT_EQ(history["current"]["version"], 2);
+  ASSERT_EQ(history["versions"].size(), 2u);
+  EXPECT_EQ(history["versions"][1]["profile"]["calibration_interval_days"], 365);  // kept, not edited
+  EXPECT_EQ(history["current"]["actor"], ParseKeyToken(admin_)->key_id);
+
+  // A device of that model inherits version 2; its own profile overrides one member.
+  const json run = UploadOk("SIM00010", Exports(RandomErrorModel(ImuGrade::kMems, 10), 10, "SIM00010"),
+                            "2026-06-01T00:00:00Z");
+  EXPECT_EQ(run["product_code"], "MTi-630");
+  EXPECT_EQ(run["profile"]["sources"]["model"]["version"], 2);
+  EXPECT_EQ(run["profile"]["document"]["calibration_interval_days"], 180);
+  ASSERT_EQ(PostJson("/v1/devices/SIM00010/profile", R"({"calibration_interval_days": 30})", admin_)->status, 201);
+  const json device = Json(Get("/v1/devices/SIM00010/profile", reader_));
+  EXPECT_EQ(device["effective"]["profile"]["calibration_interval_days"], 30);
+  EXPECT_EQ(device["effective"]["profile"]["owner"], "Lab");
+  EXPECT_EQ(device["effective"]["sources"]["device"]["version"], 1);
+  EXPECT_EQ(Json(Get("/v1/devices/SIM00010", reader_))["calibration_interval_days"], 30);
+}
+
+TEST_F(LabRecordsTest, BadProfilesAreRefusedWithWhereAndNothingIsStored) {
+  const std::string model = "/v1/models/MTi-630/profile";
+  struct Case {
+    const char* body;
+    int status;
+    const char* says;
+  };
+  for (const Case& c : {
+           Case{R"({"tolerances": {"accelerometer": {"bias": 0.1}}})", 400,
+                "profile field tolerances.accelerometer.bias is not known"},
+           Case{R"({"tolerances": {"accelerometer": {"bias_m_s2": -1}}})", 422,
+                "tolerances.accelerometer.bias_m_s2 must be above 0"},
+           Case{R"({"calibration_interval_days": 1.5})", 400, "calibration_interval_days must be a whole number"},
+           Case{R"({"decision_rule": "lenient"})", 400, "\"simple\" or \"guarded\""},
+           Case{R"({"model": "X"})", 400, "belongs to a device's profile"},
+           Case{"{\"owner\": \"a\",\n \"notes\": }", 400, "line 2, column 11"},
+           Case{"[1]", 400, "must be a JSON object"},
+       }) {
+    httplib::Result r = PostJson(model, c.body, admin_);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, c.status) << c.body;
+    EXPECT_NE(Json(r)["detail"].get<std::string>().find(c.says), std::string::npos) << r->body;
+  }
+  httplib::Result text = Client().Post(model.c_str(), Auth(admin_), "{}", "text/plain");
+  EXPECT_EQ(text->status, 415);
+  EXPECT_EQ(Json(Get(model, reader_))["current"], nullptr);
+}
+
+// Three devices of one model (tolerance 0.01 m/s² on the accelerometer bias,
+// guarded acceptance), each calibrated, released, and tested again after its
+// bias moved by a known amount: not at all, past the tolerance, and to just
+// inside it where the uncertainty of the test cannot tell.
+TEST_F(LabRecordsTest, AsFoundAndAsLeftOfPassingFailingAndGuardBandDevices) {
+  ASSERT_EQ(PostJson("/v1/models/MTi-630/profile", kModelProfile, admin_)->status, 201);
+  struct Device {
+    std::string serial;
+    double moved_x;
+    const char* verdict;
+  };
+  for (const Device& d : {Device{"LAB-PASS", 0, "pass"}, Device{"LAB-FAIL", 0.03, "fail"},
+                          Device{"LAB-GUARD", 0.008, "conditional"}}) {
+    ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 40);
+    const json first = UploadOk(d.serial, Exports(imu, 41, d.serial), "2026-01-10T00:00:00Z");
+    // No calibration before: as found is the raw error, judged.
+    EXPECT_NE(first["as_found"]["basis"].get<std::string>().find("no correction"), std::string::npos);
+    EXPECT_NEAR(first["as_found"]["accelerometer"]["bias"][0].get<double>(),
+                first["accelerometer"]["bias"][0].get<double>(), 1e-9);
+    ASSERT_NO_FATAL_FAILURE(Release(first));
+    imu.accel_bias_m_s2.x() += d.moved_x;
+    const json second = UploadOk(d.serial, Exports(imu, 42, d.serial), "2026-07-10T00:00:00Z");
+    const json& found = second["as_found"];
+    ASSERT_TRUE(found["conformity"].is_object()) << found.dump();
+    EXPECT_EQ(found["applied"]["accelerometer"]["run_id"], first["run_id"]);
+    const double U = second["uncertainty"]["expanded"]["accelerometer"]["bias"][0];
+    EXPECT_GT(U, 0.003);  // the fixture's 0.05° dominates it
+    // x = C (u − b_used) = a + C (b_now − b_used): the bias left is the move, through C ≈ I.
+    EXPECT_NEAR(found["accelerometer"]["bias"][0].get<double>(), d.moved_x, U / 2) << d.serial;
+    json bias_x;
+    for (const json& p : found["conformity"]["parameters"]) {
+      if (p["parameter"] == "accelerometer.bias.x") bias_x = p;
+    }
+    ASSERT_TRUE(bias_x.is_object()) << found.dump();
+    EXPECT_EQ(bias_x["verdict"], d.verdict) << d.serial << " " << bias_x.dump();
+    EXPECT_EQ(bias_x["tolerance"], 0.01);
+    EXPECT_EQ(found["conformity"]["decision_rule"], "guarded");
+    // Adjusted with the new run's parameters, every parameter is within tolerance.
+    EXPECT_EQ(second["as_left"]["conformity"]["verdict"], "pass") << d.serial;
+    EXPECT_LT(std::abs(second["as_left"]["accelerometer"]["bias"][0].get<double>()), 1e-9);
+  }
+  EXPECT_EQ(Serials("?status=failed"), std::vector<std::string>{"LAB-FAIL"});
+}
+
+TEST_F(LabRecordsTest, DueDatesAndTheFleetsFilters) {
+  ASSERT_EQ(PostJson("/v1/models/MTi-630/profile", kModelProfile, admin_)->status, 201);  // 365 days
+  // Within every tolerance as it comes: a device never adjusted is not "failed".
+  ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 50);
+  imu.accel_bias_m_s2 = {0.002, -0.001, 0.003};
+  imu.accel_m = Eigen::Matrix3d::Constant(1e-3);
+  imu.gyro_bias_rad_s = {1e-3, -2e-3, 5e-4};
+  ASSERT_NO_FATAL_FAILURE(Release(UploadOk("DUE-OLD", Exports(imu, 51, "DUE-OLD"), "2024-01-01T00:00:00Z")));
+  ASSERT_NO_FATAL_FAILURE(Release(UploadOk("DUE-NEW", Exports(imu, 52, "DUE-NEW"), "2026-12-01T00:00:00Z")));
+  UploadOk("DUE-NONE", Exports(imu, 53, "DUE-NONE"), "2026-12-01T00:00:00Z");
+  UploadOk("NO-MODEL", Exports(imu, 54, "NO-MODEL", "OTHER-1"), "2026-12-01T00:00:00Z");
+
+  const json old_device = Json(Get("/v1/devices/DUE-OLD", reader_));
+  EXPECT_EQ(old_device["calibrated_at"], "2024-01-01T00:00:00Z");
+  EXPECT_EQ(old_device["due_at"], "2024-12-31T00:00:00Z");
+  EXPECT_EQ(old_device["calibration_status"], "overdue");
+  EXPECT_EQ(Json(Get("/v1/devices/DUE-NEW", reader_))["due_at"], "2027-12-01T00:00:00Z");
+  EXPECT_EQ(Json(Get("/v1/devices/NO-MODEL", reader_))["due_at"], nullptr);
+
+  EXPECT_EQ(Serials("?status=overdue"), std::vector<std::string>{"DUE-OLD"});
+  EXPECT_EQ(Serials("?status=uncalibrated"), (std::vector<std::string>{"DUE-NONE", "NO-MODEL"}));
+  EXPECT_EQ(Serials("?due_before=2027-06-01T00:00:00Z"), std::vector<std::string>{"DUE-OLD"});
+  EXPECT_EQ(Serials("?due_before=2028-01-01T00:00:00Z"), (std::vector<std::string>{"DUE-NEW", "DUE-OLD"}));
+  // A filtered page holds `limit` matches; its cursor goes on from there.
+  const json page = Json(Get("/v1/devices?status=uncalibrated&limit=1", reader_));
+  ASSERT_EQ(page["devices"].size(), 1u);
+  EXPECT_EQ(page["devices"][0]["serial"], "DUE-NONE");
+  EXPECT_EQ(Serials("?status=uncalibrated&limit=1&cursor=" + page["next_cursor"].get<std::string>()),
+            std::vector<std::string>{"NO-MODEL"});
+  EXPECT_EQ(Get("/v1/devices?status=late", reader_)->status, 400);
+  EXPECT_EQ(Get("/v1/devices?due_before=next-week", reader_)->status, 400);
+}
+
+// Every value the certificate states, as the run's JSON holds it, printed the
+// certificate's way (CertificateValue: six significant digits).
+std::vector<std::string> StatedValues(const json& run) {
+  std::vector<std::string> values = {run["device"], run["certificate"]["number"], run["rig"],
+                                     run["operator"], run["product_code"]};
+  const auto add = [&](const json& v) {
+    if (v.is_number()) values.push_back(CertificateValue(v.get<double>()));
+  };
+  const auto add_block = [&](const json& block) {
+    for (const char* sensor : {"accelerometer", "gyroscope"}) {
+      for (const char* field : {"bias", "scale_factor"}) {
+        for (const json& v : block[sensor][field]) add(v);
+      }
+    }
+    const json& m = block["accelerometer"]["misalignment"];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        if (i != j) add(m[i][j]);
+      }
+    }
+  };
+  add_block(run);
+  add_block(run["uncertainty"]["expanded"]);
+  add_block(run["as_found"]);
+  add_block(run["as_left"]);
+  for (const char* block : {"as_found", "as_left"}) {
+    for (const json& p : run[block]["conformity"]["parameters"]) add(p["tolerance"]);
+  }
+  add(run["gravity_m_s2"]);
+  return values;
+}
+
+TEST_F(LabRecordsTest, TheCertificateStatesTheRunsValuesInPdfAndHtml) {
+  ASSERT_EQ(PostJson("/v1/models/MTi-630/profile", kModelProfile, admin_)->status, 201);
+  const json run = UploadOk("CERT-1", Exports(RandomErrorModel(ImuGrade::kMems, 60), 61, "CERT-1"),
+                            "2026-11-02T09:30:00Z");
+  const std::string path = "/v1/devices/CERT-1/runs/" + run["run_id"].get<std::string>();
+  httplib::Result unreleased = Get(path + "/certificate", reader_);
+  EXPECT_EQ(unreleased->status, 409) << unreleased->body;
+  ASSERT_NO_FATAL_FAILURE(Release(run));
+  const json released = Json(Get(path, reader_));
+  ASSERT_TRUE(released["certificate"].is_object()) << released.dump();
+
+  httplib::Result pdf = Get(path + "/certificate", reader_);
+  ASSERT_EQ(pdf->status, 200) << pdf->body;
+  EXPECT_EQ(pdf->get_header_value("Content-Type"), "application/pdf");
+  ASSERT_EQ(pdf->body.substr(0, 5), "%PDF-");
+  const std::string file = (dir_ / "certificate.pdf").string();
+  std::ofstream(file, std::ios::binary) << pdf->body;
+  const std::string text = Output("pdftotext -layout " + file + " -");
+  const std::string html =
+      Client().Get((path + "/certificate").c_str(),
+                   {{"Authorization", "Bearer " + reader_}, {"Accept", "text/html"}})->body;
+  const std::vector<std::string> values = StatedValues(released);
+  EXPECT_GT(values.size(), 90u);
+  for (const std::string& v : values) {
+    EXPECT_NE(text.find(v), std::string::npos) << "the PDF does not state " << v;
+    EXPECT_NE(html.find(v), std::string::npos) << "the HTML does not state " << v;
+  }
+  for (const char* words : {"The results relate only to the item calibrated", "guarded",
+                            "Date of calibration", "2026-11-02T09:30:00Z", "k = 2"}) {
+    EXPECT_NE(text.find(words), std::string::npos) << words;
+  }
+  // Every font is embedded: pdffonts' "emb" column says yes on each font's line.
+  const std::string fonts = Output("pdffonts " + file);
+  std::istringstream lines(fonts);
+  int font_lines = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("TrueType") == std::string::npos && line.find("Type ") == std::string::npos) continue;
+    ++font_lines;
+    EXPECT_NE(line.find(" yes "), std::string::npos) << line;
+  }
+  EXPECT_GT(font_lines, 0) << fonts;
+  if (const char* keep = std::getenv("IMUCAL_KEEP_CERTIFICATE")) {
+    std::ofstream(keep, std::ios::binary) << pdf->body;
+  }
+}
+
+TEST_F(LabRecordsTest, CertificateNumbersAreUniqueAndKeptByTheirRuns) {
+  const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 70);
+  const json a1 = UploadOk("NUM-A", Exports(imu, 71, "NUM-A"), "2026-10-01T00:00:00Z");
+  const json b1 = UploadOk("NUM-B", Exports(imu, 72, "NUM-B"), "2026-10-01T00:00:00Z");
+  const json a2 = UploadOk("NUM-A", Exports(imu, 73, "NUM-A"), "2026-11-01T00:00:00Z");
+  std::set<std::string> numbers;
+  for (const json* run : {&a1, &b1, &a2, &a1}) {  // a1 released twice
+    ASSERT_NO_FATAL_FAILURE(Release(*run));
+    const json stored = Json(Get("/v1/devices/" + (*run)["device"].get<std::string>() + "/runs/" +
+                                     (*run)["run_id"].get<std::string>(),
+                                 reader_));
+    numbers.insert(stored["certificate"]["number"].get<std::string>());
+  }
+  EXPECT_EQ(numbers, (std::set<std::string>{"IMUCAL-000001", "IMUCAL-000002", "IMUCAL-000003"}));
+  // A seed-mode run states no uncertainty: released, it still has no certificate.
+  httplib::Result seed = Upload("NUM-S", Exports(imu, 74, "NUM-S"), {{"mode", "seed"}});
+  ASSERT_EQ(seed->status, 201) << seed->body;
+  ASSERT_NO_FATAL_FAILURE(Release(Json(seed)));
+  httplib::Result refused =
+      Get("/v1/devices/NUM-S/runs/" + Json(seed)["run_id"].get<std::string>() + "/certificate", reader_);
+  EXPECT_EQ(refused->status, 422) << refused->body;
+  EXPECT_NE(refused->body.find("seed mode"), std::string::npos) << refused->body;
+}
+
+}  // namespace
+}  // namespace imucal::testing
