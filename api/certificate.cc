@@ -1,5 +1,7 @@
 #include "api/certificate.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "api/rfc3339.h"
@@ -60,8 +62,11 @@ const json& ValueIn(const json& block, const Parameter& p) {
   return r.is_array() && r.size() == 3 ? r[p.col] : kNull;
 }
 
-std::string Printed(const json& v, const char* otherwise) {
-  return v.is_number() ? CertificateValue(v.get<double>()) : otherwise;
+// v printed, to U's decimals when `u` is a number; `otherwise` when v is none.
+std::string Printed(const json& v, const char* otherwise, const json& u = nullptr) {
+  if (!v.is_number()) return otherwise;
+  return CertificateValue(v.get<double>(),
+                          u.is_number() ? std::optional<double>(u.get<double>()) : std::nullopt);
 }
 
 // The conformity entry of the parameter in a block, or null.
@@ -103,7 +108,18 @@ std::string CertificateNumber(std::int64_t number) {
   return buffer;
 }
 
-std::string CertificateValue(double value) { return text::Format("%.6g", value); }
+std::string CertificateValue(double value, std::optional<double> expanded_uncertainty) {
+  if (!expanded_uncertainty || !(*expanded_uncertainty > 0) || !std::isfinite(*expanded_uncertainty)) {
+    return text::Format("%.6g", value);
+  }
+  const int decimals =
+      std::clamp(1 - static_cast<int>(std::floor(std::log10(*expanded_uncertainty))), 0, 15);
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  std::string s = buffer;
+  if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);  // no "-0.000"
+  return s;
+}
 
 Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::string& released_by) {
   const std::string which = "run " + std::to_string(run.run_id) + " of " + run.device;
@@ -152,7 +168,7 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
         {"Operator", run.operator_name.empty() ? kNotStated : run.operator_name},
         {"Released by", released_by},
         {"Reference equipment (rig)", run.rig.empty() ? kNotStated : run.rig},
-        {"Recordings (SHA-256 of the inputs)", run.content_sha256}},
+        {"Inputs (SHA-256)", run.content_sha256}},
        {}, {}, {}});
   const json& t = Get(doc, "temperature_c");
   c.sections.push_back(
@@ -171,8 +187,9 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
   const json calibrated = {{"accelerometer", Get(doc, "accelerometer")},
                            {"gyroscope", Get(doc, "gyroscope")}};
   for (const Parameter& p : Parameters()) {
-    results.rows.push_back({p.name, Printed(ValueIn(calibrated, p), "not observable"),
-                            Printed(ValueIn(Get(u, "expanded"), p), "-"), p.unit});
+    const json& U = ValueIn(Get(u, "expanded"), p);
+    results.rows.push_back({p.name, Printed(ValueIn(calibrated, p), "not observable", U),
+                            Printed(U, "-", U), p.unit});
   }
   results.paragraphs.push_back(
       "Correction to apply: x = C (raw - b), C = (I + M)^-1, with the values above; the gyroscope "
@@ -189,8 +206,9 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
     const json& jf = Judged(found, p);
     const json& jl = Judged(left, p);
     const json& tol = jf.is_object() ? Get(jf, "tolerance") : Get(jl, "tolerance");
-    adjust.rows.push_back({p.name, Printed(ValueIn(found, p), "-"), Printed(ValueIn(left, p), "-"),
-                           Printed(ValueIn(Get(u, "expanded"), p), "-"), Printed(tol, "none"),
+    const json& U = ValueIn(Get(u, "expanded"), p);
+    adjust.rows.push_back({p.name, Printed(ValueIn(found, p), "-", U), Printed(ValueIn(left, p), "-", U),
+                           Printed(U, "-", U), Printed(tol, "none"),
                            TextOr(Get(jf, "verdict"), "-"), TextOr(Get(jl, "verdict"), "-")});
   }
   if (Get(found, "error").is_string()) adjust.paragraphs.push_back("As found: " + Get(found, "error").get<std::string>());

@@ -3,6 +3,7 @@
 // fonts embedded) and as printable HTML, so that both say the same.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,9 +31,11 @@ struct CertificateContent {
 // "IMUCAL-" and the store's number, six digits at least.
 std::string CertificateNumber(std::int64_t number);
 
-// How every value is printed: six significant digits ("%.6g"); what the tests
-// compare the PDF's text with.
-std::string CertificateValue(double value);
+// How every value is printed, what the tests compare the PDF's text with. With its
+// expanded uncertainty U (JCGM 100 §7.2.6): U to two significant digits, the value
+// to the same decimal place ("-0.0390" with "0.0057"). Without one: six
+// significant digits ("%.6g").
+std::string CertificateValue(double value, std::optional<double> expanded_uncertainty = std::nullopt);
 
 // kConflict for a run that was never released (it has no number); kInvalidInput
 // for one that is not a six-position run with an uncertainty budget (seed mode,

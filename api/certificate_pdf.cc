@@ -71,7 +71,9 @@ void Text(Canvas& c, double x, double baseline, const std::string& s) {
   cairo_show_text(c.cr, s.c_str());
 }
 
+// The running head and foot of a page; the font in use is kept.
 void PageFrame(Canvas& c) {
+  cairo_save(c.cr);
   Font(c.cr, 7.5, false);
   Text(c, kMargin, 34, "imucal - Calibration certificate " + c.number);
   const std::string page = "Page " + std::to_string(c.pages) + " of " + std::to_string(c.page_count);
@@ -83,6 +85,7 @@ void PageFrame(Canvas& c) {
     cairo_line_to(c.cr, kPageWidth - kMargin, 40);
     cairo_stroke(c.cr);
   }
+  cairo_restore(c.cr);
   c.y = kMargin + 8;
 }
 

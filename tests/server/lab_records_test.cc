@@ -216,23 +216,29 @@ TEST_F(LabRecordsTest, DueDatesAndTheFleetsFilters) {
 }
 
 // Every value the certificate states, as the run's JSON holds it, printed the
-// certificate's way (CertificateValue: six significant digits).
+// certificate's way (CertificateValue: to the decimals of its expanded
+// uncertainty where it has one).
 std::vector<std::string> StatedValues(const json& run) {
   std::vector<std::string> values = {run["device"], run["certificate"]["number"], run["rig"],
                                      run["operator"], run["product_code"]};
-  const auto add = [&](const json& v) {
-    if (v.is_number()) values.push_back(CertificateValue(v.get<double>()));
+  const auto add = [&](const json& v, const json& u) {
+    if (!v.is_number()) return;
+    values.push_back(CertificateValue(
+        v.get<double>(), u.is_number() ? std::optional<double>(u.get<double>()) : std::nullopt));
   };
+  const json& U = run["uncertainty"]["expanded"];
   const auto add_block = [&](const json& block) {
     for (const char* sensor : {"accelerometer", "gyroscope"}) {
       for (const char* field : {"bias", "scale_factor"}) {
-        for (const json& v : block[sensor][field]) add(v);
+        for (int i = 0; i < 3; ++i) {
+          if (block[sensor][field].is_array()) add(block[sensor][field][i], U[sensor][field][i]);
+        }
       }
     }
     const json& m = block["accelerometer"]["misalignment"];
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) {
-        if (i != j) add(m[i][j]);
+        if (i != j) add(m[i][j], U["accelerometer"]["misalignment"][i][j]);
       }
     }
   };
@@ -241,9 +247,9 @@ std::vector<std::string> StatedValues(const json& run) {
   add_block(run["as_found"]);
   add_block(run["as_left"]);
   for (const char* block : {"as_found", "as_left"}) {
-    for (const json& p : run[block]["conformity"]["parameters"]) add(p["tolerance"]);
+    for (const json& p : run[block]["conformity"]["parameters"]) add(p["tolerance"], nullptr);
   }
-  add(run["gravity_m_s2"]);
+  add(run["gravity_m_s2"], nullptr);
   return values;
 }
 
