@@ -32,6 +32,7 @@ add_library(imucal_api
   certificate.cc
   certificate_pdf.cc
   drift.cc
+  fleet.cc
   http_api.cc
   http_head.cc
   keys.cc

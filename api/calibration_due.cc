@@ -1,5 +1,6 @@
 #include "api/calibration_due.h"
 
+#include "api/json_text.h"
 #include "api/profiles.h"
 #include "api/rfc3339.h"
 
@@ -10,15 +11,13 @@ using nlohmann::json;
 
 constexpr const char* kKind = "six_position";  // the kind a certificate, and so a due date, covers
 
-std::string ProductCode(const StoredRun& run) {
-  const json doc = json::parse(run.calibration_json, nullptr, false);
+std::string ProductCode(const json& doc) {
   const auto it = doc.is_object() ? doc.find("product_code") : doc.end();
   return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
 }
 
-// Whether the run's `block` (as_found, as_left) was judged out of tolerance.
-bool Failed(const StoredRun& run, const char* block) {
-  const json doc = json::parse(run.calibration_json, nullptr, false);
+// Whether the document's `block` (as_found, as_left) was judged out of tolerance.
+bool Failed(const json& doc, const char* block) {
   const json::json_pointer verdict("/" + std::string(block) + "/conformity/verdict");
   return doc.is_object() && doc.contains(verdict) && doc[verdict] == "fail";
 }
@@ -33,11 +32,12 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
   CalibrationDue due;
   Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, kKind);
   if (!current.ok()) return current.status();
+  const json current_doc = *current ? ParseWithoutDetail((*current)->calibration_json) : json();
   if (*current && (*current)->released) {
     due.calibrated_at_unix_s = (*current)->recorded_at_unix_s;
   }
   Result<std::optional<EffectiveProfile>> profile =
-      DeviceProfile(store, device.serial, *current ? ProductCode(**current) : "");
+      DeviceProfile(store, device.serial, ProductCode(current_doc));
   if (!profile.ok()) return profile.status();
   if (*profile) due.interval_days = (*profile)->profile.calibration_interval_days;
   if (due.calibrated_at_unix_s && due.interval_days) {
@@ -45,8 +45,9 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
   }
   Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, kKind);
   if (!latest.ok()) return latest.status();
-  if ((*latest && !(*latest)->released && Failed(**latest, "as_found")) ||
-      (*current && Failed(**current, "as_left"))) {
+  if ((*latest && !(*latest)->released &&
+       Failed(ParseWithoutDetail((*latest)->calibration_json), "as_found")) ||
+      Failed(current_doc, "as_left")) {
     due.status = "failed";
   } else if (due.due_at_unix_s && *due.due_at_unix_s < now_unix_s) {
     due.status = "overdue";

@@ -6,6 +6,7 @@
 
 #include "api/calibration_json.h"
 #include "api/eigen_json.h"
+#include "api/json_text.h"
 #include "api/rfc3339.h"
 #include "api/run_kind.h"
 #include "api/thermal_json.h"
@@ -48,7 +49,7 @@ Result<Compared> CompareRuns(Store& store, const std::string& serial) {
   Compared c;
   c.runs = calibrating->size();
   for (const auto& [kind, r] : *calibrating) {
-    std::optional<RunParameters> p = kind->DriftParameters(json::parse(r.calibration_json));
+    std::optional<RunParameters> p = kind->DriftParameters(ParseWithoutDetail(r.calibration_json));
     if (!p) {
       c.skipped.push_back(std::to_string(r.run_id));
       continue;

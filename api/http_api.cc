@@ -48,6 +48,7 @@ const std::vector<HttpApi::Route>& Table() {
       {"GET", "/v1/devices", ListDevices, nullptr, Scope::kRead,
        {"limit", "cursor", "due_before", "status"}},
       {"GET", "/v1/devices/{serial}", GetDevice, nullptr, Scope::kRead, {}},
+      {"GET", "/v1/fleet", Fleet, nullptr, Scope::kRead, {}},
       {"POST", "/v1/devices/{serial}/runs", Upload, nullptr, Scope::kWrite, {}},
       {"GET", "/v1/devices/{serial}/runs", ListRuns, nullptr, Scope::kRead, {"limit", "cursor"}},
       {"GET", "/v1/devices/{serial}/runs/{run_id}", GetRun, nullptr, Scope::kRead, {}},
@@ -128,7 +129,7 @@ HttpApi::HttpApi(Store& store, ApiOptions options)
       options_(std::move(options)),
       lookups_(store),
       auth_(store, options_.anonymous_read),
-      context_{store_, options_, metrics_, lookups_, readiness_} {
+      context_{store_, options_, metrics_, lookups_, readiness_, fleet_} {
   const auto& table = Table();
   for (std::size_t i = 0; i < table.size(); ++i) {
     router_.Add(table[i].method, table[i].path, static_cast<int>(i));

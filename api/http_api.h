@@ -83,6 +83,7 @@ class HttpApi {
   ApiOptions options_;
   Metrics metrics_;
   Lookups lookups_;
+  VersionedCache<std::shared_ptr<const std::string>> fleet_{1};
   Readiness readiness_;
   Auth auth_;
   ApiContext context_;

@@ -20,6 +20,7 @@
 #include "api/router.h"
 #include "api/store.h"
 #include "api/upload_form.h"
+#include "api/versioned_cache.h"
 
 namespace imucal {
 
@@ -56,6 +57,9 @@ struct ApiContext {
   Metrics& metrics;
   Lookups& lookups;
   Readiness& readiness;
+  // GET /v1/fleet's body, kept while the store does not change, for a minute at
+  // most (a fleet of 1000 devices takes more than a second to compose).
+  VersionedCache<std::shared_ptr<const std::string>>& fleet;
   double Now() const;
 };
 
@@ -89,6 +93,7 @@ Reply WebAsset(ApiContext&, const Call&);
 
 // Devices (routes_devices.cc).
 Reply ListDevices(ApiContext&, const Call&);
+Reply Fleet(ApiContext&, const Call&);
 Reply GetDevice(ApiContext&, const Call&);
 Reply CurrentCalibration(ApiContext&, const Call&);
 std::optional<Reply> CurrentCalibrationFromMemory(ApiContext&, const Call&);

@@ -4,6 +4,8 @@
 
 #include "api/calibration_due.h"
 #include "api/drift.h"
+#include "api/fleet.h"
+#include "api/json_text.h"
 #include "api/paging.h"
 #include "api/routes.h"
 #include "api/rfc3339.h"
@@ -135,6 +137,20 @@ Reply ListDevices(ApiContext& c, const Call& call) {
     }
   }
   return Reply::Json({{"devices", list}, {"next_cursor", more ? json(*after) : json(nullptr)}});
+}
+
+Reply Fleet(ApiContext& c, const Call& call) {
+  // Kept for the minute as well: a due date passes without the store changing.
+  const double now = c.Now();
+  const std::string minute = std::to_string(static_cast<std::int64_t>(now / 60));
+  std::optional<std::shared_ptr<const std::string>> body = c.fleet.Get(call.version, minute);
+  if (!body) {
+    Result<json> fleet = ComposeFleet(c.store, now);
+    if (!fleet.ok()) return Problem(fleet.status());
+    body = std::make_shared<const std::string>(Dump(*fleet));
+    c.fleet.Put(call.version, minute, *body);
+  }
+  return Reply::Content(**body, "application/json");
 }
 
 Reply GetDevice(ApiContext& c, const Call& call) {
