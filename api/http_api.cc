@@ -66,6 +66,7 @@ const std::vector<HttpApi::Route>& Table() {
       {"POST", "/v1/models/{model}/profile", AddModelProfile, nullptr, Scope::kAdmin, {}},
       {"GET", "/", DashboardPage, nullptr, std::nullopt, {}},
       {"GET", "/devices/{serial}", DashboardPage, nullptr, std::nullopt, {}},
+      {"GET", "/devices/{serial}/flags", DashboardPage, nullptr, std::nullopt, {}},
       {"GET", "/devices/{serial}/runs/{run_id}", DashboardPage, nullptr, std::nullopt, {}},
       {"GET", "/upload", DashboardPage, nullptr, std::nullopt, {}},
       {"GET", "/web/{file}", WebAsset, nullptr, std::nullopt, {}},

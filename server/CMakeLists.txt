@@ -9,7 +9,8 @@ file(GLOB IMUCAL_POSTGRES_MIGRATIONS CONFIGURE_DEPENDS
      "${PROJECT_SOURCE_DIR}/migrations/postgresql/*.sql")
 set(IMUCAL_OPENAPI "${PROJECT_SOURCE_DIR}/api/openapi.json")
 file(GLOB IMUCAL_WEB CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/web/*.html"
-     "${PROJECT_SOURCE_DIR}/web/*.js" "${PROJECT_SOURCE_DIR}/web/*.css")
+     "${PROJECT_SOURCE_DIR}/web/*.js" "${PROJECT_SOURCE_DIR}/web/*.css"
+     "${PROJECT_SOURCE_DIR}/web/*.svg")
 # Each set of files compiled in: the C++ name, the generated file's stem, the files.
 foreach(item IN ITEMS "kSqliteMigrations|sqlite_migrations|IMUCAL_SQLITE_MIGRATIONS"
                       "kPostgresMigrations|postgres_migrations|IMUCAL_POSTGRES_MIGRATIONS"

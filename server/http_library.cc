@@ -160,7 +160,16 @@ bool HttpLibrary::Serve(RequestChannel& channel, const RequestHead& head) {
     // The fields as sent: the library percent-decodes values, which would make it
     // read a field otherwise than the head's reader did.
     req.headers.clear();
-    for (const HeaderField& f : head.fields) req.headers.emplace(f.name, f.value);
+    for (const HeaderField& f : head.fields) {
+      // The library answers "br" with brotli at quality 11, about half a second per
+      // 300 KB of JSON (what every browser's fleet list would wait for); gzip takes
+      // milliseconds and shrinks it as well. Only gzip is offered to the library.
+      if (EqualsNoCase(f.name, "Accept-Encoding")) {
+        if (f.value.find("gzip") != std::string_view::npos) req.headers.emplace(f.name, "gzip");
+        continue;
+      }
+      req.headers.emplace(f.name, f.value);
+    }
     // The library compares Expect case-sensitively.
     if (head.expect_continue) req.headers.erase("Expect"), req.headers.emplace("Expect", "100-continue");
     req.ranges.clear();  // served whole: the API has no partial content

@@ -1,9 +1,26 @@
-// The imucal dashboard: devices, a device's runs and drift, a run, and uploads,
-// each at an address of its own, over the /v1 API. Keys stay in this page's memory.
+// The imucal dashboard: devices, a device's runs, drift and flags, a run with its
+// lab record, and uploads, each at an address of its own, over the /v1 API. Keys
+// are kept for the browser session (sessionStorage): a reload or a link keeps
+// them, closing the browser forgets them.
 'use strict';
 
-const state = { key: '', adminKey: '' };
-const MG = 1000 / 9.80665, PPM = 1e6, DEG_H = 180 / Math.PI * 3600;
+const state = { key: sessionStorage.getItem('imucal.key') || '',
+                adminKey: sessionStorage.getItem('imucal.adminKey') || '' };
+// Display units, the same on every page: accelerometer bias mg, scale factors
+// ppm, misalignment mrad, gyroscope bias deg/h.
+const MG = 1000 / 9.80665, PPM = 1e6, MRAD = 1000, DEG_H = 180 / Math.PI * 3600;
+
+function setKey(name, value) {
+  state[name] = value;
+  if (value) sessionStorage.setItem(`imucal.${name}`, value);
+  else sessionStorage.removeItem(`imucal.${name}`);
+  showKeyState();
+}
+
+function showKeyState() {
+  const s = document.getElementById('key-state');
+  if (s) s.textContent = state.key ? 'key in use for this browser session' : 'no key';
+}
 
 const main = () => document.getElementById('main');
 
@@ -31,6 +48,7 @@ async function api(path, options = {}) {
   if (!response.ok) {
     let detail = typeof body === 'object' && body.detail ? body.detail : String(body);
     if (response.status === 401) detail += ' (enter a key at the top of the page)';
+    if (response.status === 403) detail += ' (this needs a key of a wider scope)';
     const e = new Error(`${response.status}: ${detail}`);
     e.status = response.status;
     throw e;
@@ -46,58 +64,105 @@ function date(rfc3339) {
   return rfc3339 ? rfc3339.replace('T', ' ').replace('Z', ' UTC') : '';
 }
 
+// --- Key -------------------------------------------------------------------------
+
+// What a first visit without a key sees instead of a 401 error.
+function keyView(message) {
+  document.title = 'API key - imucal';
+  const input = h('input', { id: 'key-page-input', type: 'password', autocomplete: 'off', size: 40,
+                             placeholder: 'imk_…', required: true });
+  show(h('h1', {}, 'An API key is needed'),
+    h('p', {}, 'This imucal service shows its devices to holders of a key. Enter yours (a read key is ',
+      'enough to look; releasing or rejecting a run asks for an admin key once). It is kept until ',
+      'you close the browser.'),
+    message ? h('p', { class: 'muted' }, message) : '',
+    h('form', {
+      id: 'key-page',
+      onsubmit: (e) => {
+        e.preventDefault();
+        setKey('key', input.value.trim());
+        route();
+      },
+    }, h('label', { for: 'key-page-input' }, 'API key '), input, ' ', h('button', { type: 'submit' }, 'Use this key')));
+  input.focus();
+}
+
 // --- Devices -----------------------------------------------------------------
 
-function verdicts(run) {
-  if (!run) return '';
-  const out = [];
-  if (run.accelerometer && run.accelerometer.residual_rms_m_s2 !== undefined) {
-    out.push(`accel residual ${Charts.fmt(run.accelerometer.residual_rms_m_s2)} m/s²`);
-  }
-  if (run.gyroscope && run.gyroscope.scale_factor_observable !== undefined) {
-    out.push(run.gyroscope.scale_factor_observable ? 'gyro scale observable' : 'gyro scale not observable');
-  }
-  if (run.kind === 'allan') out.push('noise run');
-  return out.join('; ');
+const STATUS_TEXT = {
+  failed: 'failed: out of tolerance with what it applies now',
+  overdue: 'overdue',
+  uncalibrated: 'not yet released',
+  current: 'current',
+};
+
+function dueText(d) {
+  const status = STATUS_TEXT[d.calibration_status] || d.calibration_status;
+  return d.due_at ? `${status}; due ${date(d.due_at).slice(0, 10)}` : status;
 }
 
 async function devicesView() {
   document.title = 'Devices - imucal';
-  const filter = h('input', { id: 'filter', type: 'search', placeholder: 'serial contains…' });
+  const started = performance.now();
+  const filter = h('input', { id: 'filter', type: 'search', placeholder: 'part of a serial' });
   const body = h('tbody');
-  const table = h('table', {}, h('thead', {}, h('tr', {},
-    ['Serial', 'Runs', 'Latest run', 'Recorded', 'Verdicts', 'Released', 'Drift'].map((c) => h('th', { scope: 'col' }, c)))), body);
-  show(h('h1', {}, 'Devices'), h('label', { for: 'filter' }, 'Filter by serial '), filter, table);
-  let devices = [];
-  let cursor = null;
-  do {
-    const page = await api(`/v1/devices?limit=100${cursor ? `&cursor=${encodeURIComponent(cursor)}` : ''}`);
-    devices = devices.concat(page.devices);
-    cursor = page.next_cursor;
-  } while (cursor && devices.length < 1000);
+  const table = h('table', { id: 'devices' }, h('thead', {}, h('tr', {},
+    ['Serial', 'Runs', 'Latest run', 'Recorded', 'Released', 'Calibration', 'Drift flags'].map((c) => h('th', { scope: 'col' }, c)))), body);
+  const fleet = await api('/v1/fleet');
+  const devices = fleet.devices;
+  show(h('h1', {}, `Devices (${devices.length})`), h('label', { for: 'filter' }, 'Filter by serial '), filter, table);
   const render = () => {
     const f = filter.value.trim().toLowerCase();
     body.replaceChildren(...devices.filter((d) => d.serial.toLowerCase().includes(f)).map((d) => {
-      const drift = h('td', { 'data-serial': d.serial }, '…');
-      api(`/v1/devices/${encodeURIComponent(d.serial)}/drift`).then((r) => {
-        drift.textContent = r.flags && r.flags.length ? `⚠ ${r.flags.length} flags` : 'none';
-        if (r.flags && r.flags.length) drift.className = 'flag';
-      }, () => { drift.textContent = '-'; });
+      const enc = encodeURIComponent(d.serial);
       const released = Object.keys(d.released_runs || {});
       return h('tr', {},
-        h('td', {}, link(`/devices/${encodeURIComponent(d.serial)}`, d.serial)),
+        h('td', {}, link(`/devices/${enc}`, d.serial)),
         h('td', { class: 'num' }, d.runs),
-        h('td', {}, d.latest_run ? link(`/devices/${encodeURIComponent(d.serial)}/runs/${d.latest_run.run_id}`,
-                                          `${d.latest_run.run_id} (${d.latest_run.kind})`) : 'none accepted'),
+        h('td', {}, d.latest_run ? link(`/devices/${enc}/runs/${d.latest_run.run_id}`,
+                                        `${d.latest_run.run_id} (${d.latest_run.kind})`) : 'none accepted'),
         h('td', {}, d.latest_run ? date(d.latest_run.recorded_at) : ''),
-        h('td', {}, verdicts(d.latest_run)),
         h('td', {}, released.length ? released.join(', ') : 'no'),
-        drift);
+        h('td', { class: d.calibration_status === 'failed' || d.calibration_status === 'overdue' ? 'flag' : '' }, dueText(d)),
+        h('td', {}, d.flags ? h('a', { href: `/devices/${enc}/flags`, class: 'flag' }, `⚠ ${d.flags} flags`) : 'none'));
     }));
   };
   filter.addEventListener('input', render);
   render();
+  window.imucalDevicesMs = performance.now() - started;  // read by the browser test
   if (!devices.length) main().append(h('p', {}, 'No device has a run yet: ', link('/upload', 'upload one'), '.'));
+}
+
+// --- Flags ---------------------------------------------------------------------
+
+const FLAG_UNITS = {
+  'accelerometer.bias': ['accelerometer bias', 'mg', MG],
+  'accelerometer.scale_factor': ['accelerometer scale factor', 'ppm', PPM],
+  'gyroscope.bias': ['gyroscope bias', 'deg/h', DEG_H],
+  'gyroscope.scale_factor': ['gyroscope scale factor', 'ppm', PPM],
+};
+
+// Which parameters of which runs the drift flagged, and why.
+async function flagsView(serial) {
+  document.title = `Flags of ${serial} - imucal`;
+  const enc = encodeURIComponent(serial);
+  const drift = await api(`/v1/devices/${enc}/drift`);
+  const flags = drift.flags || [];
+  const rows = flags.map((f) => {
+    const [name, unit, scale] = FLAG_UNITS[f.parameter] || [f.parameter, '(SI)', 1];
+    return h('tr', {},
+      h('td', {}, link(`/devices/${enc}/runs/${f.run_id}`, f.run_id)),
+      h('td', {}, `${name} ${f.axis}`),
+      h('td', { class: 'num' }, `${Charts.fmt(f.deviation * scale)} ${unit}`),
+      h('td', { class: 'num' }, `${Charts.fmt(f.tolerance * scale)} ${unit}`),
+      h('td', {}, `its ${f.axis} value is ${Charts.fmt(Math.abs(f.deviation * scale))} ${unit} from the median of the ` +
+                  `device's other runs, more than the tolerance of ${Charts.fmt(f.tolerance * scale)} ${unit}`));
+  });
+  show(h('h1', {}, `Drift flags of `, link(`/devices/${enc}`, serial)),
+    flags.length
+      ? h('table', { id: 'flags' }, h('thead', {}, h('tr', {},
+          ['Run', 'Parameter', 'Deviation', 'Tolerance', 'Why'].map((c) => h('th', { scope: 'col' }, c)))), h('tbody', {}, rows))
+      : h('p', {}, drift.note || 'No run of this device is flagged.'));
 }
 
 // --- Device --------------------------------------------------------------------
@@ -127,7 +192,7 @@ async function adminAction(serial, runId, action) {
     const form = h('form', {
       onsubmit: (e) => {
         e.preventDefault();
-        state.adminKey = input.value.trim();
+        setKey('adminKey', input.value.trim());
         adminAction(serial, runId, action);
       },
     }, h('label', { for: 'admin-key' }, `${action} run ${runId} needs an admin key: `), input,
@@ -149,7 +214,7 @@ async function adminAction(serial, runId, action) {
     document.getElementById('action-result').replaceChildren(
       h('div', { class: 'ok', role: 'status' }, `Run ${runId}: ${action}d.`));
   } catch (e) {
-    if (e.status === 401 || e.status === 403) state.adminKey = '';
+    if (e.status === 401 || e.status === 403) setKey('adminKey', '');
     box.replaceChildren(alertBox(e.message));
   }
 }
@@ -222,15 +287,16 @@ async function deviceView(serial) {
   const compared = new Set(drift.runs || []);
   const six = runs.filter((r) => compared.has(r.run_id)).reverse();
   const labels = six.map((r) => r.run_id);
+  const times = six.map((r) => Date.parse(r.recorded_at));
   const rep = drift.repeatability || {};
   const charts = h('div', { class: 'charts' },
-    Charts.overRuns({ title: 'Accelerometer bias', unit: 'mg', labels,
+    Charts.overTime({ title: 'Accelerometer bias', unit: 'mg', labels, times,
       series: axesOf(six, (r) => r.accelerometer.bias.map((v) => v * MG)),
       bands: band(rep.accelerometer, 'bias_mean', 'bias_std', MG) }),
-    Charts.overRuns({ title: 'Accelerometer scale factor', unit: 'ppm', labels,
+    Charts.overTime({ title: 'Accelerometer scale factor', unit: 'ppm', labels, times,
       series: axesOf(six, (r) => r.accelerometer.scale_factor.map((v) => v * PPM)),
       bands: band(rep.accelerometer, 'scale_factor_mean', 'scale_factor_std', PPM) }),
-    Charts.overRuns({ title: 'Gyroscope bias', unit: 'deg/h', labels,
+    Charts.overTime({ title: 'Gyroscope bias', unit: 'deg/h', labels, times,
       series: axesOf(six, (r) => r.gyroscope.bias.map((v) => v * DEG_H)),
       bands: band(rep.gyroscope, 'bias_mean', 'bias_std', DEG_H) }));
 
@@ -244,6 +310,7 @@ async function deviceView(serial) {
   const noiseNodes = [];
   if (noise.length) {
     const nl = noise.map((n) => n.run_id);
+    const nt = noise.map((n) => Date.parse(n.recorded_at));
     const pick = (term, scale) => {
       const out = { x: [], y: [], z: [] };
       for (const n of noise) ['X', 'Y', 'Z'].forEach((a) => {
@@ -253,18 +320,22 @@ async function deviceView(serial) {
       return out;
     };
     noiseNodes.push(h('h2', {}, 'Noise over time (Allan runs)'), h('div', { class: 'charts' },
-      Charts.overRuns({ title: 'Gyroscope angle random walk N', unit: 'deg/√h', labels: nl,
+      Charts.overTime({ title: 'Gyroscope angle random walk N', unit: 'deg/√h', labels: nl, times: nt,
                         series: pick('random_walk', 180 / Math.PI * 60) }),
-      Charts.overRuns({ title: 'Gyroscope bias instability B', unit: 'deg/h', labels: nl,
+      Charts.overTime({ title: 'Gyroscope bias instability B', unit: 'deg/h', labels: nl, times: nt,
                         series: pick('bias_instability', DEG_H) })));
   }
+  const flags = (drift.flags || []).length;
   show(h('h1', {}, `Device ${serial}`),
     h('p', {}, `${device.runs} runs; released: ${Object.entries(device.released_runs || {}).map(([k, v]) => `${k} run ${v}`).join(', ') || 'none'}.`),
+    h('p', { id: 'calibration-status' }, `Calibration: ${dueText(device)}`,
+      device.calibration_interval_days ? ` (interval ${device.calibration_interval_days} days)` : ' (no interval: the device has no profile with one)',
+      '. ', flags ? link(`/devices/${enc}/flags`, `${flags} drift flags`) : 'No drift flags.'),
     h('div', { id: 'action-result', 'aria-live': 'polite' }),
     h('h2', {}, 'History'), history,
     h('h2', {}, 'Drift over the runs that calibrate the accelerometer'),
     six.length ? charts : h('p', {}, 'No accepted run calibrates the accelerometer.'),
-    h('p', { class: 'muted' }, 'Bands: mean ± 1σ run-to-run repeatability.'),
+    h('p', { class: 'muted' }, 'Bands: mean ± 1σ run-to-run repeatability, one per axis in its colour (edges: x long dashes, y dots, z dash-dot).'),
     h('h2', {}, 'Run-to-run differences'), diffs.length ? diffTable : h('p', {}, drift.note || 'None.'),
     temperatureNodes(thermal), noiseNodes);
 }
@@ -322,6 +393,78 @@ function thermalNodes(r) {
   return nodes;
 }
 
+// The parameters a lab record lists, in display units: [label, unit, scale, pick(block)].
+const LAB_PARAMETERS = [].concat(
+  ['x', 'y', 'z'].map((a, i) => [`accelerometer bias ${a}`, 'mg', MG, (b) => b.accelerometer.bias[i]]),
+  ['x', 'y', 'z'].map((a, i) => [`accelerometer scale factor ${a}`, 'ppm', PPM, (b) => b.accelerometer.scale_factor[i]]),
+  [[0, 1], [0, 2], [1, 0], [1, 2], [2, 0], [2, 1]].map(([i, j]) => [`accelerometer misalignment ${'xyz'[i]}${'xyz'[j]}`,
+    'mrad', MRAD, (b) => b.accelerometer.misalignment[i][j]]),
+  ['x', 'y', 'z'].map((a, i) => [`gyroscope bias ${a}`, 'deg/h', DEG_H, (b) => b.gyroscope.bias[i]]));
+
+function verdictOf(block, label) {
+  const id = label.replace(/^(accelerometer|gyroscope) (bias|scale factor|misalignment) (\w+)$/,
+    (_, s, f, a) => `${s}.${f.replace(' ', '_')}.${a}`);
+  const p = block.conformity && block.conformity.parameters.find((q) => q.parameter === id);
+  return p ? h('span', { class: p.verdict }, p.verdict) : '-';
+}
+
+// Uncertainty, as found and as left with their verdicts, and the certificate.
+function labNodes(serial, runId, r) {
+  const value = (block, pick, scale) => {
+    if (!block || block.error) return '-';
+    const v = pick(block);
+    return v === null || v === undefined ? '-' : Charts.fmt(v * scale);
+  };
+  const U = r.uncertainty && r.uncertainty.expanded;
+  const rows = LAB_PARAMETERS.map(([label, unit, scale, pick]) => h('tr', {},
+    h('td', {}, label), h('td', {}, unit),
+    h('td', { class: 'num' }, value(r.as_found, pick, scale)), h('td', {}, verdictOf(r.as_found, label)),
+    h('td', { class: 'num' }, value(r.as_left, pick, scale)), h('td', {}, verdictOf(r.as_left, label)),
+    h('td', { class: 'num' }, U ? value(U, pick, scale) : '-')));
+  const conformity = r.as_found.conformity || r.as_left.conformity;
+  const nodes = [h('h2', {}, 'Lab record: as found and as left'),
+    h('p', {}, `As found ${r.as_found.basis}; as left ${r.as_left.basis}. `,
+      conformity ? `Decision rule: ${conformity.rule_text}.` : 'No conformity statement: the device has no profile with tolerances.'),
+    r.as_found.error ? alertBox(`As found: ${r.as_found.error}`) : '',
+    h('table', { id: 'lab-record' }, h('thead', {}, h('tr', {},
+      ['Parameter', 'Unit', 'As found', 'Verdict', 'As left', 'Verdict', 'U (k = 2)'].map((c) => h('th', { scope: 'col' }, c)))),
+      h('tbody', {}, rows)),
+    r.uncertainty ? h('p', { class: 'muted' }, 'Uncertainty budget: ',
+      r.uncertainty.budget.map((b) => `${b.source}: ${b.basis}`).join('; '), '.')
+      : h('p', { class: 'muted' }, `No uncertainty budget: ${r.uncertainty_note}`)];
+  const target = h('div', { id: 'certificate' });
+  const path = `/v1/devices/${encodeURIComponent(serial)}/runs/${runId}/certificate`;
+  if (!r.certificate) {
+    nodes.push(h('h2', {}, 'Certificate'), h('p', {}, 'The certificate is issued when the run is released (an admin key).'));
+    return nodes;
+  }
+  const fetchCertificate = async (accept) => {
+    const headers = { Accept: accept };
+    if (state.key) headers.Authorization = `Bearer ${state.key}`;
+    const response = await fetch(path, { headers });
+    if (!response.ok) throw new Error(`${response.status}: ${(await response.json()).detail}`);
+    return response;
+  };
+  nodes.push(h('h2', {}, `Certificate ${r.certificate.number}`),
+    h('p', {},
+      h('button', { type: 'button', id: 'certificate-html', onclick: async () => {
+        try {
+          const html = await (await fetchCertificate('text/html')).text();
+          target.replaceChildren(h('iframe', { class: 'certificate', title: `certificate ${r.certificate.number}`, srcdoc: html }));
+        } catch (e) { target.replaceChildren(alertBox(e.message)); }
+      } }, 'Show the printable certificate'), ' ',
+      h('button', { type: 'button', id: 'certificate-pdf', onclick: async () => {
+        try {
+          const blob = await (await fetchCertificate('application/pdf')).blob();
+          const a = h('a', { href: URL.createObjectURL(blob), download: `${r.certificate.number}.pdf`, id: 'certificate-download' },
+            `Download ${r.certificate.number}.pdf (${Math.round(blob.size / 1024)} KiB)`);
+          target.replaceChildren(a);
+          a.click();
+        } catch (e) { target.replaceChildren(alertBox(e.message)); }
+      } }, 'Download the PDF')), target);
+  return nodes;
+}
+
 async function runView(serial, runId) {
   document.title = `Run ${runId} of ${serial} - imucal`;
   const r = await api(`/v1/devices/${encodeURIComponent(serial)}/runs/${runId}`);
@@ -335,6 +478,7 @@ async function runView(serial, runId) {
         p.accel_residual_m_s2 ? p.accel_residual_m_s2.map((v) => Charts.fmt(v)).join(' ') : ''])));
   }
   if (r.kind === 'thermal') nodes.push(...thermalNodes(r));
+  if (r.as_found) nodes.push(...labNodes(serial, runId, r));
   if (r.channels) {
     const series = {};
     for (const [name, c] of Object.entries(r.channels)) {
@@ -395,8 +539,14 @@ function uploadView() {
     kind.replaceChildren(...spec.components.schemas.UploadForm.properties.kind.enum.map((k) => h('option', { value: k }, k)));
   }).catch(() => {});
   const files = h('input', { id: 'files', name: 'files', type: 'file', multiple: true, required: true });
-  const texts = ['latitude_deg', 'recorded_at', 'operator', 'rig', 'notes'].map((n) =>
-    h('input', { id: n, name: n, placeholder: n === 'recorded_at' ? '2024-03-14T10:00:00Z' : '' }));
+  const TEXTS = [
+    ['latitude_deg', 'Latitude of the rig (degrees; default 52.239, the seed report\'s: give yours)', '52.239'],
+    ['recorded_at', 'Recorded at (UTC, RFC 3339; default: the time of the upload)', '2024-03-14T10:00:00Z'],
+    ['operator', 'Operator (who ran the test)', ''],
+    ['rig', 'Rig and reference equipment (for the certificate)', ''],
+    ['fixture_uncertainty_deg', 'Fixture orientation uncertainty (degrees, 1σ per axis; default 0.05)', '0.05'],
+    ['notes', 'Notes', '']];
+  const texts = TEXTS.map(([n, , placeholder]) => h('input', { id: n, name: n, placeholder }));
   const manifest = h('textarea', { id: 'manifest', name: 'manifest', rows: 3, cols: 60,
     placeholder: '[{"file": "step1.txt", "axis": "+z", "rate_deg_s": 30}]' });
   const key = h('input', { id: 'write-key', type: 'password', autocomplete: 'off' });
@@ -421,9 +571,10 @@ function uploadView() {
         result.replaceChildren(alertBox(`The upload was refused. ${err.message}`));
       }
     },
-  }, field('Device serial', serial), field('Kind', kind), field('Recordings', files),
-     texts.map((t) => field(t.name, t)), field('Manifest (rate_table)', manifest),
-     field('Write key (else the key above)', key), h('p', {}, h('button', { type: 'submit' }, 'Upload')));
+  }, field('Device serial (as in the recordings\' DeviceId)', serial),
+     field('Kind of run (default six_position)', kind), field('Recordings (one file per pose or step)', files),
+     texts.map((t, i) => field(TEXTS[i][1], t)), field('Manifest of a rate-table run (JSON: file, axis, rate_deg_s)', manifest),
+     field('Write key (default: the key in use)', key), h('p', {}, h('button', { type: 'submit' }, 'Upload')));
   show(h('h1', {}, 'Upload a run'), form, result);
 }
 
@@ -436,10 +587,12 @@ async function route() {
     if (path === '/' || path === '') await devicesView();
     else if (path === '/upload') uploadView();
     else if ((m = path.match(/^\/devices\/([^/]+)\/runs\/([^/]+)$/))) await runView(m[1], m[2]);
+    else if ((m = path.match(/^\/devices\/([^/]+)\/flags$/))) await flagsView(m[1]);
     else if ((m = path.match(/^\/devices\/([^/]+)$/))) await deviceView(m[1]);
     else show(h('h1', {}, 'Not found'), h('p', {}, 'No such page: ', link('/', 'the devices')));
   } catch (e) {
-    show(h('h1', {}, 'Could not load this page'), alertBox(e.message));
+    if (e.status === 401) keyView(state.key ? `The key in use was refused (${e.message}).` : '');
+    else show(h('h1', {}, 'Could not load this page'), alertBox(e.message));
   }
 }
 
@@ -455,9 +608,14 @@ window.addEventListener('popstate', route);
 document.addEventListener('DOMContentLoaded', () => {
   document.getElementById('key-form').addEventListener('submit', (e) => {
     e.preventDefault();
-    state.key = document.getElementById('api-key').value.trim();
-    document.getElementById('key-state').textContent = state.key ? 'key in use (this page only)' : 'no key';
+    setKey('key', document.getElementById('api-key').value.trim());
     route();
   });
+  document.getElementById('forget-keys').addEventListener('click', () => {
+    setKey('key', '');
+    setKey('adminKey', '');
+    route();
+  });
+  showKeyState();
   route();
 });

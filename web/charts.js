@@ -1,5 +1,5 @@
-// SVG charts of the imucal dashboard: a series chart over runs (points, optional
-// bands), a line chart of samples, points and curves against a quantity, and a
+// SVG charts of the imucal dashboard: a series chart over the runs' dates (points,
+// optional bands), a line chart of samples, points and curves against a quantity, and a
 // log-log chart; each comes with a data table, its text alternative.
 'use strict';
 
@@ -106,33 +106,46 @@ const Charts = (() => {
 
   const AXES = ['x', 'y', 'z'];
 
-  // One value per run and axis: series[axis] = [v per run]; bands[axis] = [lo, hi].
-  function overRuns({ title, unit, labels, series, bands }) {
+  // One value per run and axis against the date of the run: times[i] in ms since
+  // 1970 and labels[i] its run; series[axis] = [v per run]; bands[axis] = [lo, hi],
+  // each edged in its axis's colour and dash pattern so that overlapping bands
+  // stay apart.
+  function overTime({ title, unit, times, labels, series, bands }) {
     const all = [].concat(...AXES.map((a) => series[a] || []),
                           ...AXES.map((a) => (bands && bands[a]) || []));
     const ys = range(all);
-    const n = labels.length;
-    const svg = frame(title, 'run (oldest first)', unit);
-    const step = Math.max(1, Math.ceil(n / 10));
-    const xt = labels.map((l, i) => [i, l]).filter((_, i) => i % step === 0);
-    const { px, py } = axes(svg, [-0.5, n - 0.5], ys, xt);
+    const day = 86400e3;
+    let ts = range(times);
+    if (times.length === 1) ts = [times[0] - day, times[0] + day];
+    const svg = frame(title, 'date of the run (UTC)', unit);
+    const long = ts[1] - ts[0] > 2 * 365 * day;
+    const xt = [0, 1, 2, 3, 4].map((k) => {
+      const t = ts[0] + (ts[1] - ts[0]) * (k + 0.5) / 5;
+      return [t, new Date(t).toISOString().slice(0, long ? 7 : 10)];
+    });
+    const { px, py } = axes(svg, ts, ys, xt);
     for (const a of AXES) {
       const b = bands && bands[a];
-      if (b) el('rect', { x: px(-0.5), width: px(n - 0.5) - px(-0.5), y: py(b[1]),
-                          height: Math.max(1, py(b[0]) - py(b[1])), class: `band s${a}` }, svg);
+      if (!b) continue;
+      el('rect', { x: px(ts[0]), width: px(ts[1]) - px(ts[0]), y: py(b[1]),
+                   height: Math.max(1, py(b[0]) - py(b[1])), class: `band s${a}`, 'data-axis': a }, svg);
+      for (const v of b) el('line', { x1: px(ts[0]), x2: px(ts[1]), y1: py(v), y2: py(v), class: `band-edge s${a}` }, svg);
     }
     AXES.forEach((a, k) => {
-      const pts = (series[a] || []).map((v, i) => [i, v]).filter(([, v]) => v !== null);
+      const pts = (series[a] || []).map((v, i) => [times[i], v]).filter(([, v]) => v !== null);
       if (pts.length > 1) {
-        el('polyline', { points: pts.map(([i, v]) => `${px(i)},${py(v)}`).join(' '), class: `s${a}` }, svg);
+        el('polyline', { points: pts.map(([t, v]) => `${px(t)},${py(v)}`).join(' '), class: `s${a}` }, svg);
       }
-      for (const [i, v] of pts) el('circle', { cx: px(i), cy: py(v), r: 3.5, class: `s${a} point`, 'data-axis': a }, svg);
+      for (const [t, v] of pts) {
+        el('circle', { cx: px(t), cy: py(v), r: 3.5, class: `s${a} point`, 'data-axis': a, 'data-time': t }, svg);
+      }
       const lx = W - M.right - 90 + k * 30;
       el('circle', { cx: lx, cy: M.top + 6, r: 4, class: `s${a}` }, svg);
       text(svg, lx + 10, M.top + 10, a, 'start');
     });
-    const rows = labels.map((l, i) => [l, ...AXES.map((a) => (series[a] || [])[i] ?? '')]);
-    return figure(title, svg, ['run', `x (${unit})`, `y (${unit})`, `z (${unit})`], rows);
+    const rows = labels.map((l, i) => [l, new Date(times[i]).toISOString().slice(0, 10),
+                                       ...AXES.map((a) => (series[a] || [])[i] ?? '')]);
+    return figure(title, svg, ['run', 'date', `x (${unit})`, `y (${unit})`, `z (${unit})`], rows);
   }
 
   // Samples of one channel: all (grey), kept (colour), removed (red).
@@ -208,5 +221,5 @@ const Charts = (() => {
     return figure(title, svg, ['channel', xlabel, unit, '68 % low', '68 % high'], rows);
   }
 
-  return { overRuns, samples, xy, logLog, table, fmt };
+  return { overTime, samples, xy, logLog, table, fmt };
 })();

@@ -30,9 +30,12 @@ async function shot(name) {
   await page.screenshot({ path: path.join(shots, `${name}.png`), fullPage: true });
 }
 
+// Enters a key in the header (kept for the browser session) and waits until the
+// page has loaded again with it.
 async function useKey(key) {
   await page.fill('#api-key', key);
-  await page.click('#key-form button');
+  await page.click('#key-form button[type=submit]');
+  await page.waitForLoadState('networkidle');
 }
 
 before(async () => {
@@ -208,4 +211,136 @@ test('the pages work with the keyboard alone', async () => {
   await page.keyboard.press('Enter');
   assert.ok(await page.isVisible('figure details[open] table'));
   await shot('keyboard');
+});
+
+// A six-position run as pose summaries (a lab that already averages): the
+// accelerometer's bias `bias` (m/s²) on a level fixture, noise from `seed`.
+function summaries(seed, bias = [0.01, -0.02, 0.015], recordedAt = '2025-01-01T00:00:00Z') {
+  let s = seed;
+  const noise = () => { s = (s * 16807) % 2147483647; return (s / 2147483647 - 0.5) * 2e-4; };
+  const positions = [];
+  for (let axis = 0; axis < 3; axis++) {
+    for (const sign of [1, -1]) {
+      const accel = bias.map((b) => b + noise());
+      accel[axis] += sign * 9.8127;
+      positions.push({ accel_mean: accel, gyro_mean: [1e-3 + noise(), -2e-3 + noise(), 5e-4 + noise()],
+                       accel_std: [0.006, 0.006, 0.006], gyro_std: [0.0017, 0.0017, 0.0017], samples: 2000 });
+    }
+  }
+  return JSON.stringify({ positions, recorded_at: recordedAt, operator: 'E2E', rig: 'cube C-1' });
+}
+
+async function post(pathname, body, key) {
+  const res = await fetch(`${base}${pathname}`, { method: 'POST', body,
+    headers: { Authorization: `Bearer ${key}`, 'Content-Type': 'application/json' } });
+  const text = await res.text();
+  assert.ok(res.status === 200 || res.status === 201, `${pathname}: ${res.status} ${text}`);
+  return JSON.parse(text);
+}
+
+test('a first visit without a key gets a key page, and the key lasts for the browser session', async () => {
+  const context = await browser.newContext();
+  const fresh = await context.newPage();
+  await fresh.goto(`${base}/devices/SIM00001`);
+  await fresh.waitForSelector('#key-page');
+  assert.match(await fresh.textContent('h1'), /An API key is needed/);
+  assert.doesNotMatch(await fresh.textContent('main'), /401/);
+  await fresh.screenshot({ path: path.join(shots, 'key-page.png'), fullPage: true });
+  await fresh.fill('#key-page-input', keys.read);
+  await fresh.click('#key-page button');
+  await fresh.waitForSelector('figure svg');
+  assert.equal(await fresh.textContent('h1'), 'Device SIM00001');
+  await fresh.reload();  // a reload keeps the key
+  await fresh.waitForSelector('figure svg');
+  await fresh.goto(`${base}/`);  // and so does a link typed in
+  await fresh.waitForSelector('#devices tbody tr');
+  // An admin key entered once serves release and reject.
+  await fresh.goto(`${base}/devices/SIM00001`);
+  await fresh.waitForSelector('button:text("Release 2")');
+  await fresh.click('button:text("Release 2")');
+  await fresh.fill('#admin-key', keys.admin);
+  await fresh.click('#action-result button[type=submit]');
+  await fresh.waitForSelector('#action-result .ok');
+  fresh.once('dialog', (d) => d.accept('bad fixture'));
+  await fresh.click('button:text("Reject 3")');
+  await fresh.waitForFunction(() => /Run 3: rejected/.test(document.querySelector('#action-result').textContent));
+  assert.equal(await fresh.$('#admin-key'), null, 'no second prompt for the admin key');
+  await context.close();
+});
+
+test('the drift flags on the device list link to which parameters of which runs were flagged and why', async () => {
+  const runs = [];
+  for (let i = 0; i < 4; i++) {
+    const bias = i === 2 ? [0.06, -0.02, 0.015] : [0.01, -0.02, 0.015];  // run 3 jumped 50 mg on x
+    runs.push((await post('/v1/devices/FLAGS1/runs', summaries(100 + i, bias, `2025-0${i + 1}-01T00:00:00Z`), keys.write)).run_id);
+  }
+  await page.goto(`${base}/`);
+  await page.waitForSelector('a[href="/devices/FLAGS1/flags"]');
+  await page.click('a[href="/devices/FLAGS1/flags"]');
+  await page.waitForSelector('#flags tbody tr');
+  const rows = await page.$$eval('#flags tbody tr', (trs) => trs.map((tr) => tr.textContent));
+  assert.ok(rows.some((r) => r.includes(runs[2]) && r.includes('accelerometer bias x') && /median/.test(r)), rows.join('\n'));
+  await shot('flags');
+});
+
+test('history charts put the runs at their dates', async () => {
+  for (const [i, at] of ['2025-01-01T00:00:00Z', '2025-01-11T00:00:00Z', '2025-06-30T00:00:00Z'].entries()) {
+    await post('/v1/devices/TIME1/runs', summaries(200 + i, undefined, at), keys.write);
+  }
+  await page.goto(`${base}/devices/TIME1`);
+  await page.waitForSelector('figure svg');
+  const xs = await page.$$eval('figure:first-of-type circle.point[data-axis=x]', (cs) => cs.map((c) => +c.getAttribute('cx')));
+  assert.equal(xs.length, 3);
+  // 10 days, then 170: on a time axis the second gap is 17 times the first.
+  assert.ok(Math.abs((xs[2] - xs[1]) / (xs[1] - xs[0]) - 17) < 0.5, `x positions ${xs}`);
+  const ticks = await page.$$eval('figure:first-of-type svg text', (ts) => ts.map((t) => t.textContent));
+  assert.ok(ticks.some((t) => /^2025-\d\d-\d\d$/.test(t)), `dates on the x axis: ${ticks}`);
+  assert.equal((await page.$$('figure:first-of-type line.band-edge')).length, 6, 'two edges per axis band');
+  await shot('device-time-axis');
+});
+
+test('the run page shows the lab record and the certificate, printable and as PDF', async () => {
+  await post('/v1/devices/CERT1/profile', JSON.stringify({ decision_rule: 'guarded', calibration_interval_days: 365,
+    tolerances: { accelerometer: { bias_m_s2: 0.05, scale_factor: 0.01, misalignment_rad: 0.02 } } }), keys.admin);
+  const run = await post('/v1/devices/CERT1/runs', summaries(300), keys.write);
+  await post(`/v1/devices/CERT1/runs/${run.run_id}/release`, '', keys.admin);
+  await page.goto(`${base}/devices/CERT1/runs/${run.run_id}`);
+  await page.waitForSelector('#lab-record');
+  assert.equal((await page.$$('#lab-record tbody tr')).length, 15);
+  assert.ok((await page.$$('#lab-record span.pass')).length >= 12, 'verdicts shown');
+  await page.click('#certificate-html');
+  const frame = await (await page.waitForSelector('iframe.certificate')).contentFrame();
+  await frame.waitForSelector('h1');
+  const text = await frame.textContent('body');
+  assert.match(text, /Calibration certificate/);
+  assert.match(text, /IMUCAL-\d{6}/);
+  assert.match(text, /The results relate only to the item calibrated/);
+  await shot('run-certificate');
+  const download = page.waitForEvent('download');
+  await page.click('#certificate-pdf');
+  const file = path.join(work, 'certificate.pdf');
+  await (await download).saveAs(file);
+  assert.equal(readFileSync(file).subarray(0, 5).toString(), '%PDF-');
+});
+
+test('the device list of 1000 devices comes in one request', async (t) => {
+  const body = (i) => summaries(1000 + i, [0.01, -0.02, 0.015], `2025-${String(1 + (i % 12)).padStart(2, '0')}-01T00:00:00Z`);
+  for (let i = 0; i < 1000; i += 8) {
+    await Promise.all(Array.from({ length: 8 }, (_, k) =>
+      post(`/v1/devices/FLEET${String(i + k).padStart(4, '0')}/runs`, body(i + k), keys.write)));
+  }
+  const requests = [];
+  page.on('request', (r) => { if (new URL(r.url()).pathname.startsWith('/v1/')) requests.push(new URL(r.url()).pathname); });
+  for (const which of ['first load (composed)', 'second load (kept)']) {
+    const started = Date.now();
+    await page.goto(`${base}/`);
+    await page.waitForFunction(() => document.querySelectorAll('#devices tbody tr').length > 1000);
+    const ms = Date.now() - started;
+    const inPage = await page.evaluate(() => window.imucalDevicesMs);
+    t.diagnostic(`device list of ${await page.$$eval('#devices tbody tr', (r) => r.length)} devices, ${which}: ` +
+                 `${ms} ms from navigation to the last row, ${Math.round(inPage)} ms in the page's script`);
+  }
+  assert.deepEqual([...new Set(requests)], ['/v1/fleet'], 'one request for the whole list');
+  assert.equal(requests.length, 2, 'one per load');
+  await shot('devices-1000');
 });
