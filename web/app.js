@@ -212,7 +212,7 @@ async function adminAction(serial, runId, action) {
               { method: 'POST', key: state.adminKey, body, headers: { 'Content-Type': 'application/json' } });
     await deviceView(serial);
     document.getElementById('action-result').replaceChildren(
-      h('div', { class: 'ok', role: 'status' }, `Run ${runId}: ${action}d.`));
+      h('div', { class: 'ok', role: 'status' }, `Run ${runId}: ${action === 'reject' ? 'rejected' : 'released'}.`));
   } catch (e) {
     if (e.status === 401 || e.status === 403) setKey('adminKey', '');
     box.replaceChildren(alertBox(e.message));
@@ -598,7 +598,8 @@ async function route() {
 
 document.addEventListener('click', (e) => {
   const a = e.target.closest('a');
-  if (!a || a.origin !== location.origin || a.target || e.ctrlKey || e.metaKey || e.shiftKey) return;
+  if (!a || a.origin !== location.origin || a.target || a.hasAttribute('download') ||
+      e.ctrlKey || e.metaKey || e.shiftKey) return;
   if (a.pathname.startsWith('/v1/') || a.pathname.startsWith('/web/') || a.hash) return;
   e.preventDefault();
   history.pushState(null, '', a.pathname);

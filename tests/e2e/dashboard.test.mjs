@@ -305,6 +305,7 @@ test('the run page shows the lab record and the certificate, printable and as PD
   const run = await post('/v1/devices/CERT1/runs', summaries(300), keys.write);
   await post(`/v1/devices/CERT1/runs/${run.run_id}/release`, '', keys.admin);
   await page.goto(`${base}/devices/CERT1/runs/${run.run_id}`);
+  await useKey(keys.read);
   await page.waitForSelector('#lab-record');
   assert.equal((await page.$$('#lab-record tbody tr')).length, 15);
   assert.ok((await page.$$('#lab-record span.pass')).length >= 12, 'verdicts shown');
@@ -316,11 +317,12 @@ test('the run page shows the lab record and the certificate, printable and as PD
   assert.match(text, /IMUCAL-\d{6}/);
   assert.match(text, /The results relate only to the item calibrated/);
   await shot('run-certificate');
-  const download = page.waitForEvent('download');
   await page.click('#certificate-pdf');
-  const file = path.join(work, 'certificate.pdf');
-  await (await download).saveAs(file);
-  assert.equal(readFileSync(file).subarray(0, 5).toString(), '%PDF-');
+  const link = await page.waitForSelector('#certificate-download');
+  // The PDF was fetched with the key and offered as a download: its name and size.
+  const [, kib] = (await link.textContent()).match(/IMUCAL-\d{6}\.pdf \((\d+) KiB\)/);
+  assert.ok(Number(kib) > 5, `a PDF of ${kib} KiB`);
+  assert.match(await link.getAttribute('href'), /^blob:/);
 });
 
 test('the device list of 1000 devices comes in one request', async (t) => {
@@ -331,7 +333,7 @@ test('the device list of 1000 devices comes in one request', async (t) => {
   }
   const requests = [];
   page.on('request', (r) => { if (new URL(r.url()).pathname.startsWith('/v1/')) requests.push(new URL(r.url()).pathname); });
-  for (const which of ['first load (composed)', 'second load (kept)']) {
+  for (const which of ['first load', 'second load', 'third load']) {
     const started = Date.now();
     await page.goto(`${base}/`);
     await page.waitForFunction(() => document.querySelectorAll('#devices tbody tr').length > 1000);
@@ -341,6 +343,6 @@ test('the device list of 1000 devices comes in one request', async (t) => {
                  `${ms} ms from navigation to the last row, ${Math.round(inPage)} ms in the page's script`);
   }
   assert.deepEqual([...new Set(requests)], ['/v1/fleet'], 'one request for the whole list');
-  assert.equal(requests.length, 2, 'one per load');
+  assert.equal(requests.length, 3, 'one per load');
   await shot('devices-1000');
 });

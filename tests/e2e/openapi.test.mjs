@@ -250,7 +250,36 @@ test('runs of every kind, through every route, match the spec', async () => {
   assert.equal((await call('POST', `/v1/devices/SIM00001/runs/${seed.json.run_id}/reject`,
                            { key: a, json: { reason: 'again' } })).status, 409);
 
-  for (const p of ['/livez', '/readyz', '/metrics', '/openapi.json', '/', '/devices/SIM00001',
+  // Lab records: profiles and their versions, the fleet and its filters, certificates.
+  const profile = { decision_rule: 'guarded', calibration_interval_days: 365, owner: 'Lab',
+                    tolerances: { accelerometer: { bias_m_s2: 0.05, scale_factor: 0.01, misalignment_rad: 0.02 },
+                                  gyroscope: { bias_rad_s: 0.01 } },
+                    temperature_coefficients: { accelerometer_bias_m_s2_per_c: 1e-3, gyroscope_bias_rad_s_per_c: 1e-5 } };
+  assert.equal((await call('POST', '/v1/models/MTi-630/profile', { key: a, json: profile })).status, 201);
+  assert.equal((await call('GET', '/v1/models/MTi-630/profile', { key: r })).status, 200);
+  assert.equal((await call('POST', '/v1/devices/SIM00001/profile', { key: a, json: { model: 'MTi-630', notes: 'bench 2' } })).status, 201);
+  const judged = await call('POST', '/v1/devices/SIM00001/runs', { key: w, form: formOf(simulate('judged', '--seed', '4', '--seconds', '20')) });
+  assert.equal(judged.status, 201, judged.text);
+  assert.ok(judged.json.as_found.conformity, judged.text);
+  assert.equal((await call('GET', '/v1/devices/SIM00001/profile', { key: r })).status, 200);
+  assert.equal((await call('GET', '/v1/devices/SIM00002/profile', { key: r })).status, 200);
+  assert.equal((await call('POST', '/v1/models/MTi-630/profile', { key: a, json: { tolerances: { x: 1 } } })).status, 400);
+  assert.equal((await call('GET', '/v1/fleet', { key: r })).status, 200);
+  assert.equal((await call('GET', '/v1/devices?status=current', { key: r })).status, 200);
+  assert.equal((await call('GET', '/v1/devices?due_before=2030-01-01T00:00:00Z&limit=1', { key: r })).status, 200);
+  assert.equal((await call('GET', '/v1/devices?status=someday', { key: r })).status, 400);
+  const certificate = `/v1/devices/SIM00001/runs/${up.json.run_id}/certificate`;
+  const pdf = await call('GET', certificate, { key: r });
+  assert.equal(pdf.status, 200, pdf.text);
+  assert.equal(pdf.headers.get('content-type'), 'application/pdf');
+  const html = await call('GET', certificate, { key: r, headers: { Accept: 'text/html' } });
+  assert.equal(html.status, 200);
+  assert.match(html.text, /IMUCAL-\d{6}/);
+  assert.equal((await call('GET', `/v1/devices/SIM00001/runs/${judged.json.run_id}/certificate`, { key: r })).status, 409);
+  assert.equal((await call('GET', `/v1/devices/SIM00001/runs/${allan.json.run_id}/certificate`, { key: r })).status, 409);
+
+  for (const p of ['/livez', '/readyz', '/metrics', '/openapi.json', '/', '/devices/SIM00001', '/devices/SIM00001/flags',
+                   '/web/favicon.svg',
                    `/devices/SIM00001/runs/${up.json.run_id}`, '/upload', '/web/app.js', '/web/style.css']) {
     assert.equal((await call('GET', p)).status, 200, p);
   }
