@@ -6,7 +6,7 @@ FROM debian:bookworm-slim AS build
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev \
-      libssl-dev zlib1g-dev libsqlite3-dev libpq-dev \
+      libssl-dev zlib1g-dev libsqlite3-dev libpq-dev libcairo2-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -25,7 +25,7 @@ ARG VERSION=0.2.0
 ARG REVISION=unknown
 ARG CREATED=unknown
 LABEL org.opencontainers.image.title="imucal" \
-      org.opencontainers.image.description="IMU calibration service: six-position, Allan, rate-table and multi-position runs per device, drift, and the parameters a device applies" \
+      org.opencontainers.image.description="IMU calibration service: six-position, Allan, rate-table, multi-position and thermal runs per device, drift, lab records and certificates, and the parameters a device applies" \
       org.opencontainers.image.version="$VERSION" \
       org.opencontainers.image.revision="$REVISION" \
       org.opencontainers.image.created="$CREATED" \
@@ -35,7 +35,7 @@ LABEL org.opencontainers.image.title="imucal" \
 # The libraries the binaries load and nothing of their documentation.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libcpp-httplib0.11 libsqlite3-0 libpq5 \
+      libcpp-httplib0.11 libsqlite3-0 libpq5 libcairo2 fonts-dejavu-core \
  && rm -rf /var/lib/apt/lists/* /var/cache/debconf/*-old /var/log/* /usr/share/doc/* \
       /usr/share/man/* /usr/share/locale/* \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/imucal \

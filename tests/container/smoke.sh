@@ -64,6 +64,13 @@ lookup() {
 }
 first=$(lookup) || fail "lookup"
 echo "$first" | grep -q '"run_id":"1"' || fail "lookup served $first"
+# The certificate of the released run, drawn with the image's own cairo and fonts.
+curl -sf -X POST -H "Authorization: Bearer $key" \
+  "http://127.0.0.1:$port/v1/devices/SIM00001/runs/1/release" >/dev/null || fail "release"
+curl -sf -H "Authorization: Bearer $key" -o "$work/certificate.pdf" \
+  "http://127.0.0.1:$port/v1/devices/SIM00001/runs/1/certificate" || fail "certificate"
+[ "$(head -c 5 "$work/certificate.pdf")" = "%PDF-" ] || fail "the certificate is not a PDF"
+first=$(lookup) || fail "lookup after the release"
 for _ in $(seq 20); do
   [ "$(docker inspect -f '{{.State.Health.Status}}' "$c1")" = healthy ] && break
   sleep 0.5
@@ -80,4 +87,4 @@ echo "smoke: stopped on SIGTERM in $stop_ms ms, exit code 0"
 c2=$(run); containers+=("$c2")
 wait_ready "$c2"
 [ "$(lookup)" = "$first" ] || fail "the data did not survive a restart on the volume"
-echo "smoke: passed (build, non-root run, key, upload, lookup, health, SIGTERM, restart)"
+echo "smoke: passed (build, non-root run, key, upload, lookup, certificate, health, SIGTERM, restart)"
