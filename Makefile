@@ -120,6 +120,7 @@ bench: build bench-deps test-deps
 	bench/allan.sh $(BUILD_DIR)
 	bench/multipos.sh $(BUILD_DIR)
 	bench/layouts.sh $(BUILD_DIR)
+	bench/fleet.sh $(BUILD_DIR)
 
 clean:
 	rm -rf $(BUILD_DIR)

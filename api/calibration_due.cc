@@ -11,11 +11,6 @@ using nlohmann::json;
 
 constexpr const char* kKind = "six_position";  // the kind a certificate, and so a due date, covers
 
-std::string ProductCode(const json& doc) {
-  const auto it = doc.is_object() ? doc.find("product_code") : doc.end();
-  return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
-}
-
 // Whether the document's `block` (as_found, as_left) was judged out of tolerance.
 bool Failed(const json& doc, const char* block) {
   const json::json_pointer verdict("/" + std::string(block) + "/conformity/verdict");
@@ -37,7 +32,7 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
     due.calibrated_at_unix_s = (*current)->recorded_at_unix_s;
   }
   Result<std::optional<EffectiveProfile>> profile =
-      DeviceProfile(store, device.serial, ProductCode(current_doc));
+      DeviceProfile(store, device.serial, ProductCodeOf(current_doc));
   if (!profile.ok()) return profile.status();
   if (*profile) due.interval_days = (*profile)->profile.calibration_interval_days;
   if (due.calibrated_at_unix_s && due.interval_days) {

@@ -1,47 +1,66 @@
 #include "api/fleet.h"
 
+#include <optional>
+#include <vector>
+
 #include "api/calibration_due.h"
 #include "api/drift.h"
 #include "api/rfc3339.h"
+#include "core/parallel.h"
 
 namespace imucal {
+namespace {
 
 using nlohmann::json;
 
+// One device's entry: what the device list shows of it.
+Result<json> Entry(Store& store, const DeviceRecord& d, double now_unix_s) {
+  Result<CalibrationDue> due = DeviceDue(store, d, now_unix_s);
+  if (!due.ok()) return due.status();
+  Result<std::optional<json>> drift = ComposeDrift(store, d.serial);
+  if (!drift.ok()) return drift.status();
+  json released = json::object();
+  for (const auto& [kind, run_id] : d.released_runs) released[kind] = std::to_string(run_id);
+  json latest = nullptr;
+  if (d.latest) {
+    latest = {{"run_id", std::to_string(d.latest->run_id)},
+              {"kind", d.latest->kind},
+              {"mode", d.latest->mode},
+              {"recorded_at", FormatRfc3339(d.latest->recorded_at_unix_s)}};
+  }
+  json device = {{"serial", d.serial},
+                 {"runs", d.runs},
+                 {"latest_run", latest},
+                 {"released_runs", released},
+                 {"flags", *drift ? (**drift)["flags"].size() : 0}};
+  device.update(DueJson(*due));
+  return device;
+}
+
+}  // namespace
+
 Result<json> ComposeFleet(Store& store, double now_unix_s) {
-  json devices = json::array();
+  std::vector<DeviceRecord> devices;
   std::optional<std::string> after;
   for (;;) {
     constexpr int kPage = 500;
     Result<std::vector<DeviceRecord>> page = store.ListDevices(kPage, after);
     if (!page.ok()) return page.status();
-    for (const DeviceRecord& d : *page) {
-      Result<CalibrationDue> due = DeviceDue(store, d, now_unix_s);
-      if (!due.ok()) return due.status();
-      Result<std::optional<json>> drift = ComposeDrift(store, d.serial);
-      if (!drift.ok()) return drift.status();
-      json released = json::object();
-      for (const auto& [kind, run_id] : d.released_runs) released[kind] = std::to_string(run_id);
-      json latest = nullptr;
-      if (d.latest) {
-        latest = {{"run_id", std::to_string(d.latest->run_id)},
-                  {"kind", d.latest->kind},
-                  {"mode", d.latest->mode},
-                  {"recorded_at", FormatRfc3339(d.latest->recorded_at_unix_s)}};
-      }
-      json device = {{"serial", d.serial},
-                     {"runs", d.runs},
-                     {"latest_run", latest},
-                     {"released_runs", released},
-                     {"flags", *drift ? (**drift)["flags"].size() : 0}};
-      device.update(DueJson(*due));
-      devices.push_back(std::move(device));
-    }
-    if (static_cast<int>(page->size()) < kPage) break;
-    after = page->back().serial;
+    const bool full = static_cast<int>(page->size()) == kPage;
+    for (DeviceRecord& d : *page) devices.push_back(std::move(d));
+    if (!full) break;
+    after = devices.back().serial;
   }
-  const std::size_t count = devices.size();
-  return json{{"devices", std::move(devices)}, {"count", count}};
+  // Each device's entry reads and parses its own runs: one per core at a time.
+  std::vector<Result<json>> entries(devices.size(), Status::Internal("not composed"));
+  ParallelFor(devices.size(), [&](std::size_t i) { entries[i] = Entry(store, devices[i], now_unix_s); });
+  json list = json::array();
+  for (Result<json>& e : entries) {
+    if (!e.ok()) return e.status();
+    list.push_back(std::move(e.value()));
+  }
+  const std::size_t count = list.size();
+  return json{{"devices", std::move(list)}, {"count", count}};
 }
 
 }  // namespace imucal

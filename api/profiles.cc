@@ -175,6 +175,11 @@ Result<json> ReadProfileDocument(std::string_view body, bool device) {
   return out;
 }
 
+std::string ProductCodeOf(const json& document) {
+  const auto it = document.is_object() ? document.find("product_code") : document.end();
+  return it != document.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 std::string ModelSubject(const std::string& product_code) { return "model:" + product_code; }
 std::string DeviceSubject(const std::string& serial) { return "device:" + serial; }
 

@@ -55,6 +55,10 @@ struct EffectiveProfile {
   nlohmann::json sources;
 };
 
+// The product code a stored calibration document names (its recordings' header),
+// "" when none: the model whose profile a device without its own "model" inherits.
+std::string ProductCodeOf(const nlohmann::json& document);
+
 // nullopt when neither the device nor its model has a profile. `product_code` is
 // the model its recordings name, used when the device's own profile names none.
 Result<std::optional<EffectiveProfile>> DeviceProfile(Store& store, const std::string& serial,

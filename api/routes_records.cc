@@ -13,13 +13,11 @@ using nlohmann::json;
 Result<std::string> Model(const Call& call) { return PathName(call, "model", "product code"); }
 
 // The product code of the device's current six-position run's recordings, or "".
-Result<std::string> ProductCodeOf(ApiContext& c, const std::string& serial) {
+Result<std::string> CurrentProductCode(ApiContext& c, const std::string& serial) {
   Result<std::optional<StoredRun>> run = c.store.CurrentRun(serial, "six_position");
   if (!run.ok()) return run.status();
   if (!*run) return std::string();
-  const json doc = json::parse((*run)->calibration_json, nullptr, false);
-  const auto it = doc.is_object() ? doc.find("product_code") : doc.end();
-  return it != doc.end() && it->is_string() ? it->get<std::string>() : std::string();
+  return ProductCodeOf(ParseWithoutDetail((*run)->calibration_json));
 }
 
 Result<json> History(ApiContext& c, const std::string& subject) {
@@ -69,7 +67,7 @@ Reply GetDeviceProfile(ApiContext& c, const Call& call) {
   if (!serial.ok()) return Problem(serial.status());
   Result<json> history = History(c, DeviceSubject(*serial));
   if (!history.ok()) return Problem(history.status());
-  Result<std::string> product_code = ProductCodeOf(c, *serial);
+  Result<std::string> product_code = CurrentProductCode(c, *serial);
   if (!product_code.ok()) return Problem(product_code.status());
   Result<std::optional<EffectiveProfile>> effective = DeviceProfile(c.store, *serial, *product_code);
   if (!effective.ok()) return Problem(effective.status());

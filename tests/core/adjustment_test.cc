@@ -8,23 +8,11 @@
 #include <Eigen/LU>
 
 #include "core/simulator.h"
+#include "tests/core/simulated_poses.h"
 #include "core/uncertainty.h"
 
 namespace imucal {
 namespace {
-
-PositionSummary Summarize(const SimulatedPose& pose) {
-  Recording rec;
-  rec.source = "pose";
-  for (const XsensColumn& col : pose.table.columns) {
-    for (int c = 0; c < kChannelCount; ++c) {
-      if (col.name == kChannelNames[c]) rec.channels[c] = col.values;
-    }
-  }
-  Result<PositionSummary> s = SummarizePosition(rec, {});
-  EXPECT_TRUE(s.ok()) << s.status().message();
-  return s.ok() ? *s : PositionSummary{};
-}
 
 struct Device {
   ImuErrorModel imu;
@@ -36,7 +24,9 @@ Device Calibrated(std::uint64_t seed) {
   SixPositionSimulation sim;
   sim.seed = seed;
   std::vector<PositionSummary> poses;
-  for (const SimulatedPose& p : SimulateSixPosition(d.imu, sim)) poses.push_back(Summarize(p));
+  for (const SimulatedPose& p : SimulateSixPosition(d.imu, sim)) {
+    poses.push_back(testing::SummarizePose(p, "pose"));
+  }
   SixPositionOptions options;
   options.latitude_deg = sim.latitude_deg;
   Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, options);

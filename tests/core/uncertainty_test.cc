@@ -11,26 +11,12 @@
 
 #include "core/earth.h"
 #include "core/simulator.h"
+#include "tests/core/simulated_poses.h"
 
 namespace imucal {
 namespace {
 
 constexpr double kFixtureDeg = 0.05;
-
-// A pose as the summarizer sees it, straight from the simulated table (the text
-// round trip is the reader's test, not this one's).
-PositionSummary Summarize(const SimulatedPose& pose, std::size_t index) {
-  Recording rec;
-  rec.source = "pose" + std::to_string(index);
-  for (const XsensColumn& col : pose.table.columns) {
-    for (int c = 0; c < kChannelCount; ++c) {
-      if (col.name == kChannelNames[c]) rec.channels[c] = col.values;
-    }
-  }
-  Result<PositionSummary> s = SummarizePosition(rec, {});
-  EXPECT_TRUE(s.ok()) << s.status().message();
-  return s.ok() ? *s : PositionSummary{};
-}
 
 struct Simulated {
   ImuErrorModel imu;
@@ -52,7 +38,9 @@ Simulated SimulatedRun(std::uint64_t seed) {
                      std::normal_distribution<double>(0, kWgs84GravityUncertainty_m_s2)(rng);
   std::vector<PositionSummary> poses;
   const std::vector<SimulatedPose> simulated = SimulateSixPosition(out.imu, sim);
-  for (std::size_t i = 0; i < simulated.size(); ++i) poses.push_back(Summarize(simulated[i], i));
+  for (std::size_t i = 0; i < simulated.size(); ++i) {
+    poses.push_back(testing::SummarizePose(simulated[i], "pose" + std::to_string(i)));
+  }
   SixPositionOptions options;
   options.latitude_deg = sim.latitude_deg;
   Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, options);

@@ -211,6 +211,15 @@ TEST_F(LabRecordsTest, DueDatesAndTheFleetsFilters) {
   EXPECT_EQ(page["devices"][0]["serial"], "DUE-NONE");
   EXPECT_EQ(Serials("?status=uncalibrated&limit=1&cursor=" + page["next_cursor"].get<std::string>()),
             std::vector<std::string>{"NO-MODEL"});
+  // The fleet in one answer says the same of each device as the list does.
+  const json fleet = Json(Get("/v1/fleet", reader_));
+  ASSERT_EQ(fleet["count"], 4) << fleet.dump();
+  for (const json& d : fleet["devices"]) {
+    const json one = Json(Get("/v1/devices/" + d["serial"].get<std::string>(), reader_));
+    EXPECT_EQ(d["calibration_status"], one["calibration_status"]) << d.dump();
+    EXPECT_EQ(d["due_at"], one["due_at"]) << d.dump();
+    EXPECT_EQ(d["flags"], 0) << d.dump();
+  }
   EXPECT_EQ(Get("/v1/devices?status=late", reader_)->status, 400);
   EXPECT_EQ(Get("/v1/devices?due_before=next-week", reader_)->status, 400);
 }
