@@ -75,7 +75,8 @@ sanitize: deps test-deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DIMUCAL_SANITIZE=address,undefined \
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
 	cmake --build build-sanitize --parallel $(JOBS)
-	ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
+	  ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
 
 # The suite less the browser tests under ThreadSanitizer: the server's event and
 # worker threads, the store's connection pool, the core's parallel loops.
