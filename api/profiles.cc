@@ -1,6 +1,5 @@
 #include "api/profiles.h"
 
-#include <cmath>
 #include <vector>
 
 #include "api/rfc3339.h"
