@@ -6,7 +6,6 @@
 #include "api/calibration_due.h"
 #include "api/drift.h"
 #include "api/rfc3339.h"
-#include "core/parallel.h"
 
 namespace imucal {
 namespace {
@@ -51,13 +50,11 @@ Result<json> ComposeFleet(Store& store, double now_unix_s) {
     if (!full) break;
     after = devices.back().serial;
   }
-  // Each device's entry reads and parses its own runs: one per core at a time.
-  std::vector<Result<json>> entries(devices.size(), Status::Internal("not composed"));
-  ParallelFor(devices.size(), [&](std::size_t i) { entries[i] = Entry(store, devices[i], now_unix_s); });
   json list = json::array();
-  for (Result<json>& e : entries) {
-    if (!e.ok()) return e.status();
-    list.push_back(std::move(e.value()));
+  for (const DeviceRecord& d : devices) {
+    Result<json> entry = Entry(store, d, now_unix_s);
+    if (!entry.ok()) return entry.status();
+    list.push_back(std::move(entry.value()));
   }
   const std::size_t count = list.size();
   return json{{"devices", std::move(list)}, {"count", count}};
