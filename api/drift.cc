@@ -152,6 +152,15 @@ Result<std::optional<json>> ComposeThermal(Store& store, const std::string& seri
   return std::optional<json>(std::move(body));
 }
 
+Result<std::size_t> CountDriftFlags(Store& store, const std::string& serial) {
+  Result<Compared> compared = CompareRuns(store, serial);
+  if (!compared.ok()) return compared.status();
+  if (compared->parameters.size() < 2) return std::size_t{0};
+  Result<RunToRun> drift = ComputeRunToRun(compared->parameters, {});
+  if (!drift.ok()) return Status::Internal(drift.status().message());
+  return drift->flags.size();
+}
+
 Result<std::optional<json>> ComposeDrift(Store& store, const std::string& serial) {
   Result<Compared> compared = CompareRuns(store, serial);
   if (!compared.ok()) return compared.status();

@@ -19,6 +19,10 @@ namespace imucal {
 // ComposeThermal).
 Result<std::optional<nlohmann::json>> ComposeDrift(Store& store, const std::string& serial);
 
+// How many flags ComposeDrift's document would hold, without the rest of it (the
+// noise terms, the temperature): what the fleet's list shows of each device.
+Result<std::size_t> CountDriftFlags(Store& store, const std::string& serial);
+
 // The device's parameters against temperature (GET /v1/devices/{serial}/thermal):
 // {device, runs [{run_id, kind, recorded_at, temperature_c, accelerometer {bias,
 // scale_factor}, gyroscope {bias}}] (the accepted runs of those kinds that have a

@@ -16,8 +16,8 @@ using nlohmann::json;
 Result<json> Entry(Store& store, const DeviceRecord& d, double now_unix_s) {
   Result<CalibrationDue> due = DeviceDue(store, d, now_unix_s);
   if (!due.ok()) return due.status();
-  Result<std::optional<json>> drift = ComposeDrift(store, d.serial);
-  if (!drift.ok()) return drift.status();
+  Result<std::size_t> flags = CountDriftFlags(store, d.serial);
+  if (!flags.ok()) return flags.status();
   json released = json::object();
   for (const auto& [kind, run_id] : d.released_runs) released[kind] = std::to_string(run_id);
   json latest = nullptr;
@@ -31,7 +31,7 @@ Result<json> Entry(Store& store, const DeviceRecord& d, double now_unix_s) {
                  {"runs", d.runs},
                  {"latest_run", latest},
                  {"released_runs", released},
-                 {"flags", *drift ? (**drift)["flags"].size() : 0}};
+                 {"flags", *flags}};
   device.update(DueJson(*due));
   return device;
 }
