@@ -29,8 +29,12 @@ struct Parameter {
 
 std::vector<Parameter> Parameters() {
   std::vector<Parameter> list;
-  for (int i = 0; i < 3; ++i) list.push_back({std::string("accelerometer bias ") + kAxes[i], "m/s2", "accelerometer", "bias", i});
-  for (int i = 0; i < 3; ++i) list.push_back({std::string("accelerometer scale factor ") + kAxes[i], "1", "accelerometer", "scale_factor", i});
+  const auto per_axis = [&](const char* label, const char* unit, const char* sensor,
+                            const char* field) {
+    for (int i = 0; i < 3; ++i) list.push_back({std::string(label) + " " + kAxes[i], unit, sensor, field, i});
+  };
+  per_axis("accelerometer bias", "m/s2", "accelerometer", "bias");
+  per_axis("accelerometer scale factor", "1", "accelerometer", "scale_factor");
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       if (i != j) {
@@ -39,8 +43,8 @@ std::vector<Parameter> Parameters() {
       }
     }
   }
-  for (int i = 0; i < 3; ++i) list.push_back({std::string("gyroscope bias ") + kAxes[i], "rad/s", "gyroscope", "bias", i});
-  for (int i = 0; i < 3; ++i) list.push_back({std::string("gyroscope scale factor ") + kAxes[i], "1", "gyroscope", "scale_factor", i});
+  per_axis("gyroscope bias", "rad/s", "gyroscope", "bias");
+  per_axis("gyroscope scale factor", "1", "gyroscope", "scale_factor");
   return list;
 }
 
