@@ -40,8 +40,11 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
   }
   Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, kKind);
   if (!latest.ok()) return latest.status();
+  // Unreleased, the latest run is the current one unless another is released.
+  const bool latest_is_current = *latest && *current && (*latest)->run_id == (*current)->run_id;
   if ((*latest && !(*latest)->released &&
-       Failed(ParseWithoutDetail((*latest)->calibration_json), "as_found")) ||
+       Failed(latest_is_current ? current_doc : ParseWithoutDetail((*latest)->calibration_json),
+              "as_found")) ||
       Failed(current_doc, "as_left")) {
     due.status = "failed";
   } else if (due.due_at_unix_s && *due.due_at_unix_s < now_unix_s) {

@@ -86,7 +86,7 @@ const json& Judged(const json& block, const Parameter& p) {
   return kNull;
 }
 
-std::string Verdict(const json& block) {
+std::string VerdictText(const json& block) {
   return TextOr(Get(Get(block, "conformity"), "verdict"), "not judged");
 }
 
@@ -222,8 +222,8 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
   if (Get(found, "conformity").is_object() || Get(left, "conformity").is_object()) {
     const json& rule = Get(left, "conformity").is_object() ? Get(left, "conformity") : Get(found, "conformity");
     conformity.fields = {{"Decision rule", TextOr(Get(rule, "decision_rule"), "-")},
-                         {"As found", Verdict(found)},
-                         {"As left", Verdict(left)}};
+                         {"As found", VerdictText(found)},
+                         {"As left", VerdictText(left)}};
     conformity.paragraphs.push_back(TextOr(Get(rule, "rule_text"), "-"));
   } else {
     conformity.paragraphs.push_back(

@@ -122,6 +122,10 @@ Result<std::string> PathName(const Call& call, const char* param, const char* wh
 // The device serial in the path, so checked.
 Result<std::string> Serial(const Call& call);
 
+// Whether the request's Content-Type is `type` (case-insensitive, parameters
+// such as "; charset=utf-8" allowed).
+bool ContentTypeIs(const Call& call, std::string_view type);
+
 // The run the path names (serial and run_id checked); kNotFound when there is none.
 Result<StoredRun> NamedRun(ApiContext& c, const Call& call);
 

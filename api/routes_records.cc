@@ -28,8 +28,7 @@ Result<json> History(ApiContext& c, const std::string& subject) {
 
 Reply Add(ApiContext& c, const Call& call, const std::string& subject, bool device,
           const std::string& location) {
-  const std::string_view type = call.Header("Content-Type").value_or("");
-  if (type.substr(0, type.find(';')) != "application/json") {
+  if (!ContentTypeIs(call, "application/json")) {
     return Problem(Status::Of(StatusCode::kUnsupportedMedia,
                               "send the profile as application/json"));
   }

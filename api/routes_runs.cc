@@ -15,12 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-bool ContentTypeIs(const Call& call, std::string_view type) {
-  const std::string_view value = call.Header("Content-Type").value_or("");
-  return value.size() >= type.size() && EqualsNoCase(value.substr(0, type.size()), type) &&
-         (value.size() == type.size() || value[type.size()] == ';' || value[type.size()] == ' ');
-}
-
 Result<UploadRequest> ReadUpload(const Call& call) {
   if (ContentTypeIs(call, "multipart/form-data")) return ReadMultipartUpload(call.parts);
   if (ContentTypeIs(call, "application/json")) return ReadJsonUpload(call.body);
@@ -70,6 +64,12 @@ Reply Changed(ApiContext& c, const StoredRun& before) {
 }
 
 }  // namespace
+
+bool ContentTypeIs(const Call& call, std::string_view type) {
+  const std::string_view value = call.Header("Content-Type").value_or("");
+  return value.size() >= type.size() && EqualsNoCase(value.substr(0, type.size()), type) &&
+         (value.size() == type.size() || value[type.size()] == ';' || value[type.size()] == ' ');
+}
 
 Result<StoredRun> NamedRun(ApiContext& c, const Call& call) {
   Result<std::string> serial = Serial(call);

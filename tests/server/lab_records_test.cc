@@ -88,7 +88,10 @@ TEST_F(LabRecordsTest, ProfilesAreVersionedInheritedAndOverridden) {
   httplib::Result first = PostJson(model, kModelProfile, admin_);
   ASSERT_EQ(first->status, 201) << first->body;
   EXPECT_EQ(Json(first)["current"]["version"], 1);
-  httplib::Result second = PostJson(model, R"({"calibration_interval_days": 180, "owner": "Lab"})", admin_);
+  // The media type as uploads read it: any case, with parameters.
+  httplib::Result second = Client().Post(model.c_str(), Auth(admin_),
+                                         R"({"calibration_interval_days": 180, "owner": "Lab"})",
+                                         "Application/JSON; charset=utf-8");
   ASSERT_EQ(second->status, 201) << second->body;
   const json history = Json(Get(model, reader_));
   EXPECT_EQ(history["current"]["version"], 2);
