@@ -19,32 +19,40 @@ std::string TextOr(const json& v, const std::string& otherwise) {
   return v.is_string() && !v.get_ref<const std::string&>().empty() ? v.get<std::string>() : otherwise;
 }
 
-// The parameters a six-position run reports, in the order the certificate lists
-// them: name, unit, and where each sits in a block of the run's JSON.
+// The parameters a run reports, in the order the certificate lists them: name,
+// unit, and where each sits in a block of the run's JSON.
 struct Parameter {
   std::string name, unit;
   std::string sensor, field;  // "accelerometer", "bias"
   int row = 0, col = -1;      // col >= 0: a matrix entry
 };
 
-std::vector<Parameter> Parameters() {
+// A six-position run's accelerometer and gyroscope, or a rate table's gyroscope
+// with its misalignment.
+std::vector<Parameter> Parameters(bool rate_table) {
   std::vector<Parameter> list;
   const auto per_axis = [&](const char* label, const char* unit, const char* sensor,
                             const char* field) {
     for (int i = 0; i < 3; ++i) list.push_back({std::string(label) + " " + kAxes[i], unit, sensor, field, i});
   };
-  per_axis("accelerometer bias", "m/s2", "accelerometer", "bias");
-  per_axis("accelerometer scale factor", "1", "accelerometer", "scale_factor");
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      if (i != j) {
-        list.push_back({std::string("accelerometer misalignment ") + kAxes[i] + kAxes[j], "rad",
-                        "accelerometer", "misalignment", i, j});
+  const auto off_diagonal = [&](const char* label, const char* sensor) {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        if (i != j) {
+          list.push_back({std::string(label) + " " + kAxes[i] + kAxes[j], "rad", sensor,
+                          "misalignment", i, j});
+        }
       }
     }
+  };
+  if (!rate_table) {
+    per_axis("accelerometer bias", "m/s2", "accelerometer", "bias");
+    per_axis("accelerometer scale factor", "1", "accelerometer", "scale_factor");
+    off_diagonal("accelerometer misalignment", "accelerometer");
   }
   per_axis("gyroscope bias", "rad/s", "gyroscope", "bias");
   per_axis("gyroscope scale factor", "1", "gyroscope", "scale_factor");
+  if (rate_table) off_diagonal("gyroscope misalignment", "gyroscope");
   return list;
 }
 
@@ -132,9 +140,10 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
                             "released run (POST .../release, admin)");
   }
   const json doc = json::parse(run.calibration_json, nullptr, false);
-  if (run.kind != "six_position" || !doc.is_object()) {
+  const bool rate_table = run.kind == "rate_table";
+  if ((run.kind != "six_position" && !rate_table) || !doc.is_object()) {
     return Status::InvalidInput(which + " is a " + run.kind +
-                                " run: certificates cover six-position runs");
+                                " run: certificates cover six-position and rate-table runs");
   }
   if (!Get(doc, "uncertainty").is_object()) {
     return Status::InvalidInput(which + " has no uncertainty budget (" +
@@ -151,7 +160,7 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
   c.number = CertificateNumber(run.certificate->number);
   c.title = "Calibration certificate";
 
-  std::string device_id = "not in the recordings";
+  std::string device_id = TextOr(Get(doc, "device_id"), "not in the recordings");
   for (const json& p : Get(doc, "positions")) {
     device_id = TextOr(Get(p, "device_id"), device_id);
   }
@@ -164,8 +173,11 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
   c.sections.push_back(
       {"Calibration",
        {{"Certificate number", c.number},
-        {"Method", "six-position static test; 12-parameter least squares u = (I + M) a + b "
-                   "(imucal, standard mode)"},
+        {"Method", rate_table ? "rate table, both directions about each axis; 12-parameter "
+                                "least squares w = (I + M) (table rate + Earth rate) + b "
+                                "(imucal, full model)"
+                              : "six-position static test; 12-parameter least squares "
+                                "u = (I + M) a + b (imucal, standard mode)"},
         {"Run", std::to_string(run.run_id)},
         {"Date of calibration", FormatRfc3339(run.recorded_at_unix_s)},
         {"Date of issue", FormatRfc3339(run.certificate->issued_at_unix_s)},
@@ -175,29 +187,40 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
         {"Inputs (SHA-256)", run.content_sha256}},
        {}, {}, {}});
   const json& t = Get(doc, "temperature_c");
-  c.sections.push_back(
-      {"Conditions",
-       {{"Temperature", t.is_number() ? text::Format("%.1f degC (mean of the poses)", t.get<double>())
-                                      : "not recorded"},
+  CertificateSection conditions{
+      "Conditions",
+      {{"Temperature", t.is_number() ? text::Format("%.1f degC (mean of the poses)", t.get<double>())
+                                     : "not recorded"},
+       {"Latitude", Printed(Get(doc, "latitude_deg"), "?") + " deg (" +
+                        TextOr(Get(doc, "latitude_source"), "given") + ")"}},
+      {}, {}, {}};
+  if (rate_table) {
+    conditions.fields.push_back({"Earth rate along the table axis",
+                                 Printed(Get(doc, "earth_rate_up_rad_s"), "?") + " rad/s"});
+  } else {
+    conditions.fields.push_back(
         {"Local gravity", Printed(Get(doc, "gravity_m_s2"), "?") + " m/s2, " +
                               (Get(doc, "gravity_source") == "given" ? "measured (given with the run)"
-                                                                : "WGS-84 normal gravity")},
-        {"Latitude", Printed(Get(doc, "latitude_deg"), "?") + " deg (" +
-                         TextOr(Get(doc, "latitude_source"), "given") + ")"},
-        {"Height", Printed(Get(doc, "height_m"), "?") + " m"}},
-       {}, {}, {}});
+                                                                     : "WGS-84 normal gravity")});
+    conditions.fields.push_back({"Height", Printed(Get(doc, "height_m"), "?") + " m"});
+  }
+  c.sections.push_back(conditions);
 
   CertificateSection results{"Results", {}, {"Parameter", "Value", "U (k = 2)", "Unit"}, {}, {}};
   const json calibrated = {{"accelerometer", Get(doc, "accelerometer")},
                            {"gyroscope", Get(doc, "gyroscope")}};
-  for (const Parameter& p : Parameters()) {
+  const std::vector<Parameter> parameters = Parameters(rate_table);
+  for (const Parameter& p : parameters) {
     const json& U = ValueIn(Get(u, "expanded"), p);
     results.rows.push_back({p.name, Printed(ValueIn(calibrated, p), "not observable", U),
                             Printed(U, "-", U), p.unit});
   }
   results.paragraphs.push_back(
-      "Correction to apply: x = C (raw - b), C = (I + M)^-1, with the values above; the gyroscope "
-      "scale factor, where not observable from the Earth's rate, is left at zero.");
+      rate_table ? "Correction to apply to the gyroscope: x = C (raw - b), C = (I + M)^-1, with "
+                   "the values above."
+                 : "Correction to apply: x = C (raw - b), C = (I + M)^-1, with the values above; "
+                   "the gyroscope scale factor, where not observable from the Earth's rate, is "
+                   "left at zero.");
   c.sections.push_back(results);
 
   CertificateSection adjust{"As found and as left",
@@ -206,7 +229,7 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
                             {"Parameter", "As found", "As left", "U (k = 2)", "Tolerance", "Found", "Left"},
                             {},
                             {}};
-  for (const Parameter& p : Parameters()) {
+  for (const Parameter& p : parameters) {
     const json& jf = Judged(found, p);
     const json& jl = Judged(left, p);
     const json& tol = jf.is_object() ? Get(jf, "tolerance") : Get(jl, "tolerance");

@@ -1,4 +1,4 @@
-// The calibration certificate of a released six-position run (ISO/IEC 17025 7.8.2
+// The calibration certificate of a released six-position or rate-table run (ISO/IEC 17025 7.8.2
 // and 7.8.4): one content model, rendered as the archival PDF (cairo's PDF surface,
 // fonts embedded) and as printable HTML, so that both say the same.
 #pragma once
@@ -38,8 +38,9 @@ std::string CertificateNumber(std::int64_t number);
 std::string CertificateValue(double value, std::optional<double> expanded_uncertainty = std::nullopt);
 
 // kConflict for a run that was never released (it has no number); kInvalidInput
-// for one that is not a six-position run with an uncertainty budget (seed mode,
-// or summaries without standard errors). `released_by` and `operator_name` name
+// for one that is not a six-position or rate-table run with an uncertainty budget
+// (seed mode, summaries without standard errors, a rate table without a full
+// model). `released_by` and `operator_name` name
 // the people: the releasing key's name, the run's operator.
 Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::string& released_by);
 

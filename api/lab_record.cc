@@ -1,5 +1,6 @@
 #include "api/lab_record.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,15 +17,17 @@ using nlohmann::json;
 
 constexpr double kCoverageProbability = 0.95;
 
-json AccelJson(const AccelUncertainty& u, double k) {
-  return {{"bias", Vec(Eigen::Vector3d(k * u.bias))},
-          {"scale_factor", Vec(Eigen::Vector3d(k * u.scale_factor))},
-          {"misalignment", Mat(Eigen::Matrix3d(k * u.misalignment))}};
+json AccelJson(const std::optional<AccelUncertainty>& u, double k) {
+  if (!u) return nullptr;
+  return {{"bias", Vec(Eigen::Vector3d(k * u->bias))},
+          {"scale_factor", Vec(Eigen::Vector3d(k * u->scale_factor))},
+          {"misalignment", Mat(Eigen::Matrix3d(k * u->misalignment))}};
 }
 
 json GyroJson(const GyroUncertainty& u, double k) {
   return {{"bias", Vec(Eigen::Vector3d(k * u.bias))},
-          {"scale_factor", u.scale_factor ? Vec(Eigen::Vector3d(k * *u.scale_factor)) : json(nullptr)}};
+          {"scale_factor", u.scale_factor ? Vec(Eigen::Vector3d(k * *u.scale_factor)) : json(nullptr)},
+          {"misalignment", u.misalignment ? Mat(Eigen::Matrix3d(k * *u.misalignment)) : json(nullptr)}};
 }
 
 json BudgetJson(const UncertaintyBudget& b) {
@@ -78,9 +81,32 @@ json ConformityJson(const std::vector<Judged>& items, DecisionRule rule) {
           {"parameters", parameters}};
 }
 
-// The errors of `errors` judged against the tolerances the profile sets.
-std::vector<Judged> Items(const SixPositionCalibration& errors, const UncertaintyBudget& u,
-                          const Tolerances& t) {
+// What a run shows with a correction applied: its parameters, read as errors.
+struct Errors {
+  struct Accel {
+    Eigen::Vector3d bias, scale_factor;
+    Eigen::Matrix3d misalignment;
+    std::optional<double> residual_rms_m_s2;
+  };
+  std::optional<Accel> accelerometer;  // none from a rate table
+  Eigen::Vector3d gyro_bias;
+  std::optional<Eigen::Vector3d> gyro_scale_factor;  // when observable
+  std::optional<Eigen::Matrix3d> gyro_misalignment;  // rate table
+};
+
+Errors ErrorsOf(const SixPositionCalibration& e) {
+  const AccelCalibration& a = e.accelerometer;
+  return {Errors::Accel{a.bias, a.scale_factor, a.misalignment, a.residual_rms_m_s2},
+          e.gyroscope.bias, e.gyroscope.scale_factor, std::nullopt};
+}
+
+Errors ErrorsOf(const RateTableCalibration::Full& f) {
+  return {std::nullopt, f.bias, f.scale_factor, f.misalignment};
+}
+
+// The errors judged against the tolerances the profile sets, where the run
+// reports the parameter and states its uncertainty.
+std::vector<Judged> Items(const Errors& errors, const UncertaintyBudget& u, const Tolerances& t) {
   std::vector<Judged> items;
   const double k = u.coverage_factor;
   const char* axes = "xyz";
@@ -92,50 +118,60 @@ std::vector<Judged> Items(const SixPositionCalibration& errors, const Uncertaint
       items.push_back({name + "." + axes[i], unit, value[i], k * standard[i], *tolerance});
     }
   };
-  const AccelCalibration& a = errors.accelerometer;
-  each_axis(t.accel_bias_m_s2, "accelerometer.bias", "m/s2", a.bias, u.accelerometer.bias);
-  each_axis(t.accel_scale_factor, "accelerometer.scale_factor", "1", a.scale_factor,
-            u.accelerometer.scale_factor);
-  if (t.accel_misalignment_rad) {
+  const auto off_diagonal = [&](const std::optional<double>& tolerance, const std::string& name,
+                                const Eigen::Matrix3d& value, const Eigen::Matrix3d& standard) {
+    if (!tolerance) return;
     for (int i = 0; i < 3; ++i) {
       for (int j = 0; j < 3; ++j) {
         if (i == j) continue;
-        items.push_back({std::string("accelerometer.misalignment.") + axes[i] + axes[j], "rad",
-                         a.misalignment(i, j), k * u.accelerometer.misalignment(i, j),
-                         *t.accel_misalignment_rad});
+        items.push_back({name + "." + axes[i] + axes[j], "rad", value(i, j), k * standard(i, j),
+                         *tolerance});
       }
     }
+  };
+  if (errors.accelerometer && u.accelerometer) {
+    const Errors::Accel& a = *errors.accelerometer;
+    each_axis(t.accel_bias_m_s2, "accelerometer.bias", "m/s2", a.bias, u.accelerometer->bias);
+    each_axis(t.accel_scale_factor, "accelerometer.scale_factor", "1", a.scale_factor,
+              u.accelerometer->scale_factor);
+    off_diagonal(t.accel_misalignment_rad, "accelerometer.misalignment", a.misalignment,
+                 u.accelerometer->misalignment);
   }
-  each_axis(t.gyro_bias_rad_s, "gyroscope.bias", "rad/s", errors.gyroscope.bias, u.gyroscope.bias);
-  if (errors.gyroscope.scale_factor && u.gyroscope.scale_factor) {
-    each_axis(t.gyro_scale_factor, "gyroscope.scale_factor", "1", *errors.gyroscope.scale_factor,
+  each_axis(t.gyro_bias_rad_s, "gyroscope.bias", "rad/s", errors.gyro_bias, u.gyroscope.bias);
+  if (errors.gyro_scale_factor && u.gyroscope.scale_factor) {
+    each_axis(t.gyro_scale_factor, "gyroscope.scale_factor", "1", *errors.gyro_scale_factor,
               *u.gyroscope.scale_factor);
+  }
+  if (errors.gyro_misalignment && u.gyroscope.misalignment) {
+    off_diagonal(t.gyro_misalignment_rad, "gyroscope.misalignment", *errors.gyro_misalignment,
+                 *u.gyroscope.misalignment);
   }
   return items;
 }
 
-json ErrorsJson(const SixPositionCalibration& e) {
-  return {{"accelerometer",
-           {{"unit", "m/s2"},
-            {"bias", Vec(e.accelerometer.bias)},
-            {"scale_factor", Vec(e.accelerometer.scale_factor)},
-            {"misalignment", Mat(e.accelerometer.misalignment)},
-            {"residual_rms_m_s2", Opt(e.accelerometer.residual_rms_m_s2)}}},
+json ErrorsJson(const Errors& e) {
+  json accel = nullptr;
+  if (const std::optional<Errors::Accel>& a = e.accelerometer) {
+    accel = {{"unit", "m/s2"},
+             {"bias", Vec(a->bias)},
+             {"scale_factor", Vec(a->scale_factor)},
+             {"misalignment", Mat(a->misalignment)},
+             {"residual_rms_m_s2", Opt(a->residual_rms_m_s2)}};
+  }
+  return {{"accelerometer", accel},
           {"gyroscope",
            {{"unit", "rad/s"},
-            {"bias", Vec(e.gyroscope.bias)},
-            {"scale_factor", Vec(e.gyroscope.scale_factor)}}}};
+            {"bias", Vec(e.gyro_bias)},
+            {"scale_factor", Vec(e.gyro_scale_factor)},
+            {"misalignment", Mat(e.gyro_misalignment)}}}};
 }
 
-// as_found or as_left: the errors with `accel` and `gyro` applied, judged. A
-// correction so far off that the corrected poses are no longer a six-position
-// test (a tilt or |f| past the run's limits) gives {basis, applied, error}: the
-// run itself stays good.
-json Block(const SixPositionCalibration& run, const SixPositionOptions& options,
-           const Correction& accel, const Correction& gyro, const std::string& basis,
-           const json& applied, const std::optional<UncertaintyBudget>& u,
-           const std::optional<EffectiveProfile>& profile) {
-  Result<SixPositionCalibration> errors = CalibrateCorrected(run, accel, gyro, options);
+// as_found or as_left: the errors a correction leaves, judged. A correction so far
+// off that the corrected poses or steps no longer make a test (a tilt or |f| past
+// the run's limits, a step turning about another axis) gives {basis, applied,
+// error}: the run itself stays good.
+json Block(const Result<Errors>& errors, const std::string& basis, const json& applied,
+           const std::optional<UncertaintyBudget>& u, const std::optional<EffectiveProfile>& profile) {
   if (!errors.ok()) {
     return {{"basis", basis}, {"applied", applied}, {"error", errors.status().message()}};
   }
@@ -150,36 +186,70 @@ json Block(const SixPositionCalibration& run, const SixPositionOptions& options,
   return block;
 }
 
-}  // namespace
-
-void AddLabRecord(const SixPositionCalibration& run, const SixPositionOptions& options,
-                  UncertaintyInputs uncertainty, const LabContext& lab, json* document) {
-  if (lab.profile) {
-    uncertainty.accel_bias_tempco_m_s2_per_c = lab.profile->profile.accel_bias_tempco_m_s2_per_c;
-    uncertainty.gyro_bias_tempco_rad_s_per_c = lab.profile->profile.gyro_bias_tempco_rad_s_per_c;
-  }
-  std::optional<UncertaintyBudget> budget;
-  if (Result<UncertaintyBudget> b = SixPositionUncertainty(run, uncertainty); b.ok()) {
-    budget = *b;
-    (*document)["uncertainty"] = BudgetJson(*b);
+// The budget, the profile and both blocks into the document. `errors_with` gives
+// the errors the run shows with a gyroscope and accelerometer correction applied.
+void AddRecord(const Result<UncertaintyBudget>& budget, const LabContext& lab,
+               const Correction& own_accel, const Correction& own_gyro,
+               const std::function<Result<Errors>(const Correction&, const Correction&)>& errors_with,
+               json* document) {
+  std::optional<UncertaintyBudget> u;
+  if (budget.ok()) {
+    u = *budget;
+    (*document)["uncertainty"] = BudgetJson(*budget);
   } else {
     (*document)["uncertainty"] = nullptr;
-    (*document)["uncertainty_note"] = b.status().message();
+    (*document)["uncertainty_note"] = budget.status().message();
   }
   (*document)["profile"] =
       lab.profile ? json{{"document", lab.profile->document}, {"sources", lab.profile->sources}}
                   : json(nullptr);
   const SensorCorrections none;  // identity, no offset
   (*document)["as_found"] =
-      lab.applied ? Block(run, options, lab.applied->accel, lab.applied->gyro,
-                          "with the calibration the device was using", lab.applied_sources,
-                          budget, lab.profile)
-                  : Block(run, options, none.accel, none.gyro,
+      lab.applied ? Block(errors_with(lab.applied->accel, lab.applied->gyro),
+                          "with the calibration the device was using", lab.applied_sources, u,
+                          lab.profile)
+                  : Block(errors_with(none.accel, none.gyro),
                           "with no correction: the device had no calibration in this service",
-                          nullptr, budget, lab.profile);
-  (*document)["as_left"] = Block(run, options, run.accelerometer.correction,
-                                 run.gyroscope.correction, "with this run's correction", nullptr,
-                                 budget, lab.profile);
+                          nullptr, u, lab.profile);
+  (*document)["as_left"] = Block(errors_with(own_accel, own_gyro), "with this run's correction",
+                                 nullptr, u, lab.profile);
+}
+
+void TakeProfileCoefficients(const LabContext& lab, UncertaintyInputs* uncertainty) {
+  if (!lab.profile) return;
+  uncertainty->accel_bias_tempco_m_s2_per_c = lab.profile->profile.accel_bias_tempco_m_s2_per_c;
+  uncertainty->gyro_bias_tempco_rad_s_per_c = lab.profile->profile.gyro_bias_tempco_rad_s_per_c;
+}
+
+}  // namespace
+
+void AddLabRecord(const SixPositionCalibration& run, const SixPositionOptions& options,
+                  UncertaintyInputs uncertainty, const LabContext& lab, json* document) {
+  TakeProfileCoefficients(lab, &uncertainty);
+  AddRecord(SixPositionUncertainty(run, uncertainty), lab, run.accelerometer.correction,
+            run.gyroscope.correction,
+            [&](const Correction& accel, const Correction& gyro) -> Result<Errors> {
+              Result<SixPositionCalibration> e = CalibrateCorrected(run, accel, gyro, options);
+              if (!e.ok()) return e.status();
+              return ErrorsOf(*e);
+            },
+            document);
+}
+
+void AddLabRecord(const std::vector<RateStep>& steps, const RateTableOptions& options,
+                  const RateTableCalibration& run, UncertaintyInputs uncertainty,
+                  const LabContext& lab, json* document) {
+  TakeProfileCoefficients(lab, &uncertainty);
+  const Correction own_gyro = run.full ? run.full->correction : Correction{};
+  AddRecord(RateTableUncertainty(steps, options, run, uncertainty), lab, Correction{}, own_gyro,
+            [&](const Correction&, const Correction& gyro) -> Result<Errors> {
+              if (!run.full) return Status::InvalidInput("no full model: " + run.full_reason);
+              Result<RateTableCalibration> e = CalibrateCorrected(steps, gyro, options);
+              if (!e.ok()) return e.status();
+              if (!e->full) return Status::InvalidInput("no full model: " + e->full_reason);
+              return ErrorsOf(*e->full);
+            },
+            document);
 }
 
 }  // namespace imucal

@@ -1,6 +1,7 @@
-// The lab record of a six-position run (ISO/IEC 17025 7.8): its uncertainty budget,
-// its errors as found (with the correction the device was using) and as left
-// (with the run's own), and each judged against the device's profile.
+// The lab record of a six-position or rate-table run (ISO/IEC 17025 7.8): its
+// uncertainty budget, its errors as found (with the correction the device was
+// using) and as left (with the run's own), and each judged against the device's
+// profile.
 #pragma once
 
 #include <functional>
@@ -11,6 +12,7 @@
 
 #include "api/calibration_json.h"
 #include "api/profiles.h"
+#include "core/rate_table.h"
 #include "core/six_position.h"
 #include "core/uncertainty.h"
 
@@ -33,15 +35,22 @@ using LabContextSource = std::function<Result<LabContext>(const std::string& pro
 // coverage_probability, expanded, standard, budget[]}, or null with
 // `uncertainty_note`), `as_found` and `as_left` ({basis, applied, accelerometer
 // {bias, scale_factor, misalignment, residual_rms_m_s2}, gyroscope {bias,
-// scale_factor}, conformity}, or {basis, applied, error} when the correction
-// applied leaves no six-position test to calibrate), and `profile` (its document
-// and sources, or null). Conformity is {decision_rule, rule_text, verdict,
-// parameters [{parameter, unit, value, expanded_uncertainty, tolerance,
+// scale_factor, misalignment (null)}, conformity}, or {basis, applied, error} when
+// the correction applied leaves no six-position test to calibrate), and `profile`
+// (its document and sources, or null). Conformity is {decision_rule, rule_text,
+// verdict, parameters [{parameter, unit, value, expanded_uncertainty, tolerance,
 // verdict}]}, or null when there is no profile with tolerances, or no uncertainty
 // to judge with. The as-found errors share the run's budget: the same poses, moved
 // by a constant correction.
 void AddLabRecord(const SixPositionCalibration& run, const SixPositionOptions& options,
                   UncertaintyInputs uncertainty, const LabContext& lab,
                   nlohmann::json* document);
+
+// The same for a rate table's full model, of the gyroscope alone: accelerometer
+// null in every block, gyroscope {bias, scale_factor, misalignment}; the as-found
+// errors apply the gyroscope correction the device was using to the steps.
+void AddLabRecord(const std::vector<RateStep>& steps, const RateTableOptions& options,
+                  const RateTableCalibration& run, UncertaintyInputs uncertainty,
+                  const LabContext& lab, nlohmann::json* document);
 
 }  // namespace imucal

@@ -30,6 +30,7 @@ const std::vector<Member>& Members() {
       {"tolerances.accelerometer.misalignment_rad", T::kNumber, 0, 0.5},
       {"tolerances.gyroscope.bias_rad_s", T::kNumber, 0, 1},
       {"tolerances.gyroscope.scale_factor", T::kNumber, 0, 1},
+      {"tolerances.gyroscope.misalignment_rad", T::kNumber, 0, 0.5},
       {"temperature_coefficients.accelerometer_bias_m_s2_per_c", T::kNumber, 0, 1},
       {"temperature_coefficients.gyroscope_bias_rad_s_per_c", T::kNumber, 0, 0.1},
   };
@@ -130,6 +131,7 @@ Profile FromDocument(const json& doc) {
   t.accel_misalignment_rad = Number(doc, "tolerances.accelerometer.misalignment_rad");
   t.gyro_bias_rad_s = Number(doc, "tolerances.gyroscope.bias_rad_s");
   t.gyro_scale_factor = Number(doc, "tolerances.gyroscope.scale_factor");
+  t.gyro_misalignment_rad = Number(doc, "tolerances.gyroscope.misalignment_rad");
   p.accel_bias_tempco_m_s2_per_c = Number(doc, "temperature_coefficients.accelerometer_bias_m_s2_per_c");
   p.gyro_bias_tempco_rad_s_per_c = Number(doc, "temperature_coefficients.gyroscope_bias_rad_s_per_c");
   return p;

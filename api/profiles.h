@@ -22,6 +22,7 @@ namespace imucal {
 struct Tolerances {
   std::optional<double> accel_bias_m_s2, accel_scale_factor, accel_misalignment_rad;
   std::optional<double> gyro_bias_rad_s, gyro_scale_factor;
+  std::optional<double> gyro_misalignment_rad;  // judged where a run reports it (rate table)
 };
 
 struct Profile {
@@ -36,7 +37,7 @@ struct Profile {
 // The document a client sends (POST .../profile) checked and in canonical form:
 // {model (devices only), owner, notes, calibration_interval_days, decision_rule,
 // tolerances {accelerometer {bias_m_s2, scale_factor, misalignment_rad},
-// gyroscope {bias_rad_s, scale_factor}}, temperature_coefficients
+// gyroscope {bias_rad_s, scale_factor, misalignment_rad}}, temperature_coefficients
 // {accelerometer_bias_m_s2_per_c, gyroscope_bias_rad_s_per_c}}, every member
 // optional. kMalformed names the field (and the line and column of a JSON syntax
 // error); kInvalidInput a value out of bounds.

@@ -46,6 +46,12 @@ Result<SixPositionCalibration> CalibrateCorrected(const SixPositionCalibration& 
   return CalibrateSixPosition(std::move(poses), options);
 }
 
+Result<RateTableCalibration> CalibrateCorrected(std::vector<RateStep> steps, const Correction& gyro,
+                                                const RateTableOptions& options) {
+  for (RateStep& s : steps) CorrectTriad(gyro, 3, &s.summary);
+  return CalibrateRateTable(steps, options);
+}
+
 std::string_view Name(DecisionRule rule) {
   return rule == DecisionRule::kGuarded ? "guarded" : "simple";
 }

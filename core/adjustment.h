@@ -1,5 +1,5 @@
-// As found and as left (ISO/IEC 17025 7.8.4.1): the errors a six-position run shows
-// with a correction applied to its poses. With the correction the device was using
+// As found and as left (ISO/IEC 17025 7.8.4.1): the errors a six-position or
+// rate-table run shows with a correction applied to its poses or steps. With the correction the device was using
 // they are its errors as found; with the run's own correction, as left.
 #pragma once
 
@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "core/correction.h"
+#include "core/rate_table.h"
 #include "core/six_position.h"
 #include "core/status.h"
 
@@ -18,6 +19,10 @@ namespace imucal {
 Result<SixPositionCalibration> CalibrateCorrected(const SixPositionCalibration& run,
                                                   const Correction& accel, const Correction& gyro,
                                                   const SixPositionOptions& options);
+
+// The same for a rate table's steps, with the gyroscope's correction.
+Result<RateTableCalibration> CalibrateCorrected(std::vector<RateStep> steps, const Correction& gyro,
+                                                const RateTableOptions& options);
 
 // Decision rules of ILAC-G8 / JCGM 106 (ISO/IEC Guide 98-4) for |value| against a
 // symmetric tolerance T with expanded uncertainty U.

@@ -275,16 +275,23 @@ std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
   }
   std::vector<SimulatedRateStep> steps;
   for (int axis = 0; axis < 3; ++axis) {
+    const Orientation up{axis, 1};
+    double tilt = 0, azimuth = 0;
+    if (sim.mount_tilt_sd_deg > 0) {  // drawn only when asked: other runs keep their samples
+      std::mt19937_64 mount_rng(sim.seed * 1000003 + 77 + axis);
+      std::normal_distribution<double> level_error(0, sim.mount_tilt_sd_deg * kRadPerDeg);
+      const double east = level_error(mount_rng), north = level_error(mount_rng);
+      tilt = std::hypot(east, north);
+      azimuth = std::atan2(north, east);
+    }
+    const Eigen::Matrix3d c_nb0 = PoseAttitude(up, 0, tilt, azimuth);
+    const Eigen::Vector3d up_body = c_nb0.transpose() * Eigen::Vector3d::UnitZ();
     for (double rate_deg_s : rates) {
       std::mt19937_64 rng(sim.seed * 1000003 + 100 * axis + steps.size());
-      const Orientation up{axis, 1};
-      const double rate_rad_s = rate_deg_s * kRadPerDeg;
+      const double rate_rad_s = rate_deg_s * kRadPerDeg * (1 + sim.rate_error);
       // Whole turns, so that the horizontal Earth rate averages out.
-      const double turn_s = rate_deg_s == 0 ? sim.seconds : 360 / std::abs(rate_deg_s);
+      const double turn_s = rate_deg_s == 0 ? sim.seconds : 2 * kPi / std::abs(rate_rad_s);
       const double seconds = std::max(1.0, std::round(sim.seconds / turn_s)) * turn_s;
-      const Eigen::Matrix3d c_nb0 = PoseAttitude(up, 0, 0, 0);
-      Eigen::Vector3d up_body = Eigen::Vector3d::Zero();
-      up_body[axis] = 1;
       SimulatedRateStep step{up, rate_deg_s, {}};
       step.table = Record(
           imu, earth, sim.rate_hz, static_cast<std::size_t>(std::llround(seconds * sim.rate_hz)),

@@ -99,6 +99,11 @@ struct RateTableSimulation {
   double seconds = 36;  // per step
   double rate_hz = 100;
   double latitude_deg = 52.239;
+  // The reference's errors: the table turns at (1 + rate_error) times the
+  // commanded rate, and each axis's mounting is tilted from the table's axis by a
+  // normal angle of this deviation about each perpendicular (drawn per axis).
+  double rate_error = 0;
+  double mount_tilt_sd_deg = 0;
   std::uint64_t seed = 1;
   std::string device_id = "SIM00001";
 };

@@ -1,6 +1,8 @@
 #include "core/uncertainty.h"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include <Eigen/LU>
 
@@ -40,9 +42,9 @@ UncertaintyContribution Noise(const SixPositionCalibration& cal) {
   UncertaintyContribution c{"noise",
                             "standard errors of the pose means (batch means of each recording)",
                             true,
-                            {*acc.bias_std_error, *acc.scale_factor_std_error,
-                             *acc.misalignment_std_error},
-                            {*gyro.bias_std_error, std::nullopt}};
+                            AccelUncertainty{*acc.bias_std_error, *acc.scale_factor_std_error,
+                                             *acc.misalignment_std_error},
+                            {*gyro.bias_std_error, std::nullopt, std::nullopt}};
   if (gyro.scale_factor) c.gyroscope.scale_factor = *gyro.scale_factor_std_error;
   return c;
 }
@@ -53,6 +55,7 @@ UncertaintyContribution Gravity(const SixPositionCalibration& cal, const Uncerta
                                                    : kWgs84GravityUncertainty_m_s2);
   UncertaintyContribution c;
   c.source = "gravity";
+  c.accelerometer.emplace();
   c.basis = given ? Format("measured local gravity %.7g m/s2, standard uncertainty %.2g m/s2",
                            cal.gravity_m_s2, u)
                   : Format("WGS-84 normal gravity %.7g m/s2 at %.5g deg, %.4g m: standard "
@@ -61,8 +64,8 @@ UncertaintyContribution Gravity(const SixPositionCalibration& cal, const Uncerta
   // I + M scales with 1/g; the bias does not depend on g.
   const AccelCalibration& acc = cal.accelerometer;
   const double rel = u / cal.gravity_m_s2;
-  c.accelerometer.scale_factor = (Eigen::Vector3d::Ones() + acc.scale_factor).cwiseAbs() * rel;
-  c.accelerometer.misalignment = acc.misalignment.cwiseAbs() * rel;
+  c.accelerometer->scale_factor = (Eigen::Vector3d::Ones() + acc.scale_factor).cwiseAbs() * rel;
+  c.accelerometer->misalignment = acc.misalignment.cwiseAbs() * rel;
   if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = Eigen::Vector3d::Zero();
   return c;
 }
@@ -104,6 +107,7 @@ UncertaintyContribution Temperature(const SixPositionCalibration& cal,
                                     const Eigen::Matrix<double, 6, 4>& W) {
   UncertaintyContribution c;
   c.source = "temperature";
+  c.accelerometer.emplace();
   Eigen::Matrix<double, 6, 1> dT;
   for (int p = 0; p < 6; ++p) {
     const std::optional<double>& t = cal.positions[p].summary.temperature_c;
@@ -140,6 +144,186 @@ UncertaintyContribution Temperature(const SixPositionCalibration& cal,
   return c;
 }
 
+// The contributions combined in quadrature into the budget's members (those the
+// budget has: an accelerometer, a gyroscope scale factor, a misalignment).
+void Combine(UncertaintyBudget* b) {
+  const auto add = [](auto* sum, const auto& part) {
+    if (sum && part) *sum += part->cwiseAbs2();
+  };
+  for (const UncertaintyContribution& c : b->contributions) {
+    if (!c.evaluated) continue;
+    if (b->accelerometer && c.accelerometer) {
+      b->accelerometer->bias += c.accelerometer->bias.cwiseAbs2();
+      b->accelerometer->scale_factor += c.accelerometer->scale_factor.cwiseAbs2();
+      b->accelerometer->misalignment += c.accelerometer->misalignment.cwiseAbs2();
+    }
+    b->gyroscope.bias += c.gyroscope.bias.cwiseAbs2();
+    add(b->gyroscope.scale_factor ? &*b->gyroscope.scale_factor : nullptr, c.gyroscope.scale_factor);
+    add(b->gyroscope.misalignment ? &*b->gyroscope.misalignment : nullptr, c.gyroscope.misalignment);
+  }
+  if (AccelUncertainty* a = b->accelerometer ? &*b->accelerometer : nullptr) {
+    a->bias = a->bias.cwiseSqrt();
+    a->scale_factor = a->scale_factor.cwiseSqrt();
+    a->misalignment = a->misalignment.cwiseSqrt();
+  }
+  GyroUncertainty& g = b->gyroscope;
+  g.bias = g.bias.cwiseSqrt();
+  if (g.scale_factor) *g.scale_factor = g.scale_factor->cwiseSqrt();
+  if (g.misalignment) *g.misalignment = g.misalignment->cwiseSqrt();
+}
+
+// The full model's change when each step's gyroscope means move by `move(step)`
+// (zero for a step the move leaves alone), as absolute values.
+Result<GyroUncertainty> Refit(std::vector<RateStep> steps, const RateTableOptions& options,
+                              const RateTableCalibration::Full& full,
+                              const std::function<Eigen::Vector3d(const RateStep&)>& move) {
+  for (RateStep& s : steps) {
+    const Eigen::Vector3d d = move(s);
+    for (int j = 0; j < 3; ++j) s.summary.channels[3 + j].mean += d[j];
+  }
+  Result<RateTableCalibration> moved = CalibrateRateTable(steps, options);
+  if (!moved.ok()) return moved.status();
+  const RateTableCalibration::Full& f = *moved->full;
+  return GyroUncertainty{(f.bias - full.bias).cwiseAbs(),
+                         Eigen::Vector3d((f.scale_factor - full.scale_factor).cwiseAbs()),
+                         Eigen::Matrix3d((f.misalignment - full.misalignment).cwiseAbs())};
+}
+
+// The fit's standard errors, each axis's row scaled by its Birge ratio
+// √(χ²/ν) when that exceeds 1: a bias that wanders between steps (bias
+// instability over minutes) scatters the steps more than each recording's own
+// standard errors say, and the residuals show it.
+Result<UncertaintyContribution> StepNoise(const std::vector<RateStep>& steps,
+                                          const RateTableCalibration& cal) {
+  const RateTableCalibration::Full& full = *cal.full;
+  Eigen::Vector3d chi2 = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::size_t r = 0; r < steps.size(); ++r) {
+    const std::optional<Eigen::Vector3d>& residual = cal.steps[r].residual_rad_s;
+    if (!residual) continue;  // a static step: not in the full model
+    ++n;
+    for (int j = 0; j < 3; ++j) {
+      const std::optional<double>& se = steps[r].summary.channels[3 + j].std_error;
+      if (!se || !(*se > 0)) {
+        return Status::InvalidInput(steps[r].summary.file + " has no standard error: the noise "
+                                    "of the means, and so the uncertainty, is unknown");
+      }
+      chi2[j] += std::pow((*residual)[j] / *se, 2);
+    }
+  }
+  const int dof = n - 4;
+  Eigen::Vector3d birge = Eigen::Vector3d::Ones();
+  if (dof > 0) birge = (chi2 / dof).cwiseSqrt().cwiseMax(1.0);
+  UncertaintyContribution c;
+  c.source = "noise";
+  c.basis = Format("standard errors of the steps' means (batch means of each recording) through "
+                   "the weighted least squares; rows x, y, z scaled by their Birge ratios %.3g, "
+                   "%.3g, %.3g (chi-square of the residuals over %d degrees of freedom, at least 1)",
+                   birge[0], birge[1], birge[2], dof);
+  c.gyroscope = {full.bias_std_error->cwiseProduct(birge),
+                 Eigen::Vector3d(full.scale_factor_std_error->cwiseProduct(birge)),
+                 Eigen::Matrix3d(birge.asDiagonal() * *full.misalignment_std_error)};
+  return c;
+}
+
+Eigen::Matrix3d IPlusM(const RateTableCalibration::Full& full) {
+  Eigen::Matrix3d k = Eigen::Matrix3d::Identity() + full.misalignment;
+  k.diagonal() += full.scale_factor;
+  return k;
+}
+
+Result<UncertaintyContribution> ReferenceRate(const std::vector<RateStep>& steps,
+                                              const RateTableOptions& options,
+                                              const RateTableCalibration& cal,
+                                              const UncertaintyInputs& in) {
+  const Eigen::Matrix3d k = IPlusM(*cal.full);
+  const double u = in.reference_rate_ppm * 1e-6;
+  Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+    return Eigen::Vector3d(k.col(s.axis.axis) * s.axis.sign * s.rate_rad_s * u);
+  });
+  if (!g.ok()) return g.status();
+  return UncertaintyContribution{
+      "reference_rate",
+      Format("the table's rates, relative standard uncertainty %.3g ppm, one error common to "
+             "every step",
+             in.reference_rate_ppm),
+      true, std::nullopt, *g};
+}
+
+// Each mounting (the steps with one axis up) tilts on its own, about each of the
+// two axes perpendicular to the table's: independent contributions, summed in
+// quadrature.
+Result<UncertaintyContribution> Mounting(const std::vector<RateStep>& steps,
+                                         const RateTableOptions& options,
+                                         const RateTableCalibration& cal,
+                                         const UncertaintyInputs& in) {
+  const Eigen::Matrix3d k = IPlusM(*cal.full);
+  const double theta = in.fixture_deg * kRadPerDeg;
+  const double up_rate = cal.earth_rate_up_rad_s;
+  GyroUncertainty var{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  for (int index = 0; index < 6; ++index) {
+    const Orientation mounting = Orientation::FromIndex(index);
+    for (int a = 0; a < 3; ++a) {
+      if (a == mounting.axis) continue;
+      Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+        if (s.axis != mounting) return Eigen::Vector3d(Eigen::Vector3d::Zero());
+        return Eigen::Vector3d(k.col(a) * s.axis.sign * (s.rate_rad_s + up_rate) * theta);
+      });
+      if (!g.ok()) return g.status();
+      var.bias += g->bias.cwiseAbs2();
+      *var.scale_factor += g->scale_factor->cwiseAbs2();
+      *var.misalignment += g->misalignment->cwiseAbs2();
+    }
+  }
+  return UncertaintyContribution{
+      "fixture",
+      Format("each mounting's axis against the table's axis, standard uncertainty %.3g deg "
+             "about each perpendicular",
+             in.fixture_deg),
+      true, std::nullopt,
+      {var.bias.cwiseSqrt(), Eigen::Vector3d(var.scale_factor->cwiseSqrt()),
+       Eigen::Matrix3d(var.misalignment->cwiseSqrt())}};
+}
+
+// A bias coefficient bounded by ±c per axis (rectangular, u = c/√3) moves each
+// step by k (T_r − T̄): one unknown per axis, each axis's row of the fit its own.
+Result<UncertaintyContribution> StepTemperature(const std::vector<RateStep>& steps,
+                                                const RateTableOptions& options,
+                                                const RateTableCalibration& cal,
+                                                const UncertaintyInputs& in) {
+  UncertaintyContribution c;
+  c.source = "temperature";
+  double mean = 0, low = 0, high = 0;
+  for (std::size_t r = 0; r < steps.size(); ++r) {
+    const std::optional<double>& t = steps[r].summary.temperature_c;
+    if (!t) {
+      c.evaluated = false;
+      c.basis = "not evaluated: the recordings have no temperature";
+      return c;
+    }
+    mean += *t / steps.size();
+    low = r == 0 ? *t : std::min(low, *t);
+    high = r == 0 ? *t : std::max(high, *t);
+  }
+  if (!in.gyro_bias_tempco_rad_s_per_c) {
+    c.evaluated = false;
+    c.basis = Format("not evaluated: no bias temperature coefficient given (the steps span "
+                     "%.3g degC)",
+                     high - low);
+    return c;
+  }
+  const double k = *in.gyro_bias_tempco_rad_s_per_c / std::sqrt(3.0);
+  Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+    return Eigen::Vector3d(Eigen::Vector3d::Constant(k * (*s.summary.temperature_c - mean)));
+  });
+  if (!g.ok()) return g.status();
+  c.basis = Format("steps span %.3g degC about their %.4g degC; bias coefficient within "
+                   "+-%.3g rad/s/degC",
+                   high - low, mean, *in.gyro_bias_tempco_rad_s_per_c);
+  c.gyroscope = *g;
+  return c;
+}
+
 }  // namespace
 
 Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& cal,
@@ -164,24 +348,44 @@ Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& c
   const Eigen::Matrix<double, 6, 4> W = Weights(cal);
   UncertaintyBudget b;
   b.contributions = {Noise(cal), Gravity(cal, in), Fixture(cal, in, W), Temperature(cal, in, W)};
-  AccelUncertainty& a = b.accelerometer;
-  GyroUncertainty& g = b.gyroscope;
-  if (cal.gyroscope.scale_factor) g.scale_factor = Eigen::Vector3d::Zero();
-  for (const UncertaintyContribution& c : b.contributions) {
-    if (!c.evaluated) continue;
-    a.bias += c.accelerometer.bias.cwiseAbs2();
-    a.scale_factor += c.accelerometer.scale_factor.cwiseAbs2();
-    a.misalignment += c.accelerometer.misalignment.cwiseAbs2();
-    g.bias += c.gyroscope.bias.cwiseAbs2();
-    if (g.scale_factor && c.gyroscope.scale_factor) {
-      *g.scale_factor += c.gyroscope.scale_factor->cwiseAbs2();
-    }
+  b.accelerometer.emplace();
+  if (cal.gyroscope.scale_factor) b.gyroscope.scale_factor = Eigen::Vector3d::Zero();
+  Combine(&b);
+  return b;
+}
+
+Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& steps,
+                                               const RateTableOptions& options,
+                                               const RateTableCalibration& cal,
+                                               const UncertaintyInputs& in) {
+  if (!cal.full) {
+    return Status::InvalidInput("no full model (" + cal.full_reason + "): the uncertainty is "
+                                "stated for the full model's parameters");
   }
-  a.bias = a.bias.cwiseSqrt();
-  a.scale_factor = a.scale_factor.cwiseSqrt();
-  a.misalignment = a.misalignment.cwiseSqrt();
-  g.bias = g.bias.cwiseSqrt();
-  if (g.scale_factor) *g.scale_factor = g.scale_factor->cwiseSqrt();
+  const RateTableCalibration::Full& full = *cal.full;
+  if (!full.bias_std_error || !full.scale_factor_std_error || !full.misalignment_std_error) {
+    return Status::InvalidInput("the steps carry no standard errors: the noise of the means, and "
+                                "so the uncertainty, is unknown");
+  }
+  if (!(in.fixture_deg >= 0 && in.fixture_deg <= 5)) {
+    return Status::InvalidInput(Format("mounting uncertainty %g deg is not within 0..5", in.fixture_deg));
+  }
+  if (!(in.reference_rate_ppm >= 0 && in.reference_rate_ppm <= 10000)) {
+    return Status::InvalidInput(
+        Format("reference rate uncertainty %g ppm is not within 0..10000", in.reference_rate_ppm));
+  }
+  UncertaintyBudget b;
+  b.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  Result<UncertaintyContribution> noise = StepNoise(steps, cal);
+  if (!noise.ok()) return noise.status();
+  Result<UncertaintyContribution> reference = ReferenceRate(steps, options, cal, in);
+  if (!reference.ok()) return reference.status();
+  Result<UncertaintyContribution> mounting = Mounting(steps, options, cal, in);
+  if (!mounting.ok()) return mounting.status();
+  Result<UncertaintyContribution> temperature = StepTemperature(steps, options, cal, in);
+  if (!temperature.ok()) return temperature.status();
+  b.contributions = {*noise, *reference, *mounting, *temperature};
+  Combine(&b);
   return b;
 }
 

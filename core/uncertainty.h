@@ -1,7 +1,7 @@
-// Uncertainty budget of a six-position calibration (JCGM 100:2008, the GUM): the
-// standard uncertainty each named contribution gives every reported parameter,
-// combined in quadrature, and expanded with a coverage factor k = 2 (about 95 %
-// coverage for a normal distribution).
+// Uncertainty budgets of a six-position and of a rate-table calibration (JCGM
+// 100:2008, the GUM): the standard uncertainty each named contribution gives every
+// reported parameter, combined in quadrature, and expanded with a coverage factor
+// k = 2 (about 95 % coverage for a normal distribution).
 #pragma once
 
 #include <optional>
@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "core/rate_table.h"
 #include "core/six_position.h"
 #include "core/status.h"
 
@@ -24,8 +25,12 @@ struct UncertaintyInputs {
   // the default of its source (kWgs84GravityUncertainty or kGivenGravityUncertainty).
   std::optional<double> gravity_m_s2;
   // Standard uncertainty of each pose's angle about each horizontal axis: the
-  // fixture's face errors and the plate's level, degrees.
+  // fixture's face errors and the plate's level, degrees. On a rate table: of each
+  // mounting's axis against the table's axis.
   double fixture_deg = 0.05;
+  // Rate table: relative standard uncertainty of the rates the table turns at
+  // (one error common to every step), ppm: ±0.01 % taken as rectangular, 100/√3.
+  double reference_rate_ppm = 57.735;
   // Bounds of the biases' temperature coefficients (a datasheet's), per °C; with
   // the poses' temperatures they give the temperature contribution.
   std::optional<double> accel_bias_tempco_m_s2_per_c;
@@ -46,20 +51,22 @@ struct AccelUncertainty {
 struct GyroUncertainty {
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();  // rad/s
   std::optional<Eigen::Vector3d> scale_factor;     // when the scale factor is reported
+  std::optional<Eigen::Matrix3d> misalignment;     // rad, when it is (rate table)
 };
 
 struct UncertaintyContribution {
-  std::string source;  // "noise", "gravity", "fixture", "temperature"
+  // "noise", "gravity", "fixture", "temperature", "reference_rate"
+  std::string source;
   std::string basis;   // what was assumed, in words
   bool evaluated = true;  // false: listed with the reason, counted as zero
-  AccelUncertainty accelerometer;
+  std::optional<AccelUncertainty> accelerometer;  // when the method calibrates it
   GyroUncertainty gyroscope;
 };
 
 struct UncertaintyBudget {
   double coverage_factor = kCoverageFactor;
   std::vector<UncertaintyContribution> contributions;
-  AccelUncertainty accelerometer;  // combined standard uncertainties
+  std::optional<AccelUncertainty> accelerometer;  // combined standard uncertainties
   GyroUncertainty gyroscope;
 };
 
@@ -74,5 +81,20 @@ struct UncertaintyBudget {
 // sent without std and samples): no budget can be stated then.
 Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& calibration,
                                                  const UncertaintyInputs& inputs);
+
+// The budget of a rate table's full model (gyroscope bias, scale factors and
+// misalignment). The fit is linear in the steps' means, so each contribution is
+// the change of the refit when every turning step's means move as the
+// contribution moves them (GUM 5.1.3, sensitivities by refitting): the table's
+// rates off by a common u_r (δω̃ = (I + M) e_i ω_table u_r); a mounting tilted by
+// u_θ about either of its axis's perpendiculars (δω̃ = (I + M) e_a ω u_θ, each
+// mounting, i.e. steps with the same axis up, and each perpendicular independent);
+// a bias following the steps' temperatures; and the noise of the means (the fit's
+// standard errors). kInvalidInput without a full model or without the steps'
+// standard errors.
+Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& steps,
+                                               const RateTableOptions& options,
+                                               const RateTableCalibration& calibration,
+                                               const UncertaintyInputs& inputs);
 
 }  // namespace imucal

@@ -20,6 +20,7 @@ add_executable(core_tests
   core/thermal_test.cc
   core/triaxial_reader_test.cc
   core/uncertainty_test.cc
+  core/rate_table_uncertainty_test.cc
   core/adjustment_test.cc
   core/xsens_reader_test.cc
 )

@@ -20,6 +20,16 @@ FieldSpec GravityField() {
 FieldSpec OutlierThresholdField() {
   return {.name = "outlier_threshold", .type = FieldType::kNumber, .min = 0, .max = 100};
 }
+FieldSpec FixtureUncertaintyField() {
+  return {.name = "fixture_uncertainty_deg", .type = FieldType::kNumber, .min = 0, .max = 5};
+}
+void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
+                            nlohmann::json* options) {
+  if (const std::optional<double> fixture = fields.Number("fixture_uncertainty_deg")) {
+    inputs->fixture_deg = *fixture;
+    (*options)["fixture_uncertainty_deg"] = *fixture;
+  }
+}
 FieldSpec AccelUnitField(bool counts) {
   FieldSpec f{.name = "accel_unit", .type = FieldType::kChoice, .choices = {"m/s2", "g"}};
   if (counts) f.choices.push_back("counts");

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/run_fields.h"
+#include "core/uncertainty.h"
 #include "core/units.h"
 
 namespace imucal::kinds {
@@ -20,6 +21,12 @@ FieldSpec GravityField();          // gravity_m_s2, 9.7..9.9 (Earth's surface: 9
 FieldSpec OutlierThresholdField(); // outlier_threshold, 0 (off) to 100
 FieldSpec AccelUnitField(bool counts);  // accel_unit: m/s2, g (and counts)
 FieldSpec GyroUnitField(bool counts);   // gyro_unit: rad/s, deg/s (and counts)
+// fixture_uncertainty_deg, 0..5: the uncertainty budget's orientation term.
+FieldSpec FixtureUncertaintyField();
+
+// fixture_uncertainty_deg into the budget's inputs and, when given, the options.
+void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
+                            nlohmann::json* options);
 
 // The site of a run. A latitude that was not given is the seed's 52.239° and is
 // recorded as defaulted ("latitude_source": "default"), with a warning: local

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "api/kinds/kind_fields.h"
+#include "api/lab_record.h"
 #include "api/noise_json.h"
 #include "api/run_kind.h"
 #include "core/rate_table.h"
@@ -76,6 +77,10 @@ class RateTable final : public RunKind {
         kinds::GyroUnitField(false),
         kinds::AccelUnitField(false),
         kinds::OutlierThresholdField(),
+        // The lab's statements for the uncertainty budget (core/uncertainty.h).
+        kinds::FixtureUncertaintyField(),
+        {.name = "reference_rate_uncertainty_ppm", .type = FieldSpec::Type::kNumber, .min = 0,
+         .max = 10000},
     };
     return fields;
   }
@@ -116,8 +121,10 @@ class RateTable final : public RunKind {
     if (!summaries.ok()) return summaries.status();
     ComputedRun out;
     std::vector<RateStep> steps;
+    std::string product_code;
     for (std::size_t i = 0; i < in.recordings.size(); ++i) {
       if (out.device_id.empty()) out.device_id = (*summaries)[i].device_id;
+      if (product_code.empty()) product_code = (*summaries)[i].product_code;
       steps.push_back({(*summaries)[i], entries[i]->axis, entries[i]->rate_deg_s * kRadPerDeg});
     }
     const kinds::Site site = kinds::ReadSite(in.fields);
@@ -127,8 +134,23 @@ class RateTable final : public RunKind {
     if (!cal.ok()) return cal.status();
     out.document = ToJson(*cal, options.latitude_deg);
     out.document["mode"] = "standard";
+    out.document["product_code"] = product_code.empty() ? json(nullptr) : json(product_code);
+    out.document["device_id"] = out.device_id.empty() ? json(nullptr) : json(out.device_id);
     kinds::NoteSite(site, &out.document);
     out.options = kinds::CanonicalOptions(name(), "standard", site, units, summary.outlier_threshold);
+    UncertaintyInputs uncertainty;
+    kinds::ReadFixtureUncertainty(in.fields, &uncertainty, &out.options);
+    if (const std::optional<double> ppm = in.fields.Number("reference_rate_uncertainty_ppm")) {
+      uncertainty.reference_rate_ppm = *ppm;
+      out.options["reference_rate_uncertainty_ppm"] = *ppm;
+    }
+    LabContext lab;
+    if (in.lab) {
+      Result<LabContext> read = in.lab(product_code);
+      if (!read.ok()) return read.status();
+      lab = std::move(read.value());
+    }
+    AddLabRecord(steps, options, *cal, uncertainty, lab, &out.document);
     json listed = json::array();
     for (const ManifestEntry& e : *manifest) {
       listed.push_back({{"file", e.file}, {"axis", Name(e.axis)}, {"rate_deg_s", e.rate_deg_s}});

@@ -36,7 +36,7 @@ class SixPosition final : public RunKind {
         kinds::AccelUnitField(false),
         kinds::OutlierThresholdField(),
         // The lab's statements for the uncertainty budget (core/uncertainty.h).
-        {.name = "fixture_uncertainty_deg", .type = FieldSpec::Type::kNumber, .min = 0, .max = 5},
+        kinds::FixtureUncertaintyField(),
         {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber, .min = 0, .max = 0.1},
     };
     return fields;
@@ -79,10 +79,7 @@ class SixPosition final : public RunKind {
     out.options = kinds::CanonicalOptions(name(), Name(options.mode), site, units,
                                           summary.outlier_threshold);
     UncertaintyInputs uncertainty;
-    if (const std::optional<double> fixture = in.fields.Number("fixture_uncertainty_deg")) {
-      uncertainty.fixture_deg = *fixture;
-      out.options["fixture_uncertainty_deg"] = *fixture;
-    }
+    kinds::ReadFixtureUncertainty(in.fields, &uncertainty, &out.options);
     if (const std::optional<double> gravity = in.fields.Number("gravity_uncertainty_m_s2")) {
       uncertainty.gravity_m_s2 = *gravity;
       out.options["gravity_uncertainty_m_s2"] = *gravity;

@@ -55,8 +55,8 @@ TEST(AdjustmentTest, AsFoundShowsTheErrorOfTheCorrectionInUse) {
   // Within 3 standard uncertainties (99.7 %): this test is not the coverage one.
   const UncertaintyBudget u = *SixPositionUncertainty(d.run, {});
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(found->accelerometer.bias[i], expected[i], 3 * u.accelerometer.bias[i]) << i;
-    EXPECT_NEAR(found->accelerometer.scale_factor[i], 0, 3 * u.accelerometer.scale_factor[i]) << i;
+    EXPECT_NEAR(found->accelerometer.bias[i], expected[i], 3 * u.accelerometer->bias[i]) << i;
+    EXPECT_NEAR(found->accelerometer.scale_factor[i], 0, 3 * u.accelerometer->scale_factor[i]) << i;
     EXPECT_NEAR(found->gyroscope.bias[i], 0, 3 * u.gyroscope.bias[i]) << i;
   }
 }
@@ -94,7 +94,7 @@ TEST(AdjustmentTest, VerdictsOfPassingFailingAndGuardBandDevices) {
         d.run, TrueAccel(d.imu, {c.stale_x, 0, 0}), TrueGyro(d.imu), {});
     ASSERT_TRUE(found.ok());
     const double value = found->accelerometer.bias.x();
-    const double U = kCoverageFactor * u.accelerometer.bias.x();
+    const double U = kCoverageFactor * u.accelerometer->bias.x();
     ASSERT_GT(U, 1e-3) << "the guard band case needs |value| within U of the tolerance";
     EXPECT_EQ(Judge(value, U, kTolerance, DecisionRule::kSimple), c.simple) << c.seed << " " << value;
     EXPECT_EQ(Judge(value, U, kTolerance, DecisionRule::kGuarded), c.guarded) << c.seed << " " << value;

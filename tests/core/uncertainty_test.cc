@@ -71,7 +71,7 @@ TEST(UncertaintyTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedRuns) {
   Coverage bias, scale, misalignment, gyro_bias;
   for (std::uint64_t seed = 1; seed <= 400; ++seed) {
     const Simulated s = SimulatedRun(seed);
-    const AccelUncertainty& u = s.budget.accelerometer;
+    const AccelUncertainty& u = *s.budget.accelerometer;
     for (int i = 0; i < 3; ++i) {
       bias.Add(s.cal.accelerometer.bias[i] - s.imu.accel_bias_m_s2[i], u.bias[i]);
       scale.Add(s.cal.accelerometer.scale_factor[i] - s.imu.accel_m(i, i), u.scale_factor[i]);
@@ -137,7 +137,7 @@ TEST(UncertaintyTest, MonteCarloPropagationAgreesWithTheBudget) {
   const auto sd = [&](double s1, double s2) {
     return std::sqrt((s2 - s1 * s1 / kDraws) / (kDraws - 1));
   };
-  const AccelUncertainty& u = s.budget.accelerometer;
+  const AccelUncertainty& u = *s.budget.accelerometer;
   for (int i = 0; i < 3; ++i) {
     // 20000 draws estimate a standard deviation to 0.5 %; 3 % allows for that.
     EXPECT_NEAR(sd(sum(i, 3), sum2(i, 3)) / u.bias[i], 1, 0.03) << "bias " << i;
@@ -175,8 +175,8 @@ TEST(UncertaintyTest, TemperatureContributionFollowsThePosesTemperatures) {
   // A linear coefficient leaves the least-squares bias, the mean over the poses,
   // at the run's mean temperature: no contribution. A scale factor sees the 2 °C
   // between its up and down poses, (c/√3)·2/(2g).
-  EXPECT_NEAR(t.accelerometer.bias.norm(), 0, 1e-15);
-  EXPECT_NEAR(t.accelerometer.scale_factor[0], 1e-3 / std::sqrt(3.0) * 2 / (2 * s.cal.gravity_m_s2),
+  EXPECT_NEAR(t.accelerometer->bias.norm(), 0, 1e-15);
+  EXPECT_NEAR(t.accelerometer->scale_factor[0], 1e-3 / std::sqrt(3.0) * 2 / (2 * s.cal.gravity_m_s2),
               1e-12);
   // The gyroscope's up/down mean of +x (20, 22 °C) sits 4 °C below the run's 25.
   EXPECT_NEAR(t.gyroscope.bias[0], 1e-4 / std::sqrt(3.0) * 4, 1e-12);

@@ -311,6 +311,93 @@ TEST_F(LabRecordsTest, TheCertificateStatesTheRunsValuesInPdfAndHtml) {
   }
 }
 
+// A gyroscope model profile for rate tables: scale factor within 0.5 %,
+// misalignment within 5 mrad, bias within 0.01 rad/s, guarded acceptance.
+constexpr const char* kGyroProfile =
+    R"({"owner": "Gyro lab", "decision_rule": "guarded",
+        "tolerances": {"gyroscope": {"bias_rad_s": 0.01, "scale_factor": 0.005,
+                                     "misalignment_rad": 0.005}}})";
+
+// A device calibrated in six positions and on a rate table, both released, and
+// tested on the table again after its x scale factor moved by 1 %: as found (with
+// the first table run's gyroscope) it fails on that parameter alone, as left it
+// passes. The table run's certificate states its values.
+TEST_F(LabRecordsTest, RateTableRunsKeepALabRecordAndGetACertificate) {
+  ASSERT_EQ(PostJson("/v1/models/MTi-G-710/profile", kGyroProfile, admin_)->status, 201);
+  ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 80);
+  imu.gyro_m = Eigen::Matrix3d::Constant(1e-3);
+  imu.spike_probability = 0;
+  const auto upload = [&](std::uint64_t seed, const std::string& recorded_at) {
+    const RateTableSessionFiles s = RateTableSessionOf(imu, seed, "RT-1", "MTi-G-710");
+    httplib::Result r = Upload("RT-1", s.files,
+                               {{"kind", "rate_table"}, {"manifest", s.manifest.dump()},
+                                {"recorded_at", recorded_at}, {"rig", "table T-1"},
+                                {"operator", "A. Tester"}, {"reference_rate_uncertainty_ppm", "20"}});
+    EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+    return r ? Json(r) : json();
+  };
+  ASSERT_NO_FATAL_FAILURE(Release(UploadOk("RT-1", Exports(imu, 80, "RT-1", "MTi-G-710"),
+                                            "2026-02-01T00:00:00Z")));
+  const json first = upload(81, "2026-03-01T00:00:00Z");
+  ASSERT_TRUE(first["uncertainty"].is_object()) << first.dump();
+  EXPECT_EQ(first["uncertainty"]["expanded"]["accelerometer"], nullptr);
+  std::set<std::string> sources;
+  for (const json& c : first["uncertainty"]["budget"]) sources.insert(c["source"]);
+  EXPECT_EQ(sources, (std::set<std::string>{"noise", "reference_rate", "fixture", "temperature"}));
+  EXPECT_EQ(first["inputs"]["options"]["reference_rate_uncertainty_ppm"], 20) << first["inputs"].dump();
+  // 20 ppm of the reference, doubled, bounds the scale factor's U from below.
+  EXPECT_GT(first["uncertainty"]["expanded"]["gyroscope"]["scale_factor"][0].get<double>(), 4e-5);
+  EXPECT_EQ(first["profile"]["sources"]["model"]["subject"], "model:MTi-G-710");
+  EXPECT_EQ(first["as_left"]["conformity"]["verdict"], "pass") << first["as_left"].dump();
+  ASSERT_NO_FATAL_FAILURE(Release(first));
+
+  imu.gyro_m(0, 0) += 0.01;
+  const json second = upload(82, "2026-09-01T00:00:00Z");
+  const json& found = second["as_found"];
+  ASSERT_TRUE(found["conformity"].is_object()) << found.dump();
+  EXPECT_EQ(found["applied"]["gyroscope"]["run_id"], first["run_id"]);
+  EXPECT_NEAR(found["gyroscope"]["scale_factor"][0].get<double>(), 0.01, 1e-3);
+  for (const json& p : found["conformity"]["parameters"]) {
+    const bool moved = p["parameter"] == "gyroscope.scale_factor.x";
+    EXPECT_EQ(p["verdict"], moved ? "fail" : "pass") << p.dump();
+  }
+  EXPECT_EQ(found["conformity"]["parameters"].size(), 3u + 3u + 6u);
+  EXPECT_EQ(second["as_left"]["conformity"]["verdict"], "pass");
+  // Not exactly zero: the correction mixes the rows' residuals and weights.
+  EXPECT_LT(std::abs(second["as_left"]["gyroscope"]["scale_factor"][0].get<double>()), 1e-6);
+
+  const std::string path = "/v1/devices/RT-1/runs/" + first["run_id"].get<std::string>();
+  const json released = Json(Get(path, reader_));
+  httplib::Result pdf = Get(path + "/certificate", reader_);
+  ASSERT_EQ(pdf->status, 200) << pdf->body;
+  const std::string file = (dir_ / "rate_table.pdf").string();
+  std::ofstream(file, std::ios::binary) << pdf->body;
+  const std::string text = Output("pdftotext -layout " + file + " -");
+  const json& U = released["uncertainty"]["expanded"]["gyroscope"];
+  std::vector<std::string> values = {released["certificate"]["number"], "table T-1", "MTi-G-710"};
+  for (const char* field : {"bias", "scale_factor"}) {
+    for (int i = 0; i < 3; ++i) {
+      values.push_back(CertificateValue(released["gyroscope"][field][i], U[field][i].get<double>()));
+      values.push_back(CertificateValue(U[field][i], U[field][i].get<double>()));
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (i == j) continue;
+      const double u = U["misalignment"][i][j];
+      values.push_back(CertificateValue(released["gyroscope"]["misalignment"][i][j], u));
+      values.push_back(CertificateValue(u, u));
+    }
+  }
+  for (const std::string& v : values) {
+    EXPECT_NE(text.find(v), std::string::npos) << "the PDF does not state " << v << "\n" << text;
+  }
+  for (const char* words : {"rate table", "reference_rate", "gyroscope misalignment xy"}) {
+    EXPECT_NE(text.find(words), std::string::npos) << words;
+  }
+  EXPECT_EQ(text.find("accelerometer bias"), std::string::npos);
+}
+
 TEST_F(LabRecordsTest, CertificateNumbersAreUniqueAndKeptByTheirRuns) {
   const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 70);
   const json a1 = UploadOk("NUM-A", Exports(imu, 71, "NUM-A"), "2026-10-01T00:00:00Z");

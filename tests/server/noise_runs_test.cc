@@ -12,6 +12,8 @@
 namespace imucal {
 namespace {
 
+using imucal::testing::RateTableSession;
+using imucal::testing::RateTableSessionFiles;
 using imucal::testing::RunFiles;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
@@ -28,28 +30,6 @@ RunFiles StaticFiles(std::uint64_t seed) {
   RunFiles run;
   run.files.push_back({"static.txt", WriteXsensText(SimulateStatic(imu, sim), {})});
   return run;
-}
-
-// A rate-table session at 50 Hz, steps of about 12 s, and its manifest.
-struct Session {
-  RunFiles files;
-  json manifest = json::array();
-  ImuErrorModel imu;
-};
-Session RateTableSession(std::uint64_t seed) {
-  Session s;
-  s.imu = RandomErrorModel(ImuGrade::kMems, seed);
-  RateTableSimulation sim;
-  sim.seconds = 12;
-  sim.rate_hz = 50;
-  sim.seed = seed;
-  int i = 0;
-  for (const SimulatedRateStep& step : SimulateRateTable(s.imu, sim)) {
-    const std::string name = "step" + std::to_string(i++) + ".txt";
-    s.files.files.push_back({name, WriteXsensText(step.table, {})});
-    s.manifest.push_back({{"file", name}, {"axis", Name(step.axis)}, {"rate_deg_s", step.rate_deg_s}});
-  }
-  return s;
 }
 
 TEST_F(ServiceTest, AnAllanRunIsStoredAndItsNoiseTermsAppearInDriftAndLookup) {
@@ -88,7 +68,7 @@ TEST_F(ServiceTest, TheGyroscopeComesFromTheRateTableRunAndEachKindIsReleasedApa
   EXPECT_EQ(lookup["sources"]["gyroscope"]["run_id"], six);
   EXPECT_EQ(lookup["gyroscope"]["scale_factor"], nullptr) << "not observable from Earth rate";
 
-  const Session session = RateTableSession(3);
+  const RateTableSessionFiles session = RateTableSession(3);
   httplib::Result r = Upload("SIM00001", session.files,
                              {{"kind", "rate_table"}, {"manifest", session.manifest.dump()}});
   ASSERT_EQ(r->status, 201) << r->body;
@@ -196,7 +176,7 @@ TEST_F(ServiceTest, AMultiPositionRunServesTheAccelerometerAndGyroscope) {
 
 TEST_F(ServiceTest, BadRateTableAndAllanUploadsAreRefusedAndStoreNothing) {
   StartService();
-  const Session session = RateTableSession(4);
+  const RateTableSessionFiles session = RateTableSession(4);
   json wrong_axis = session.manifest;
   wrong_axis[12]["axis"] = "+y";  // step 12 turns about +z at -30 deg/s
   json missing = session.manifest;

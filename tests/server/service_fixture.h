@@ -48,6 +48,36 @@ inline RunFiles SimulatedRunFiles(std::uint64_t seed, const std::string& device 
   return SimulatedRunFilesOf(RandomErrorModel(ImuGrade::kMems, seed), seed, device, seconds);
 }
 
+// A rate-table session of the IMU `imu` at 50 Hz, steps of about 12 s about +x,
+// +y and +z, and its manifest; the files' headers name `product_code`.
+struct RateTableSessionFiles {
+  RunFiles files;
+  nlohmann::json manifest = nlohmann::json::array();
+  ImuErrorModel imu;
+};
+inline RateTableSessionFiles RateTableSessionOf(const ImuErrorModel& imu, std::uint64_t seed,
+                                                const std::string& device = "SIM00001",
+                                                const std::string& product_code = "") {
+  RateTableSessionFiles s;
+  s.imu = imu;
+  RateTableSimulation sim;
+  sim.seconds = 12;
+  sim.rate_hz = 50;
+  sim.seed = seed;
+  sim.device_id = device;
+  int i = 0;
+  for (SimulatedRateStep& step : SimulateRateTable(imu, sim)) {
+    const std::string name = "step" + std::to_string(i++) + ".txt";
+    if (!product_code.empty()) step.table.product_code = product_code;
+    s.files.files.push_back({name, WriteXsensText(step.table, {})});
+    s.manifest.push_back({{"file", name}, {"axis", Name(step.axis)}, {"rate_deg_s", step.rate_deg_s}});
+  }
+  return s;
+}
+inline RateTableSessionFiles RateTableSession(std::uint64_t seed) {
+  return RateTableSessionOf(RandomErrorModel(ImuGrade::kMems, seed), seed);
+}
+
 class ServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -1,0 +1,251 @@
+// The rate table's uncertainty budget against the errors it claims to cover:
+// coverage of the known truth over simulated sessions whose table and mountings
+// are off as the budget assumes, and a Monte Carlo propagation of the same input
+// distributions through the estimator (JCGM 101:2008).
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/simulator.h"
+#include "core/uncertainty.h"
+#include "core/units.h"
+#include "core/xsens_reader.h"
+#include "core/xsens_writer.h"
+
+namespace imucal {
+namespace {
+
+constexpr double kMountingDeg = 0.05;
+constexpr double kReferencePpm = 60;
+
+struct Session {
+  ImuErrorModel imu;
+  std::vector<RateStep> steps;
+  RateTableCalibration cal;
+  UncertaintyBudget budget;
+};
+
+RateTableOptions Options() { return {}; }
+
+UncertaintyInputs Inputs() {
+  UncertaintyInputs in;
+  in.fixture_deg = kMountingDeg;
+  in.reference_rate_ppm = kReferencePpm;
+  return in;
+}
+
+// A MEMS IMU on a table whose rates are off by N(0, kReferencePpm) and whose three
+// mountings are tilted by N(0, kMountingDeg) about each perpendicular.
+Session SimulatedSession(std::uint64_t seed) {
+  Session out;
+  out.imu = RandomErrorModel(ImuGrade::kMems, seed);
+  RateTableSimulation sim;
+  sim.static_step = false;
+  sim.seconds = 24;
+  sim.rate_hz = 50;
+  sim.seed = seed;
+  sim.mount_tilt_sd_deg = kMountingDeg;
+  std::mt19937_64 rng(seed + 13);
+  sim.rate_error = std::normal_distribution<double>(0, kReferencePpm * 1e-6)(rng);
+  const std::vector<SimulatedRateStep> session = SimulateRateTable(out.imu, sim);
+  for (std::size_t i = 0; i < session.size(); ++i) {
+    const std::string name = "step" + std::to_string(i) + ".txt";
+    Result<Recording> rec = ReadXsensText(WriteXsensText(session[i].table, {}), name, {});
+    EXPECT_TRUE(rec.ok()) << rec.status().message();
+    if (!rec.ok()) return out;
+    Result<PositionSummary> summary = SummarizePosition(*rec, RateStepSummaryOptions({}));
+    EXPECT_TRUE(summary.ok()) << summary.status().message();
+    if (!summary.ok()) return out;
+    out.steps.push_back({*summary, session[i].axis, session[i].rate_deg_s * kRadPerDeg});
+  }
+  Result<RateTableCalibration> cal = CalibrateRateTable(out.steps, Options());
+  EXPECT_TRUE(cal.ok() && cal->full) << cal.status().message();
+  if (!cal.ok() || !cal->full) return out;
+  out.cal = *cal;
+  Result<UncertaintyBudget> budget = RateTableUncertainty(out.steps, Options(), out.cal, Inputs());
+  EXPECT_TRUE(budget.ok()) << budget.status().message();
+  if (budget.ok()) out.budget = *budget;
+  return out;
+}
+
+struct Coverage {
+  int inside = 0, total = 0;
+  void Add(double error, double standard_uncertainty) {
+    inside += std::abs(error) <= kCoverageFactor * standard_uncertainty;
+    ++total;
+  }
+  double fraction() const { return static_cast<double>(inside) / total; }
+};
+
+// 300 sessions give 900 cases per axis quantity and 1800 misalignments: the
+// window 93–97 % is about 2.8 and 3.9 binomial standard deviations either side of
+// 95.45 %. The noise alone, which the fit's standard errors state, leaves the
+// reference's and the mountings' errors out: it must cover far less.
+TEST(RateTableUncertaintyTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessions) {
+  Coverage bias, scale, misalignment, scale_noise_only, misalignment_noise_only;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    const Session s = SimulatedSession(seed);
+    ASSERT_TRUE(s.cal.full && s.budget.gyroscope.scale_factor) << "seed " << seed;
+    const RateTableCalibration::Full& f = *s.cal.full;
+    const GyroUncertainty& u = s.budget.gyroscope;
+    const GyroUncertainty& noise = s.budget.contributions[0].gyroscope;
+    for (int i = 0; i < 3; ++i) {
+      bias.Add(f.bias[i] - s.imu.gyro_bias_rad_s[i], u.bias[i]);
+      scale.Add(f.scale_factor[i] - s.imu.gyro_m(i, i), (*u.scale_factor)[i]);
+      scale_noise_only.Add(f.scale_factor[i] - s.imu.gyro_m(i, i), (*noise.scale_factor)[i]);
+      for (int j = 0; j < 3; ++j) {
+        if (i == j) continue;
+        misalignment.Add(f.misalignment(i, j) - s.imu.gyro_m(i, j), (*u.misalignment)(i, j));
+        misalignment_noise_only.Add(f.misalignment(i, j) - s.imu.gyro_m(i, j),
+                                    (*noise.misalignment)(i, j));
+      }
+    }
+  }
+  for (const auto& [name, c] : {std::pair<const char*, Coverage>{"bias", bias},
+                                {"scale factor", scale},
+                                {"misalignment", misalignment}}) {
+    EXPECT_GE(c.fraction(), 0.93) << name << ": " << c.inside << " of " << c.total;
+    EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+  }
+  EXPECT_LT(scale_noise_only.fraction(), 0.8) << scale_noise_only.inside;
+  EXPECT_LT(misalignment_noise_only.fraction(), 0.8) << misalignment_noise_only.inside;
+}
+
+// JCGM 101 §7: each step's means from N(mean, its standard error), one relative
+// error of every rate from N(0, u_r), each mounting's tilt about each perpendicular
+// from N(0, u_θ) (moving its steps' means by ω θ (I + M) e_a); the spread of the
+// refits against the budget's combined standard uncertainties.
+TEST(RateTableUncertaintyTest, MonteCarloPropagationAgreesWithTheBudget) {
+  const Session s = SimulatedSession(21);
+  ASSERT_TRUE(s.cal.full);
+  const RateTableCalibration::Full& f = *s.cal.full;
+  Eigen::Matrix3d k = Eigen::Matrix3d::Identity() + f.misalignment;
+  k.diagonal() += f.scale_factor;
+  // The budget's noise is the fit's standard errors scaled by each row's Birge
+  // ratio: the draws use the same.
+  Eigen::Vector3d chi2 = Eigen::Vector3d::Zero();
+  int turning = 0;
+  for (std::size_t r = 0; r < s.steps.size(); ++r) {
+    ASSERT_TRUE(s.cal.steps[r].residual_rad_s);
+    ++turning;
+    for (int j = 0; j < 3; ++j) {
+      chi2[j] += std::pow((*s.cal.steps[r].residual_rad_s)[j] /
+                              *s.steps[r].summary.channels[3 + j].std_error, 2);
+    }
+  }
+  const Eigen::Vector3d birge = (chi2 / (turning - 4)).cwiseSqrt().cwiseMax(1.0);
+  std::mt19937_64 rng(2025);
+  std::normal_distribution<double> unit(0, 1);
+  constexpr int kDraws = 10000;
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero(), sum2 = sum;  // (I + M) − I, by entry
+  Eigen::Vector3d bias_sum = Eigen::Vector3d::Zero(), bias_sum2 = bias_sum;
+  for (int d = 0; d < kDraws; ++d) {
+    const double rate_error = kReferencePpm * 1e-6 * unit(rng);
+    Eigen::Matrix<double, 3, 6> tilt;  // per mounting (Orientation index), per axis
+    for (int m = 0; m < 6; ++m) {
+      for (int a = 0; a < 3; ++a) tilt(a, m) = kMountingDeg * kRadPerDeg * unit(rng);
+    }
+    std::vector<RateStep> steps = s.steps;
+    for (RateStep& step : steps) {
+      const int i = step.axis.axis;
+      const double omega = step.axis.sign * (step.rate_rad_s + s.cal.earth_rate_up_rad_s);
+      Eigen::Vector3d move = k.col(i) * step.axis.sign * step.rate_rad_s * rate_error;
+      for (int a = 0; a < 3; ++a) {
+        if (a != i) move += k.col(a) * omega * tilt(a, step.axis.index());
+      }
+      for (int j = 0; j < 3; ++j) {
+        ChannelSummary& ch = step.summary.channels[3 + j];
+        ch.mean += move[j] + *ch.std_error * birge[j] * unit(rng);
+      }
+    }
+    Result<RateTableCalibration> r = CalibrateRateTable(steps, Options());
+    ASSERT_TRUE(r.ok() && r->full) << r.status().message();
+    Eigen::Matrix3d m = r->full->misalignment;
+    m.diagonal() = r->full->scale_factor;
+    sum += m;
+    sum2 += m.cwiseAbs2();
+    bias_sum += r->full->bias;
+    bias_sum2 += r->full->bias.cwiseAbs2();
+  }
+  const auto sd = [&](double s1, double s2) {
+    return std::sqrt((s2 - s1 * s1 / kDraws) / (kDraws - 1));
+  };
+  const GyroUncertainty& u = s.budget.gyroscope;
+  // 10000 draws estimate a standard deviation to 0.7 %; 3 % allows for that.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(sd(bias_sum[i], bias_sum2[i]) / u.bias[i], 1, 0.03) << "bias " << i;
+    EXPECT_NEAR(sd(sum(i, i), sum2(i, i)) / (*u.scale_factor)[i], 1, 0.03) << "scale " << i;
+    for (int j = 0; j < 3; ++j) {
+      if (i == j) continue;
+      EXPECT_NEAR(sd(sum(i, j), sum2(i, j)) / (*u.misalignment)(i, j), 1, 0.03)
+          << "misalignment " << i << j;
+    }
+  }
+}
+
+// Steps turning counterclockwise 1 °C warmer and clockwise 1 °C cooler than their
+// mean: a bias coefficient bounded by ±c (u = c/√3) reads as a scale factor of
+// u Σ|ω| / Σω² over the axis's steps (equal weights).
+TEST(RateTableUncertaintyTest, TemperatureContributionFollowsTheStepsTemperatures) {
+  Session s = SimulatedSession(4);
+  ASSERT_TRUE(s.cal.full);
+  UncertaintyInputs in = Inputs();
+  Result<UncertaintyBudget> none = RateTableUncertainty(s.steps, Options(), s.cal, in);
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->contributions[3].evaluated);
+  EXPECT_NE(none->contributions[3].basis.find("no temperature"), std::string::npos);
+  for (RateStep& step : s.steps) {
+    step.summary.temperature_c = 30 + (step.rate_rad_s * step.axis.sign > 0 ? 1 : -1);
+    for (int j = 0; j < 3; ++j) step.summary.channels[3 + j].std_error = 1e-4;
+  }
+  Result<RateTableCalibration> cal = CalibrateRateTable(s.steps, Options());
+  ASSERT_TRUE(cal.ok());
+  Result<UncertaintyBudget> no_coefficient = RateTableUncertainty(s.steps, Options(), *cal, in);
+  ASSERT_TRUE(no_coefficient.ok());
+  EXPECT_FALSE(no_coefficient->contributions[3].evaluated);
+  EXPECT_NE(no_coefficient->contributions[3].basis.find("no bias temperature coefficient"),
+            std::string::npos);
+  in.gyro_bias_tempco_rad_s_per_c = 1e-4;
+  Result<UncertaintyBudget> b = RateTableUncertainty(s.steps, Options(), *cal, in);
+  ASSERT_TRUE(b.ok());
+  const UncertaintyContribution& t = b->contributions[3];
+  ASSERT_EQ(t.source, "temperature");
+  ASSERT_TRUE(t.evaluated && t.gyroscope.scale_factor);
+  for (int i = 0; i < 3; ++i) {
+    double abs_sum = 0, square_sum = 0;
+    for (const RateStep& step : s.steps) {
+      if (step.axis.axis != i) continue;
+      const double omega = step.axis.sign * (step.rate_rad_s + cal->earth_rate_up_rad_s);
+      abs_sum += std::abs(omega);
+      square_sum += omega * omega;
+    }
+    const double expected = 1e-4 / std::sqrt(3.0) * abs_sum / square_sum;
+    EXPECT_NEAR((*t.gyroscope.scale_factor)[i], expected, 0.01 * expected) << i;
+  }
+}
+
+TEST(RateTableUncertaintyTest, NoBudgetWithoutAFullModelOrStandardErrors) {
+  Session s = SimulatedSession(6);
+  RateTableCalibration partial = s.cal;
+  partial.full.reset();
+  partial.full_reason = "no steps about y";
+  Result<UncertaintyBudget> b = RateTableUncertainty(s.steps, Options(), partial, Inputs());
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("no steps about y"), std::string::npos);
+  RateTableCalibration no_se = s.cal;
+  no_se.full->scale_factor_std_error.reset();
+  b = RateTableUncertainty(s.steps, Options(), no_se, Inputs());
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("standard errors"), std::string::npos);
+  UncertaintyInputs bad = Inputs();
+  bad.reference_rate_ppm = -1;
+  EXPECT_NE(RateTableUncertainty(s.steps, Options(), s.cal, bad).status().message().find(
+                "reference rate"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace imucal
