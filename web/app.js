@@ -393,13 +393,25 @@ function thermalNodes(r) {
   return nodes;
 }
 
-// The parameters a lab record lists, in display units: [label, unit, scale, pick(block)].
-const LAB_PARAMETERS = [].concat(
-  ['x', 'y', 'z'].map((a, i) => [`accelerometer bias ${a}`, 'mg', MG, (b) => b.accelerometer.bias[i]]),
-  ['x', 'y', 'z'].map((a, i) => [`accelerometer scale factor ${a}`, 'ppm', PPM, (b) => b.accelerometer.scale_factor[i]]),
-  [[0, 1], [0, 2], [1, 0], [1, 2], [2, 0], [2, 1]].map(([i, j]) => [`accelerometer misalignment ${'xyz'[i]}${'xyz'[j]}`,
-    'mrad', MRAD, (b) => b.accelerometer.misalignment[i][j]]),
-  ['x', 'y', 'z'].map((a, i) => [`gyroscope bias ${a}`, 'deg/h', DEG_H, (b) => b.gyroscope.bias[i]]));
+// The parameters a lab record lists, in display units: [label, unit, scale, pick(block)];
+// a rate table's are the gyroscope's, with its scale factors and misalignment.
+const AXES = ['x', 'y', 'z'];
+const OFF_DIAGONAL = [[0, 1], [0, 2], [1, 0], [1, 2], [2, 0], [2, 1]];
+function labParameters(kind) {
+  const gyroBias = AXES.map((a, i) => [`gyroscope bias ${a}`, 'deg/h', DEG_H, (b) => b.gyroscope.bias[i]]);
+  if (kind === 'rate_table') {
+    return [].concat(gyroBias,
+      AXES.map((a, i) => [`gyroscope scale factor ${a}`, 'ppm', PPM, (b) => b.gyroscope.scale_factor[i]]),
+      OFF_DIAGONAL.map(([i, j]) => [`gyroscope misalignment ${AXES[i]}${AXES[j]}`, 'mrad', MRAD,
+        (b) => b.gyroscope.misalignment[i][j]]));
+  }
+  return [].concat(
+    AXES.map((a, i) => [`accelerometer bias ${a}`, 'mg', MG, (b) => b.accelerometer.bias[i]]),
+    AXES.map((a, i) => [`accelerometer scale factor ${a}`, 'ppm', PPM, (b) => b.accelerometer.scale_factor[i]]),
+    OFF_DIAGONAL.map(([i, j]) => [`accelerometer misalignment ${AXES[i]}${AXES[j]}`, 'mrad', MRAD,
+      (b) => b.accelerometer.misalignment[i][j]]),
+    gyroBias);
+}
 
 function verdictOf(block, label) {
   const id = label.replace(/^(accelerometer|gyroscope) (bias|scale factor|misalignment) (\w+)$/,
@@ -416,7 +428,7 @@ function labNodes(serial, runId, r) {
     return v === null || v === undefined ? '-' : Charts.fmt(v * scale);
   };
   const U = r.uncertainty && r.uncertainty.expanded;
-  const rows = LAB_PARAMETERS.map(([label, unit, scale, pick]) => h('tr', {},
+  const rows = labParameters(r.kind).map(([label, unit, scale, pick]) => h('tr', {},
     h('td', {}, label), h('td', {}, unit),
     h('td', { class: 'num' }, value(r.as_found, pick, scale)), h('td', {}, verdictOf(r.as_found, label)),
     h('td', { class: 'num' }, value(r.as_left, pick, scale)), h('td', {}, verdictOf(r.as_left, label)),
@@ -544,7 +556,8 @@ function uploadView() {
     ['recorded_at', 'Recorded at (UTC, RFC 3339; default: the time of the upload)', '2024-03-14T10:00:00Z'],
     ['operator', 'Operator (who ran the test)', ''],
     ['rig', 'Rig and reference equipment (for the certificate)', ''],
-    ['fixture_uncertainty_deg', 'Fixture orientation uncertainty (degrees, 1σ per axis; default 0.05)', '0.05'],
+    ['fixture_uncertainty_deg', 'Fixture (or rate-table mounting) orientation uncertainty (degrees, 1σ per axis; default 0.05)', '0.05'],
+    ['reference_rate_uncertainty_ppm', 'Rate-table reference rate uncertainty (ppm, 1σ; default 57.7, ±0.01 % rectangular)', '57.7'],
     ['notes', 'Notes', '']];
   const texts = TEXTS.map(([n, , placeholder]) => h('input', { id: n, name: n, placeholder }));
   const manifest = h('textarea', { id: 'manifest', name: 'manifest', rows: 3, cols: 60,

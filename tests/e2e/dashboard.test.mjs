@@ -325,6 +325,25 @@ test('the run page shows the lab record and the certificate, printable and as PD
   assert.match(await link.getAttribute('href'), /^blob:/);
 });
 
+test('a rate-table run shows the gyroscope\'s lab record, with the uncertainty of each parameter', async () => {
+  const dir = path.join(work, 'table');
+  execFileSync(imucal, ['simulate', '--kind', 'rate_table', '--out', dir, '--unit', '9', '--seconds', '12',
+                        '--rate-hz', '50', '--device-id', 'SIM00009']);
+  const manifest = readFileSync(path.join(dir, 'manifest.json'), 'utf8');
+  const run = await uploadDir(dir, { kind: 'rate_table', manifest });
+  await page.goto(`${base}/devices/SIM00009/runs/${run}`);
+  await useKey(keys.read);
+  await page.waitForSelector('#lab-record');
+  const labels = await page.$$eval('#lab-record tbody tr td:first-child', (tds) => tds.map((t) => t.textContent));
+  assert.equal(labels.length, 12, labels.join());
+  assert.ok(labels.includes('gyroscope misalignment xy'), labels.join());
+  assert.ok(!labels.some((l) => l.startsWith('accelerometer')), labels.join());
+  const U = await page.$$eval('#lab-record tbody tr td:last-child', (tds) => tds.map((t) => t.textContent));
+  assert.ok(U.every((u) => u !== '-'), `U of every parameter: ${U}`);
+  assert.match(await page.textContent('main'), /reference_rate: the table's rates/);
+  await shot('run-rate-table');
+});
+
 test('the device list of 1000 devices comes in one request', async (t) => {
   const body = (i) => summaries(1000 + i, [0.01, -0.02, 0.015], `2025-${String(1 + (i % 12)).padStart(2, '0')}-01T00:00:00Z`);
   for (let i = 0; i < 1000; i += 8) {
