@@ -6,6 +6,7 @@
 #include "api/calibration_due.h"
 #include "api/drift.h"
 #include "api/rfc3339.h"
+#include "core/parallel.h"
 
 namespace imucal {
 namespace {
@@ -50,11 +51,13 @@ Result<json> ComposeFleet(Store& store, double now_unix_s) {
     if (!full) break;
     after = devices.back().serial;
   }
+  // Devices are independent, and the stores read on several connections at once.
+  std::vector<std::optional<Result<json>>> entries(devices.size());
+  ParallelFor(devices.size(), [&](std::size_t i) { entries[i] = Entry(store, devices[i], now_unix_s); });
   json list = json::array();
-  for (const DeviceRecord& d : devices) {
-    Result<json> entry = Entry(store, d, now_unix_s);
-    if (!entry.ok()) return entry.status();
-    list.push_back(std::move(entry.value()));
+  for (std::optional<Result<json>>& entry : entries) {
+    if (!entry->ok()) return entry->status();
+    list.push_back(std::move(entry->value()));
   }
   const std::size_t count = list.size();
   return json{{"devices", std::move(list)}, {"count", count}};
