@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "api/eigen_json.h"
+#include "api/noise_json.h"
 #include "core/adjustment.h"
 
 namespace imucal {
@@ -186,6 +187,11 @@ json Block(const Result<Errors>& errors, const std::string& basis, const json& a
   return block;
 }
 
+json ProfileJson(const LabContext& lab) {
+  return lab.profile ? json{{"document", lab.profile->document}, {"sources", lab.profile->sources}}
+                     : json(nullptr);
+}
+
 // The budget, the profile and both blocks into the document. `errors_with` gives
 // the errors the run shows with a gyroscope and accelerometer correction applied.
 void AddRecord(const Result<UncertaintyBudget>& budget, const LabContext& lab,
@@ -200,9 +206,7 @@ void AddRecord(const Result<UncertaintyBudget>& budget, const LabContext& lab,
     (*document)["uncertainty"] = nullptr;
     (*document)["uncertainty_note"] = budget.status().message();
   }
-  (*document)["profile"] =
-      lab.profile ? json{{"document", lab.profile->document}, {"sources", lab.profile->sources}}
-                  : json(nullptr);
+  (*document)["profile"] = ProfileJson(lab);
   const SensorCorrections none;  // identity, no offset
   (*document)["as_found"] =
       lab.applied ? Block(errors_with(lab.applied->accel, lab.applied->gyro),
@@ -250,6 +254,28 @@ void AddLabRecord(const std::vector<RateStep>& steps, const RateTableOptions& op
               return ErrorsOf(*e->full);
             },
             document);
+}
+
+void AddNoiseConformity(const RecordingAllan& allan, const LabContext& lab, json* document) {
+  (*document)["profile"] = ProfileJson(lab);
+  (*document)["conformity"] = nullptr;
+  if (!lab.profile) return;
+  const Tolerances& t = lab.profile->profile.tolerances;
+  std::vector<Judged> items;
+  for (int c = 0; c < kChannelCount; ++c) {
+    if (!allan.channels[c]) continue;
+    const int sensor = c / 3;
+    for (int term = 0; term < 3; ++term) {
+      const std::optional<double>& limit = (sensor == 0 ? t.accel_noise : t.gyro_noise)[term];
+      const NoiseTerm& n = TermOf(*allan.channels[c], term);
+      if (!limit || !n.resolved) continue;
+      items.push_back({std::string(sensor == 0 ? "accelerometer." : "gyroscope.") +
+                           kNoiseTermNames[term] + "." + char('x' + c % 3),
+                       UnitsOf(sensor, term).si, n.value, kCoverageFactor * (n.high - n.low) / 2,
+                       *limit});
+    }
+  }
+  if (!items.empty()) (*document)["conformity"] = ConformityJson(items, lab.profile->profile.decision_rule);
 }
 
 }  // namespace imucal

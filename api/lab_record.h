@@ -1,7 +1,7 @@
 // The lab record of a six-position or rate-table run (ISO/IEC 17025 7.8): its
 // uncertainty budget, its errors as found (with the correction the device was
 // using) and as left (with the run's own), and each judged against the device's
-// profile.
+// profile; and the noise terms of an Allan run judged against their limits.
 #pragma once
 
 #include <functional>
@@ -12,6 +12,7 @@
 
 #include "api/calibration_json.h"
 #include "api/profiles.h"
+#include "core/allan.h"
 #include "core/rate_table.h"
 #include "core/six_position.h"
 #include "core/uncertainty.h"
@@ -52,5 +53,13 @@ void AddLabRecord(const SixPositionCalibration& run, const SixPositionOptions& o
 void AddLabRecord(const std::vector<RateStep>& steps, const RateTableOptions& options,
                   const RateTableCalibration& run, UncertaintyInputs uncertainty,
                   const LabContext& lab, nlohmann::json* document);
+
+// Adds to an Allan document `profile` (or null) and `conformity`: each resolved
+// noise term whose limit the profile sets, judged by its decision rule with
+// U = k (high − low) / 2, half its 68 % chi-square interval expanded, and the
+// parameter named "gyroscope.random_walk.x" and so on; null without such a limit.
+// No as found or as left: a correction does not change the noise.
+void AddNoiseConformity(const RecordingAllan& allan, const LabContext& lab,
+                        nlohmann::json* document);
 
 }  // namespace imucal

@@ -64,6 +64,10 @@ json AxisJson(const std::optional<AxisRateCalibration>& a) {
 
 const NoiseTermUnits& UnitsOf(int sensor, int term) { return kUnits[sensor][term]; }
 
+const NoiseTerm& TermOf(const AllanAnalysis& a, int term) {
+  return term == 0 ? a.random_walk : term == 1 ? a.bias_instability : a.rate_random_walk;
+}
+
 json ToJson(const RecordingAllan& allan) {
   json channels = json::object();
   std::int64_t samples = 0;
@@ -82,13 +86,12 @@ json ToJson(const RecordingAllan& allan) {
                         {"high", p.high},
                         {"noise", Name(p.noise)}});
     }
+    json terms = json::object();
+    for (int t = 0; t < 3; ++t) terms[kNoiseTermNames[t]] = TermJson(TermOf(a, t), UnitsOf(sensor, t));
     channels[kChannelNames[c]] = {
         {"unit", sensor == 0 ? "m/s2" : "rad/s"},
         {"points", points},
-        {"noise_terms",
-         {{"random_walk", TermJson(a.random_walk, UnitsOf(sensor, 0))},
-          {"bias_instability", TermJson(a.bias_instability, UnitsOf(sensor, 1))},
-          {"rate_random_walk", TermJson(a.rate_random_walk, UnitsOf(sensor, 2))}}}};
+        {"noise_terms", terms}};
   }
   return {{"kind", "allan"},
           {"tau0_s", allan.tau0_s},

@@ -2,6 +2,8 @@
 // rate_table).
 #pragma once
 
+#include <array>
+
 #include <nlohmann/json.hpp>
 
 #include "core/allan.h"
@@ -18,6 +20,11 @@ struct NoiseTermUnits {
 // sensor 0 accelerometer, 1 gyroscope; term 0 random walk (N), 1 bias instability
 // (B), 2 rate random walk (K).
 const NoiseTermUnits& UnitsOf(int sensor, int term);
+
+// The terms' names in JSON, and in profiles' tolerances, by term index.
+inline constexpr std::array<const char*, 3> kNoiseTermNames = {"random_walk", "bias_instability",
+                                                               "rate_random_walk"};
+const NoiseTerm& TermOf(const AllanAnalysis& analysis, int term);
 
 // kind, tau0_s, samples, channels {Acc_X…Gyr_Z: {unit, points [{tau_s, cluster,
 // deviation, edf, low, high, noise}], noise_terms {random_walk, bias_instability,

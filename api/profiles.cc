@@ -2,6 +2,7 @@
 
 #include <vector>
 
+#include "api/noise_json.h"
 #include "api/rfc3339.h"
 #include "core/text_scan.h"
 
@@ -31,6 +32,12 @@ const std::vector<Member>& Members() {
       {"tolerances.gyroscope.bias_rad_s", T::kNumber, 0, 1},
       {"tolerances.gyroscope.scale_factor", T::kNumber, 0, 1},
       {"tolerances.gyroscope.misalignment_rad", T::kNumber, 0, 0.5},
+      {"tolerances.accelerometer.random_walk", T::kNumber, 0, 1},
+      {"tolerances.accelerometer.bias_instability", T::kNumber, 0, 1},
+      {"tolerances.accelerometer.rate_random_walk", T::kNumber, 0, 1},
+      {"tolerances.gyroscope.random_walk", T::kNumber, 0, 1},
+      {"tolerances.gyroscope.bias_instability", T::kNumber, 0, 1},
+      {"tolerances.gyroscope.rate_random_walk", T::kNumber, 0, 1},
       {"temperature_coefficients.accelerometer_bias_m_s2_per_c", T::kNumber, 0, 1},
       {"temperature_coefficients.gyroscope_bias_rad_s_per_c", T::kNumber, 0, 0.1},
   };
@@ -132,6 +139,11 @@ Profile FromDocument(const json& doc) {
   t.gyro_bias_rad_s = Number(doc, "tolerances.gyroscope.bias_rad_s");
   t.gyro_scale_factor = Number(doc, "tolerances.gyroscope.scale_factor");
   t.gyro_misalignment_rad = Number(doc, "tolerances.gyroscope.misalignment_rad");
+  for (int term = 0; term < 3; ++term) {
+    const std::string name = kNoiseTermNames[term];
+    t.accel_noise[term] = Number(doc, "tolerances.accelerometer." + name);
+    t.gyro_noise[term] = Number(doc, "tolerances.gyroscope." + name);
+  }
   p.accel_bias_tempco_m_s2_per_c = Number(doc, "temperature_coefficients.accelerometer_bias_m_s2_per_c");
   p.gyro_bias_tempco_rad_s_per_c = Number(doc, "temperature_coefficients.gyroscope_bias_rad_s_per_c");
   return p;

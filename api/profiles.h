@@ -6,6 +6,7 @@
 // new version, with who made it and when.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -23,6 +24,9 @@ struct Tolerances {
   std::optional<double> accel_bias_m_s2, accel_scale_factor, accel_misalignment_rad;
   std::optional<double> gyro_bias_rad_s, gyro_scale_factor;
   std::optional<double> gyro_misalignment_rad;  // judged where a run reports it (rate table)
+  // Upper limits of the noise terms an Allan run reads (core/allan.h), in its SI
+  // units: random walk, bias instability, rate random walk.
+  std::array<std::optional<double>, 3> accel_noise, gyro_noise;
 };
 
 struct Profile {
@@ -37,7 +41,8 @@ struct Profile {
 // The document a client sends (POST .../profile) checked and in canonical form:
 // {model (devices only), owner, notes, calibration_interval_days, decision_rule,
 // tolerances {accelerometer {bias_m_s2, scale_factor, misalignment_rad},
-// gyroscope {bias_rad_s, scale_factor, misalignment_rad}}, temperature_coefficients
+// gyroscope {bias_rad_s, scale_factor, misalignment_rad}, and for each sensor the
+// noise terms random_walk, bias_instability, rate_random_walk}, temperature_coefficients
 // {accelerometer_bias_m_s2_per_c, gyroscope_bias_rad_s_per_c}}, every member
 // optional. kMalformed names the field (and the line and column of a JSON syntax
 // error); kInvalidInput a value out of bounds.

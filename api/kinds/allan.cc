@@ -2,6 +2,7 @@
 // recording (core/allan.h).
 #include "api/exports.h"
 #include "api/kinds/kind_fields.h"
+#include "api/lab_record.h"
 #include "api/noise_json.h"
 #include "api/run_kind.h"
 #include "core/allan.h"
@@ -49,6 +50,15 @@ class Allan final : public RunKind {
     // options for the content hash's sake (its form is older than kinds as modules).
     out.options = kinds::CanonicalOptions(name(), "standard", kinds::ReadSite(in.fields), units, 2.5);
     out.options["rate_hz"] = rate_hz ? json(*rate_hz) : json(nullptr);
+    out.document["product_code"] =
+        recording->product_code.empty() ? json(nullptr) : json(recording->product_code);
+    LabContext lab;
+    if (in.lab) {
+      Result<LabContext> read = in.lab(recording->product_code);
+      if (!read.ok()) return read.status();
+      lab = std::move(read.value());
+    }
+    AddNoiseConformity(*allan, lab, &out.document);
     return out;
   }
 

@@ -344,6 +344,25 @@ test('a rate-table run shows the gyroscope\'s lab record, with the uncertainty o
   await shot('run-rate-table');
 });
 
+test('an Allan run shows its noise terms against the limits of the device\'s profile', async () => {
+  await post('/v1/devices/SIM00009/profile', JSON.stringify({ decision_rule: 'simple',
+    tolerances: { gyroscope: { random_walk: 1e-2 }, accelerometer: { random_walk: 1e-6 } } }), keys.admin);
+  const dir = path.join(work, 'static');
+  execFileSync(imucal, ['simulate', '--kind', 'static', '--out', dir, '--unit', '9', '--seconds', '1200',
+                        '--rate-hz', '10', '--device-id', 'SIM00009']);
+  const run = await uploadDir(dir, { kind: 'allan' });
+  await page.goto(`${base}/devices/SIM00009/runs/${run}`);
+  await useKey(keys.read);
+  await page.waitForSelector('#noise-terms');
+  const rows = await page.$$eval('#noise-terms tbody tr', (trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  const walks = rows.filter((r) => r[1] === 'random_walk');
+  assert.equal(walks.length, 6, rows.join('\n'));
+  // MEMS densities: the gyroscope's far below 1e-2 rad/s/sqrt(Hz), the accelerometer's far above 1e-6.
+  for (const r of walks) assert.equal(r[5], r[0].startsWith('Gyr') ? 'pass' : 'fail', r.join(' | '));
+  assert.match(await page.textContent('main'), /Noise terms judged against the device's profile: fail/);
+  await shot('run-allan-limits');
+});
+
 test('the device list of 1000 devices comes in one request', async (t) => {
   const body = (i) => summaries(1000 + i, [0.01, -0.02, 0.015], `2025-${String(1 + (i % 12)).padStart(2, '0')}-01T00:00:00Z`);
   for (let i = 0; i < 1000; i += 8) {

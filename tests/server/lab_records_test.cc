@@ -398,6 +398,47 @@ TEST_F(LabRecordsTest, RateTableRunsKeepALabRecordAndGetACertificate) {
   EXPECT_EQ(text.find("accelerometer bias"), std::string::npos);
 }
 
+// An Allan run of an IMU with known noise, judged against its device's limits: a
+// gyroscope angle random walk limit twice the simulated density passes, an
+// accelerometer velocity random walk limit half of it fails, each with the U of its
+// chi-square interval.
+TEST_F(LabRecordsTest, AllanRunsJudgeTheirNoiseTermsAgainstTheProfilesLimits) {
+  ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 90);
+  imu.spike_probability = 0;
+  const json limits = {{"decision_rule", "guarded"},
+                       {"tolerances", {{"gyroscope", {{"random_walk", 2 * imu.gyro_noise_density}}},
+                                       {"accelerometer", {{"random_walk", imu.accel_noise_density / 2}}}}}};
+  ASSERT_EQ(PostJson("/v1/devices/NOISE-1/profile", limits.dump(), admin_)->status, 201);
+  StaticSimulation sim;
+  sim.seconds = 1200;
+  sim.rate_hz = 10;
+  sim.seed = 91;
+  sim.device_id = "NOISE-1";
+  RunFiles files;
+  files.files.push_back({"static.txt", WriteXsensText(SimulateStatic(imu, sim), {})});
+  httplib::Result r = Upload("NOISE-1", files, {{"kind", "allan"}});
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json run = Json(r);
+  ASSERT_TRUE(run["conformity"].is_object()) << run.dump();
+  EXPECT_EQ(run["conformity"]["verdict"], "fail");
+  EXPECT_EQ(run["profile"]["sources"]["device"]["version"], 1);
+  std::set<std::string> judged;
+  for (const json& p : run["conformity"]["parameters"]) {
+    const std::string id = p["parameter"];
+    judged.insert(id);
+    EXPECT_EQ(p["verdict"], id.starts_with("gyroscope") ? "pass" : "fail") << p.dump();
+    const std::string channel = std::string(id.starts_with("gyroscope") ? "Gyr_" : "Acc_") +
+                                char(std::toupper(id.back()));
+    const json& term = run["channels"][channel]["noise_terms"]["random_walk"];
+    EXPECT_EQ(p["value"], term["value"]) << id;
+    EXPECT_NEAR(p["expanded_uncertainty"].get<double>(),
+                term["high"].get<double>() - term["low"].get<double>(), 1e-15) << id;
+  }
+  EXPECT_EQ(judged, (std::set<std::string>{"accelerometer.random_walk.x", "accelerometer.random_walk.y",
+                                           "accelerometer.random_walk.z", "gyroscope.random_walk.x",
+                                           "gyroscope.random_walk.y", "gyroscope.random_walk.z"}));
+}
+
 TEST_F(LabRecordsTest, CertificateNumbersAreUniqueAndKeptByTheirRuns) {
   const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 70);
   const json a1 = UploadOk("NUM-A", Exports(imu, 71, "NUM-A"), "2026-10-01T00:00:00Z");
