@@ -12,11 +12,12 @@
 #include "core/simulator.h"
 #include "core/uncertainty.h"
 #include "core/units.h"
-#include "core/xsens_reader.h"
-#include "core/xsens_writer.h"
+#include "tests/core/simulated_poses.h"
 
 namespace imucal {
 namespace {
+
+using testing::Coverage;
 
 constexpr double kMountingDeg = 0.05;
 constexpr double kReferencePpm = 60;
@@ -52,14 +53,9 @@ Session SimulatedSession(std::uint64_t seed) {
   sim.rate_error = std::normal_distribution<double>(0, kReferencePpm * 1e-6)(rng);
   const std::vector<SimulatedRateStep> session = SimulateRateTable(out.imu, sim);
   for (std::size_t i = 0; i < session.size(); ++i) {
-    const std::string name = "step" + std::to_string(i) + ".txt";
-    Result<Recording> rec = ReadXsensText(WriteXsensText(session[i].table, {}), name, {});
-    EXPECT_TRUE(rec.ok()) << rec.status().message();
-    if (!rec.ok()) return out;
-    Result<PositionSummary> summary = SummarizePosition(*rec, RateStepSummaryOptions({}));
-    EXPECT_TRUE(summary.ok()) << summary.status().message();
-    if (!summary.ok()) return out;
-    out.steps.push_back({*summary, session[i].axis, session[i].rate_deg_s * kRadPerDeg});
+    out.steps.push_back({testing::SummarizeTable(session[i].table, "step" + std::to_string(i),
+                                                 RateStepSummaryOptions({})),
+                         session[i].axis, session[i].rate_deg_s * kRadPerDeg});
   }
   Result<RateTableCalibration> cal = CalibrateRateTable(out.steps, Options());
   EXPECT_TRUE(cal.ok() && cal->full) << cal.status().message();
@@ -70,15 +66,6 @@ Session SimulatedSession(std::uint64_t seed) {
   if (budget.ok()) out.budget = *budget;
   return out;
 }
-
-struct Coverage {
-  int inside = 0, total = 0;
-  void Add(double error, double standard_uncertainty) {
-    inside += std::abs(error) <= kCoverageFactor * standard_uncertainty;
-    ++total;
-  }
-  double fraction() const { return static_cast<double>(inside) / total; }
-};
 
 // 300 sessions give 900 cases per axis quantity and 1800 misalignments: the
 // window 93–97 % is about 2.8 and 3.9 binomial standard deviations either side of

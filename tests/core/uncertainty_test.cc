@@ -16,6 +16,8 @@
 namespace imucal {
 namespace {
 
+using testing::Coverage;
+
 constexpr double kFixtureDeg = 0.05;
 
 struct Simulated {
@@ -54,15 +56,6 @@ Simulated SimulatedRun(std::uint64_t seed) {
   if (budget.ok()) out.budget = *budget;
   return out;
 }
-
-struct Coverage {
-  int inside = 0, total = 0;
-  void Add(double error, double standard_uncertainty) {
-    inside += std::abs(error) <= kCoverageFactor * standard_uncertainty;
-    ++total;
-  }
-  double fraction() const { return static_cast<double>(inside) / total; }
-};
 
 // JCGM 100 §6.2: with k = 2 the interval covers about 95 % of the truth. Over
 // 400 runs each group has 1200 or more cases, so the window 93–97 % is about 2.5
