@@ -193,7 +193,7 @@ json ProfileJson(const LabContext& lab) {
 }
 
 // The budget, the profile and both blocks into the document. `errors_with` gives
-// the errors the run shows with a gyroscope and accelerometer correction applied.
+// the errors the run shows with an accelerometer and a gyroscope correction applied.
 void AddRecord(const Result<UncertaintyBudget>& budget, const LabContext& lab,
                const Correction& own_accel, const Correction& own_gyro,
                const std::function<Result<Errors>(const Correction&, const Correction&)>& errors_with,

@@ -183,6 +183,7 @@ Result<GyroUncertainty> Refit(std::vector<RateStep> steps, const RateTableOption
   }
   Result<RateTableCalibration> moved = CalibrateRateTable(steps, options);
   if (!moved.ok()) return moved.status();
+  if (!moved->full) return Status::Internal("the refit of the moved steps has no full model");
   const RateTableCalibration::Full& f = *moved->full;
   return GyroUncertainty{(f.bias - full.bias).cwiseAbs(),
                          Eigen::Vector3d((f.scale_factor - full.scale_factor).cwiseAbs()),

@@ -52,13 +52,9 @@ class Allan final : public RunKind {
     out.options["rate_hz"] = rate_hz ? json(*rate_hz) : json(nullptr);
     out.document["product_code"] =
         recording->product_code.empty() ? json(nullptr) : json(recording->product_code);
-    LabContext lab;
-    if (in.lab) {
-      Result<LabContext> read = in.lab(recording->product_code);
-      if (!read.ok()) return read.status();
-      lab = std::move(read.value());
-    }
-    AddNoiseConformity(*allan, lab, &out.document);
+    Result<LabContext> lab = kinds::ReadLabContext(in, recording->product_code);
+    if (!lab.ok()) return lab.status();
+    AddNoiseConformity(*allan, *lab, &out.document);
     return out;
   }
 

@@ -20,6 +20,10 @@ FieldSpec GravityField() {
 FieldSpec OutlierThresholdField() {
   return {.name = "outlier_threshold", .type = FieldType::kNumber, .min = 0, .max = 100};
 }
+Result<LabContext> ReadLabContext(const RunInputs& in, const std::string& product_code) {
+  if (!in.lab) return LabContext{};
+  return in.lab(product_code);
+}
 FieldSpec FixtureUncertaintyField() {
   return {.name = "fixture_uncertainty_deg", .type = FieldType::kNumber, .min = 0, .max = 5};
 }

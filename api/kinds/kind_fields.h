@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/run_fields.h"
+#include "api/run_kind.h"
 #include "core/uncertainty.h"
 #include "core/units.h"
 
@@ -23,6 +24,10 @@ FieldSpec AccelUnitField(bool counts);  // accel_unit: m/s2, g (and counts)
 FieldSpec GyroUnitField(bool counts);   // gyro_unit: rad/s, deg/s (and counts)
 // fixture_uncertainty_deg, 0..5: the uncertainty budget's orientation term.
 FieldSpec FixtureUncertaintyField();
+
+// What the device is held to and was using, from the request's source (none for
+// /v1/calibrate), for recordings that name `product_code`.
+Result<LabContext> ReadLabContext(const RunInputs& in, const std::string& product_code);
 
 // fixture_uncertainty_deg into the budget's inputs and, when given, the options.
 void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,

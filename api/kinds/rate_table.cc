@@ -144,13 +144,9 @@ class RateTable final : public RunKind {
       uncertainty.reference_rate_ppm = *ppm;
       out.options["reference_rate_uncertainty_ppm"] = *ppm;
     }
-    LabContext lab;
-    if (in.lab) {
-      Result<LabContext> read = in.lab(product_code);
-      if (!read.ok()) return read.status();
-      lab = std::move(read.value());
-    }
-    AddLabRecord(steps, options, *cal, uncertainty, lab, &out.document);
+    Result<LabContext> lab = kinds::ReadLabContext(in, product_code);
+    if (!lab.ok()) return lab.status();
+    AddLabRecord(steps, options, *cal, uncertainty, *lab, &out.document);
     json listed = json::array();
     for (const ManifestEntry& e : *manifest) {
       listed.push_back({{"file", e.file}, {"axis", Name(e.axis)}, {"rate_deg_s", e.rate_deg_s}});

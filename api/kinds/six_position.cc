@@ -85,13 +85,9 @@ class SixPosition final : public RunKind {
       out.options["gravity_uncertainty_m_s2"] = *gravity;
     }
     if (options.mode == Mode::kStandard) {
-      LabContext lab;
-      if (in.lab) {
-        Result<LabContext> read = in.lab(product_code);
-        if (!read.ok()) return read.status();
-        lab = std::move(read.value());
-      }
-      AddLabRecord(*cal, options, uncertainty, lab, &out.document);
+      Result<LabContext> lab = kinds::ReadLabContext(in, product_code);
+      if (!lab.ok()) return lab.status();
+      AddLabRecord(*cal, options, uncertainty, *lab, &out.document);
     }
     const json& positions = out.document["positions"];
     for (std::size_t i = 0; i < positions.size(); ++i) {
