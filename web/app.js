@@ -497,20 +497,23 @@ async function runView(serial, runId) {
       if (name.startsWith('Gyr')) series[name] = c.points.map((p) => ({ x: p.tau_s, y: p.deviation, lo: p.low, hi: p.high }));
     }
     nodes.push(h('h2', {}, 'Allan deviation'), Charts.logLog({ title: 'Gyroscope overlapping Allan deviation', xlabel: 'τ (s)', unit: 'rad/s', series }));
-    // Each term against its limit in the device's profile, where one is set.
-    const judged = (name, term) => {
+    // Each term against its limit in the device's profile, where one is set, in the
+    // datasheet unit its value is shown in (the limit is SI).
+    const judged = (name, term, t) => {
       const id = `${name.startsWith('Acc') ? 'accelerometer' : 'gyroscope'}.${term}.${name.slice(-1).toLowerCase()}`;
       const p = r.conformity && r.conformity.parameters.find((q) => q.parameter === id);
-      return p ? [`${Charts.fmt(p.tolerance)} ${p.unit}`, `${Charts.fmt(p.expanded_uncertainty)} ${p.unit}`, p.verdict] : ['-', '-', '-'];
+      if (!p || !t.resolved) return ['-', '-', '-'];
+      const k = t.value ? t.in.value / t.value : 1;
+      return [`${Charts.fmt(p.tolerance * k)} ${t.in.unit}`, `${Charts.fmt(p.expanded_uncertainty * k)} ${t.in.unit}`, p.verdict];
     };
     const rows = [];
     for (const [name, c] of Object.entries(r.channels)) {
       for (const [term, t] of Object.entries(c.noise_terms)) {
         rows.push([name, term, t.resolved ? `${Charts.fmt(t.in.value)} ${t.in.unit}` : `not resolved: ${t.reason}`,
-                   ...(r.conformity ? judged(name, term) : [])]);
+                   ...(r.conformity ? judged(name, term, t) : [])]);
       }
     }
-    const noise = Charts.table(['channel', 'term', 'value', ...(r.conformity ? ['limit (SI)', 'U (k = 2)', 'verdict'] : [])], rows);
+    const noise = Charts.table(['channel', 'term', 'value', ...(r.conformity ? ['limit', 'U (k = 2)', 'verdict'] : [])], rows);
     noise.id = 'noise-terms';
     nodes.push(noise, h('p', { class: 'muted' }, r.conformity
       ? `Noise terms judged against the device's profile: ${r.conformity.verdict}. Decision rule: ${r.conformity.rule_text}.`

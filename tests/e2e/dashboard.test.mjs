@@ -358,7 +358,11 @@ test('an Allan run shows its noise terms against the limits of the device\'s pro
   const walks = rows.filter((r) => r[1] === 'random_walk');
   assert.equal(walks.length, 6, rows.join('\n'));
   // MEMS densities: the gyroscope's far below 1e-2 rad/s/sqrt(Hz), the accelerometer's far above 1e-6.
-  for (const r of walks) assert.equal(r[5], r[0].startsWith('Gyr') ? 'pass' : 'fail', r.join(' | '));
+  for (const r of walks) {
+    assert.equal(r[5], r[0].startsWith('Gyr') ? 'pass' : 'fail', r.join(' | '));
+    // The limit in the unit the value is shown in: 1e-2 rad/s/sqrt(Hz) is 34.38 deg/sqrt(h).
+    if (r[0].startsWith('Gyr')) assert.match(r[3], /^34\.38 deg\/sqrt\(h\)$/, r.join(' | '));
+  }
   assert.match(await page.textContent('main'), /Noise terms judged against the device's profile: fail/);
   await shot('run-allan-limits');
 });
