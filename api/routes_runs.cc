@@ -212,7 +212,7 @@ Reply RunSamples(ApiContext& c, const Call& call) {
   if (Result<AccelUnit> a = ParseAccelUnit(options.value("accel_unit", "m/s2")); a.ok()) units.accel = *a;
   if (Result<GyroUnit> g = ParseGyroUnit(options.value("gyro_unit", "rad/s")); g.ok()) units.gyro = *g;
   const double threshold = options.value("outlier_threshold", 2.5);
-  Result<Recording> recording = ReadXsensText(**content, file, units, {.time = false});
+  Result<Recording> recording = ReadXsensText(**content, file, units, {.time = ReadColumns::Time::kSkip});
   if (!recording.ok()) return Problem(Status::Internal(recording.status().message()));
   constexpr std::size_t kMaxPoints = 20000;
   const std::size_t n = recording->size();

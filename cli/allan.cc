@@ -23,14 +23,16 @@ constexpr const char* kUsage =
     "  unless --rate-hz gives it.";
 
 // A one-sensor "t x y z" file as a recording whose other sensor is missing.
-Result<Recording> ReadTriaxial(std::string_view text, const std::string& path,
-                               const std::string& sensor, const InputUnits& units) {
+Result<Recording> ReadTriaxial(const std::string& path, const std::string& sensor,
+                               const InputUnits& units) {
   if (sensor != "accel" && sensor != "gyro") {
     return Status::InvalidInput("--triaxial: '" + sensor + "' is not one of accel, gyro");
   }
   const bool gyro = sensor == "gyro";
+  Result<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
   Result<TriaxialSeries> series =
-      ReadTriaxialText(text, path, gyro ? ToSI(units.gyro) : ToSI(units.accel));
+      ReadTriaxialText(*text, path, gyro ? ToSI(units.gyro) : ToSI(units.accel));
   if (!series.ok()) return series.status();
   Recording r;
   r.source = path;
@@ -64,15 +66,18 @@ int Allan(int argc, char** argv) {
   }
   if (*rate_hz && !(**rate_hz > 0)) return Fail("allan", "--rate-hz must be positive", 2);
   const std::string& path = args->positional().front();
-  Result<MappedFile> file = MappedFile::Open(path);
-  if (!file.ok()) return Fail("allan", file.status().message());
   const std::optional<std::string> triaxial = args->Get("triaxial");
-  Result<Recording> recording = triaxial ? ReadTriaxial(file->text(), path, *triaxial, *units)
-                                         : ReadXsensText(file->text(), path, *units, {.temperature = false});
+  // The times are read only to find the rate where neither --rate-hz nor the
+  // header gives it.
+  const ReadColumns columns = {
+      .time = *rate_hz ? ReadColumns::Time::kSkip : ReadColumns::Time::kWithoutRate,
+      .temperature = false};
+  Result<Recording> recording = triaxial ? ReadTriaxial(path, *triaxial, *units)
+                                         : ReadRecording(path, *units, columns);
   if (!recording.ok()) return Fail("allan", recording.status().message());
   Result<double> tau0 = *rate_hz ? Result<double>(1 / **rate_hz) : SampleInterval(*recording);
   if (!tau0.ok()) return Fail("allan", tau0.status().message() + " (--rate-hz)");
-  Result<RecordingAllan> allan = AnalyzeRecordingAllan(*recording, *tau0);
+  Result<RecordingAllan> allan = AnalyzeRecordingAllan(std::move(recording.value()), *tau0);
   if (!allan.ok()) return Fail("allan", allan.status().message());
   if (args->Has("json")) {
     std::cout << ToJson(*allan).dump(2) << "\n";

@@ -79,17 +79,12 @@ int Calibrate(int argc, char** argv) {
     }
     paths.emplace_back(arg.substr(eq + 1), label);
   }
-  std::vector<MappedFile> files;
-  std::vector<RecordingText> inputs;
-  for (const auto& [path, label] : paths) {
-    Result<MappedFile> file = MappedFile::Open(path);
-    if (!file.ok()) return Fail("calibrate", file.status().message());
-    files.push_back(std::move(file.value()));
-    inputs.push_back({path, files.back().text(), label});
-  }
-  Result<std::vector<PositionSummary>> positions =
-      SummarizeRecordings(inputs, units, summary_options);
+  Result<std::vector<PositionSummary>> positions = SummarizeRecordings(
+      paths.size(),
+      [&](std::size_t i, ReadColumns columns) { return ReadRecording(paths[i].first, units, columns); },
+      summary_options);
   if (!positions.ok()) return Fail("calibrate", positions.status().message());
+  for (std::size_t i = 0; i < paths.size(); ++i) (*positions)[i].label = paths[i].second;
   Result<SixPositionCalibration> calibration = CalibrateSixPosition(std::move(positions.value()), options);
   if (!calibration.ok()) return Fail("calibrate", calibration.status().message());
 

@@ -2,17 +2,24 @@
 #include "cli/file_io.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 namespace imucal::cli {
+namespace {
 
-Result<MappedFile> MappedFile::Open(const std::string& path) {
+// Small enough to be reused from the heap by the next file, large enough that a
+// system call moves hundreds of lines.
+constexpr std::size_t kPieceBytes = 64 * 1024;
+
+}  // namespace
+
+Result<InputFile> InputFile::Open(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return Status::InvalidInput(path + ": cannot open: " + std::strerror(errno));
   struct stat st;
@@ -20,33 +27,53 @@ Result<MappedFile> MappedFile::Open(const std::string& path) {
     ::close(fd);
     return Status::InvalidInput(path + ": not a regular file");
   }
-  const std::size_t size = static_cast<std::size_t>(st.st_size);
-  void* data = nullptr;
-  if (size > 0) {
-    data = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-    if (data == MAP_FAILED) {
-      const int error = errno;
-      ::close(fd);
-      return Status::InvalidInput(path + ": cannot read: " + std::strerror(error));
+  return InputFile(path, fd, static_cast<std::size_t>(st.st_size));
+}
+
+InputFile::InputFile(InputFile&& other) noexcept
+    : path_(std::move(other.path_)), fd_(other.fd_), size_(other.size_) {
+  other.fd_ = -1;
+}
+
+InputFile::~InputFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Status InputFile::Read(const std::function<Status(std::string_view piece)>& consume) {
+  const std::unique_ptr<char[]> buffer(new char[kPieceBytes]);
+  while (true) {
+    const ssize_t n = ::read(fd_, buffer.get(), kPieceBytes);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return Status::InvalidInput(path_ + ": cannot read: " + std::strerror(errno));
+    if (n == 0) return Status::Ok();
+    if (Status s = consume(std::string_view(buffer.get(), static_cast<std::size_t>(n))); !s.ok()) {
+      return s;
     }
   }
-  ::close(fd);
-  return MappedFile(data, size);
 }
 
-MappedFile::MappedFile(MappedFile&& other) noexcept : data_(other.data_), size_(other.size_) {
-  other.data_ = nullptr;
-  other.size_ = 0;
-}
-
-MappedFile::~MappedFile() {
-  if (data_ != nullptr) ::munmap(data_, size_);
+Result<Recording> ReadRecording(const std::string& path, const InputUnits& units,
+                                ReadColumns columns) {
+  Result<InputFile> file = InputFile::Open(path);
+  if (!file.ok()) return file.status();
+  XsensTextReader reader(path, units, columns, file->size());
+  if (Status s = file->Read([&](std::string_view piece) { return reader.Add(piece); }); !s.ok()) {
+    return s;
+  }
+  return reader.Finish();
 }
 
 Result<std::string> ReadFile(const std::string& path) {
-  Result<MappedFile> file = MappedFile::Open(path);
+  Result<InputFile> file = InputFile::Open(path);
   if (!file.ok()) return file.status();
-  return std::string(file->text());
+  std::string content;
+  content.reserve(file->size());
+  Status s = file->Read([&](std::string_view piece) {
+    content.append(piece);
+    return Status::Ok();
+  });
+  if (!s.ok()) return s;
+  return content;
 }
 
 Status WriteFile(const std::string& path, const std::string& content) {

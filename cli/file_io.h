@@ -1,28 +1,41 @@
-// Whole-file reads and writes for the CLI (core never touches the file system).
+// File reading and writing for the CLI (core never touches the file system).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 
+#include "core/recording.h"
 #include "core/status.h"
+#include "core/xsens_reader.h"
 
 namespace imucal::cli {
 
-// A file's content, mapped read-only: no copy of a recording is made before parsing.
-class MappedFile {
+// A regular file opened for reading. Read hands its content to `consume` in
+// pieces, read one after another into one buffer: a file of any size costs that
+// buffer's memory, not its own, and no page of it is mapped.
+class InputFile {
  public:
-  static Result<MappedFile> Open(const std::string& path);
-  MappedFile(MappedFile&& other) noexcept;
-  MappedFile& operator=(MappedFile&&) = delete;
-  ~MappedFile();
+  static Result<InputFile> Open(const std::string& path);
+  InputFile(InputFile&& other) noexcept;
+  InputFile& operator=(InputFile&&) = delete;
+  ~InputFile();
 
-  std::string_view text() const { return {static_cast<const char*>(data_), size_}; }
+  std::size_t size() const { return size_; }
+  // Errors name the path; the first error `consume` returns ends the reading.
+  Status Read(const std::function<Status(std::string_view piece)>& consume);
 
  private:
-  MappedFile(void* data, std::size_t size) : data_(data), size_(size) {}
-  void* data_;
+  InputFile(std::string path, int fd, std::size_t size)
+      : path_(std::move(path)), fd_(fd), size_(size) {}
+  std::string path_;
+  int fd_;
   std::size_t size_;
 };
+
+// An Xsens export or named-column CSV, read piece by piece (XsensTextReader).
+Result<Recording> ReadRecording(const std::string& path, const InputUnits& units,
+                                ReadColumns columns = {});
 
 Result<std::string> ReadFile(const std::string& path);
 Status WriteFile(const std::string& path, const std::string& content);

@@ -80,15 +80,15 @@ int MultiPosition(int argc, char** argv) {
   options.accel_in_si = accel_unit->si;
   options.gyro_in_si = gyro_unit->si;
 
-  Result<MappedFile> accel_file = MappedFile::Open(*accel_path);
-  if (!accel_file.ok()) return Fail("multipos", accel_file.status().message());
-  Result<MappedFile> gyro_file = MappedFile::Open(*gyro_path);
-  if (!gyro_file.ok()) return Fail("multipos", gyro_file.status().message());
-  Result<TriaxialSeries> accel = ReadSensorText(accel_file->text(), *accel_path,
-                                                Sensor::kAccelerometer, accel_unit->to_si);
+  Result<std::string> accel_text = ReadFile(*accel_path);
+  if (!accel_text.ok()) return Fail("multipos", accel_text.status().message());
+  Result<std::string> gyro_text = ReadFile(*gyro_path);
+  if (!gyro_text.ok()) return Fail("multipos", gyro_text.status().message());
+  Result<TriaxialSeries> accel =
+      ReadSensorText(*accel_text, *accel_path, Sensor::kAccelerometer, accel_unit->to_si);
   if (!accel.ok()) return Fail("multipos", accel.status().message());
   Result<TriaxialSeries> gyro =
-      ReadSensorText(gyro_file->text(), *gyro_path, Sensor::kGyroscope, gyro_unit->to_si);
+      ReadSensorText(*gyro_text, *gyro_path, Sensor::kGyroscope, gyro_unit->to_si);
   if (!gyro.ok()) return Fail("multipos", gyro.status().message());
   Result<MultiPositionCalibration> cal = CalibrateMultiPosition(*accel, *gyro, options);
   if (!cal.ok()) return Fail("multipos", cal.status().message());

@@ -85,16 +85,10 @@ int RateTable(int argc, char** argv) {
   options.latitude_deg = *latitude;
   summary.outlier_threshold = *threshold;
 
-  std::vector<MappedFile> files;
-  std::vector<RecordingText> inputs;
-  for (const StepArg& s : step_args) {
-    Result<MappedFile> file = MappedFile::Open(s.path);
-    if (!file.ok()) return Fail("ratetable", file.status().message());
-    files.push_back(std::move(file.value()));
-    inputs.push_back({s.path, files.back().text(), std::nullopt});
-  }
-  Result<std::vector<PositionSummary>> summaries =
-      SummarizeRecordings(inputs, *units, RateStepSummaryOptions(summary));
+  Result<std::vector<PositionSummary>> summaries = SummarizeRecordings(
+      step_args.size(),
+      [&](std::size_t i, ReadColumns columns) { return ReadRecording(step_args[i].path, *units, columns); },
+      RateStepSummaryOptions(summary));
   if (!summaries.ok()) return Fail("ratetable", summaries.status().message());
   std::vector<RateStep> steps;
   for (std::size_t i = 0; i < step_args.size(); ++i) {

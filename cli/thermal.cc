@@ -60,9 +60,7 @@ int Thermal(int argc, char** argv) {
   options.temperature_lag_s = *lag;
   options.bin_width_c = *width;
   const std::string& path = args->positional().front();
-  Result<MappedFile> file = MappedFile::Open(path);
-  if (!file.ok()) return Fail("thermal", file.status().message());
-  Result<Recording> recording = ReadXsensText(file->text(), path, *units);
+  Result<Recording> recording = ReadRecording(path, *units);
   if (!recording.ok()) return Fail("thermal", recording.status().message());
   Result<ThermalCalibration> fit = FitThermal(*recording, options);
   if (!fit.ok()) return Fail("thermal", fit.status().message());

@@ -74,13 +74,19 @@ PowerLawNoise Dominant(const Eigen::Vector3d& parts) {
   return kByTerm[largest];
 }
 
-// Sets each point's edf and interval for its noise type.
-void SetIntervals(std::vector<AllanPoint>* points, std::int64_t phase_points) {
+// Sets each point's edf for its noise type.
+void SetEdf(std::vector<AllanPoint>* points, std::int64_t phase_points) {
   for (AllanPoint& p : *points) {
     // The approximations are for the usual ranges; the edf never exceeds the
     // number of second differences, nor falls below one.
     p.edf = std::clamp(OverlappingAllanEdf(p.noise, phase_points, p.cluster), 1.0,
                        static_cast<double>(phase_points - 2 * p.cluster));
+  }
+}
+
+// Sets each point's interval from its edf.
+void SetIntervals(std::vector<AllanPoint>* points) {
+  for (AllanPoint& p : *points) {
     p.low = p.deviation * std::sqrt(p.edf / ChiSquareQuantile(kUpperTail, p.edf));
     p.high = p.deviation * std::sqrt(p.edf / ChiSquareQuantile(kLowerTail, p.edf));
   }
@@ -130,18 +136,20 @@ std::vector<std::int64_t> AllanClusterSizes(std::int64_t phase_points, int per_d
   return sizes;
 }
 
-std::vector<double> PhaseFromRate(std::span<const double> rate, double tau0_s) {
+std::vector<double> PhaseFromRate(std::vector<double> rate, double tau0_s) {
   long double sum = 0;
   for (double y : rate) sum += y;
   const long double mean = rate.empty() ? 0 : sum / rate.size();
-  std::vector<double> phase(rate.size() + 1);
+  const std::size_t n = rate.size();
+  rate.push_back(0);
   long double x = 0;
-  phase[0] = 0;
-  for (std::size_t k = 0; k < rate.size(); ++k) {
-    x += (rate[k] - mean) * tau0_s;
-    phase[k + 1] = static_cast<double>(x);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double y = rate[k];
+    rate[k] = static_cast<double>(x);
+    x += (y - mean) * tau0_s;
   }
-  return phase;
+  rate[n] = static_cast<double>(x);
+  return rate;
 }
 
 double AllanDeviation(std::span<const double> phase, double tau0_s, std::int64_t m) {
@@ -156,12 +164,23 @@ double AllanDeviation(std::span<const double> phase, double tau0_s, std::int64_t
   return std::sqrt(sum / (2.0 * terms * tau * tau));
 }
 
+__attribute__((target_clones("avx2", "default")))
 double OverlappingAllanDeviation(std::span<const double> phase, double tau0_s,
                                  std::int64_t m) {
   const auto n = static_cast<std::int64_t>(phase.size());
   const double* x = phase.data();
-  double sum = 0;
-  for (std::int64_t i = 0; i + 2 * m < n; ++i) {
+  // Four partial sums, which the compiler keeps in vector registers: the loop is
+  // the whole cost of a long recording's curve.
+  double partial[4] = {0, 0, 0, 0};
+  std::int64_t i = 0;
+  for (; i + 3 + 2 * m < n; i += 4) {
+    for (int j = 0; j < 4; ++j) {
+      const double d = x[i + j + 2 * m] - 2 * x[i + j + m] + x[i + j];
+      partial[j] += d * d;
+    }
+  }
+  double sum = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+  for (; i + 2 * m < n; ++i) {
     const double d = x[i + 2 * m] - 2 * x[i + m] + x[i];
     sum += d * d;
   }
@@ -201,7 +220,7 @@ double OverlappingAllanEdf(PowerLawNoise noise, std::int64_t phase_points, std::
   return 1;
 }
 
-Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
+Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
                                    const std::string& what) {
   if (!(tau0_s > 0) || !std::isfinite(tau0_s)) {
     return Status::InvalidInput(what + ": the sample interval must be a positive number of "
@@ -222,7 +241,7 @@ Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
   AllanAnalysis out;
   out.tau0_s = tau0_s;
   out.samples = static_cast<std::int64_t>(rate.size());
-  const std::vector<double> phase = PhaseFromRate(rate, tau0_s);
+  const std::vector<double> phase = PhaseFromRate(std::move(rate), tau0_s);
   const auto phase_points = static_cast<std::int64_t>(phase.size());
   for (std::int64_t m : AllanClusterSizes(phase_points)) {
     AllanPoint p;
@@ -239,7 +258,7 @@ Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
   // The noise types set the edf, and the edf the fit's weights (the variance of a
   // χ² variance estimate is 2σ⁴/edf): a few rounds settle both.
   NoiseModel model;
-  SetIntervals(&out.points, phase_points);
+  SetEdf(&out.points, phase_points);
   for (int round = 0; round < 3; ++round) {
     std::vector<double> weights;
     for (const AllanPoint& p : out.points) {
@@ -248,8 +267,9 @@ Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
     }
     model = FitNoiseModel(out.points, weights);
     for (AllanPoint& p : out.points) p.noise = Dominant(model.Parts(p.tau_s));
-    SetIntervals(&out.points, phase_points);
+    SetEdf(&out.points, phase_points);
   }
+  SetIntervals(&out.points);
   const auto dominated_by = [&](const AllanPoint& p, int term) {
     const Eigen::Vector3d parts = model.Parts(p.tau_s);
     return parts.sum() > 0 && parts[term] >= kDominance * parts.sum();
@@ -299,18 +319,18 @@ Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
   return out;
 }
 
-Result<RecordingAllan> AnalyzeRecordingAllan(const Recording& recording, double tau0_s) {
+Result<RecordingAllan> AnalyzeRecordingAllan(Recording recording, double tau0_s) {
   RecordingAllan out;
   out.tau0_s = tau0_s;
   std::array<std::optional<Status>, kChannelCount> errors;
   ParallelFor(kChannelCount, [&](std::size_t c) {
-    const std::vector<double>& samples = recording.channels[c];
+    std::vector<double>& samples = recording.channels[c];
     if (std::none_of(samples.begin(), samples.end(),
                      [](double v) { return std::isfinite(v); })) {
       return;
     }
     Result<AllanAnalysis> a =
-        AnalyzeAllan(samples, tau0_s, recording.source + ": " + kChannelNames[c]);
+        AnalyzeAllan(std::move(samples), tau0_s, recording.source + ": " + kChannelNames[c]);
     if (a.ok()) {
       out.channels[c] = std::move(a.value());
     } else {

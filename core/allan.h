@@ -28,8 +28,9 @@ std::vector<std::int64_t> AllanClusterSizes(std::int64_t phase_points, int per_d
 
 // Phase of rate samples y, tau0_s apart: x_0 = 0, x_{k+1} = x_k + (y_k − ȳ)·τ0.
 // The mean, which cancels in every second difference, is removed to keep the
-// sums small (and so exact to more digits).
-std::vector<double> PhaseFromRate(std::span<const double> rate, double tau0_s);
+// sums small (and so exact to more digits). The phase takes the samples' place:
+// a series moved in costs no second copy.
+std::vector<double> PhaseFromRate(std::vector<double> rate, double tau0_s);
 
 // Allan deviation of phase data at cluster size m, 1 <= m <= (size − 1) / 2:
 // non-overlapping (second differences m apart) or overlapping (every one).
@@ -86,16 +87,17 @@ struct AllanAnalysis {
 //  - K from the point with the most degrees of freedom (at least 4), on the line
 //    of slope +½, less the model's white and flicker parts at that point.
 // Errors: fewer than 16 samples, a missing (NaN) sample, tau0_s <= 0.
-Result<AllanAnalysis> AnalyzeAllan(std::span<const double> rate, double tau0_s,
+Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
                                    const std::string& what);
 
 // Every channel of a recording that has samples (a channel all NaN is left out: the
-// file had no such column), one channel per core.
+// file had no such column), one channel per core. Its channels become the phase:
+// a recording moved in is analysed in its own memory.
 struct RecordingAllan {
   double tau0_s = 0;
   std::array<std::optional<AllanAnalysis>, kChannelCount> channels;
 };
-Result<RecordingAllan> AnalyzeRecordingAllan(const Recording& recording, double tau0_s);
+Result<RecordingAllan> AnalyzeRecordingAllan(Recording recording, double tau0_s);
 
 // The sample interval of a recording: 1 / the header's update rate, else the median
 // step of its time column. Errors when it has neither, or its time column does not

@@ -233,26 +233,38 @@ Status CheckSummary(const PositionSummary& p, const SummaryOptions& options) {
   return Status::Ok();
 }
 
-Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,
-                                                         const InputUnits& units,
+Result<std::vector<PositionSummary>> SummarizeRecordings(std::size_t count, const RecordingRead& read,
                                                          const SummaryOptions& options) {
-  std::vector<std::optional<Result<PositionSummary>>> results(inputs.size());
-  ParallelFor(inputs.size(), [&](std::size_t i) {
+  std::vector<std::optional<Result<PositionSummary>>> results(count);
+  ParallelFor(count, [&](std::size_t i) {
     // The sample times are not read: a pose's statistics do not use them (messages
     // give times from the header's update rate).
-    Result<Recording> recording = ReadXsensText(inputs[i].text, inputs[i].name, units, {.time = false});
+    Result<Recording> recording = read(i, {.time = ReadColumns::Time::kSkip});
     if (!recording.ok()) {
       results[i] = recording.status();
       return;
     }
     results[i] = SummarizePosition(*recording, options);
-    if (results[i]->ok()) (*results[i])->label = inputs[i].label;
   });
   std::vector<PositionSummary> summaries;
   for (auto& r : results) {
     if (!r->ok()) return r->status();
     summaries.push_back(std::move(r->value()));
   }
+  return summaries;
+}
+
+Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,
+                                                         const InputUnits& units,
+                                                         const SummaryOptions& options) {
+  Result<std::vector<PositionSummary>> summaries = SummarizeRecordings(
+      inputs.size(),
+      [&](std::size_t i, ReadColumns columns) {
+        return ReadXsensText(inputs[i].text, inputs[i].name, units, columns);
+      },
+      options);
+  if (!summaries.ok()) return summaries;
+  for (std::size_t i = 0; i < inputs.size(); ++i) (*summaries)[i].label = inputs[i].label;
   return summaries;
 }
 

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -14,6 +15,7 @@
 #include "core/recording.h"
 #include "core/status.h"
 #include "core/units.h"
+#include "core/xsens_reader.h"
 
 namespace imucal {
 
@@ -76,9 +78,15 @@ struct RecordingText {
   std::optional<Orientation> label;  // checked against the data by the calibration
 };
 
-// Reads (ReadXsensText) and summarizes every recording, one worker thread per
-// core; summaries come back in the input order. The first failing recording's
-// error is returned.
+// Reads and summarizes every recording, one worker thread per core: `read(i,
+// columns)` gives recording i with at least `columns` (the CLI reads a file piece
+// by piece, the service a text it holds). Summaries come back in the input order;
+// the first failing recording's error is returned.
+using RecordingRead = std::function<Result<Recording>(std::size_t index, ReadColumns columns)>;
+Result<std::vector<PositionSummary>> SummarizeRecordings(std::size_t count, const RecordingRead& read,
+                                                         const SummaryOptions& options);
+
+// The same for texts in memory (ReadXsensText), each summary with its label.
 Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<RecordingText>& inputs,
                                                          const InputUnits& units,
                                                          const SummaryOptions& options);

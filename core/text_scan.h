@@ -10,14 +10,18 @@
 #include <string>
 #include <string_view>
 
+#include "core/status.h"
+
 namespace imucal::text {
 
 // Walks the lines of a text: skips a leading UTF-8 BOM, strips LF / CRLF endings,
-// counts lines from 1.
+// counts lines from 1. A cursor over a later part of a text, after its first
+// `lines_before` lines, counts on from there (and a BOM there is text).
 class LineCursor {
  public:
-  explicit LineCursor(std::string_view text) : rest_(text) {
-    if (rest_.substr(0, 3) == "\xEF\xBB\xBF") rest_.remove_prefix(3);
+  explicit LineCursor(std::string_view text, int lines_before = 0)
+      : rest_(text), line_number_(lines_before) {
+    if (lines_before == 0 && rest_.substr(0, 3) == "\xEF\xBB\xBF") rest_.remove_prefix(3);
   }
 
   // Sets *line to the next line; false when the text is used up.
@@ -43,6 +47,62 @@ class LineCursor {
   std::string_view rest_;
   int line_number_ = 0;
   bool terminated_ = true;
+};
+
+// Cuts a text that arrives in pieces of any size (a file read through a reused
+// buffer) into runs of whole lines, each handed to `read` as a LineCursor that
+// numbers its lines on from the runs before. A line split between pieces is kept
+// until its end arrives; Finish hands over the text's last line when it has no
+// newline. `read` returns a Status: the first error stops the text.
+class PieceLines {
+ public:
+  template <typename Read>
+  Status Add(std::string_view piece, Read&& read) {
+    started_ = started_ || !piece.empty();
+    if (!carry_.empty()) {
+      const void* nl = std::memchr(piece.data(), '\n', piece.size());
+      if (nl == nullptr) {
+        carry_.append(piece);
+        return Status::Ok();
+      }
+      const std::size_t head = static_cast<const char*>(nl) - piece.data() + 1;
+      carry_.append(piece.substr(0, head));
+      piece.remove_prefix(head);
+      if (Status s = Run(carry_, read); !s.ok()) return s;
+    }
+    const std::size_t last = piece.rfind('\n');
+    if (last == std::string_view::npos) {
+      carry_.assign(piece);
+      return Status::Ok();
+    }
+    Status s = Run(piece.substr(0, last + 1), read);
+    carry_.assign(piece.substr(last + 1));
+    return s;
+  }
+
+  template <typename Read>
+  Status Finish(Read&& read) {
+    if (carry_.empty()) return Status::Ok();
+    const std::string last = std::move(carry_);
+    carry_.clear();
+    return Run(last, read);
+  }
+
+  // Whether any byte has arrived.
+  bool started() const { return started_; }
+
+ private:
+  template <typename Read>
+  Status Run(std::string_view lines, Read& read) {
+    LineCursor cursor(lines, lines_);
+    Status s = read(cursor);
+    lines_ = cursor.line_number();
+    return s;
+  }
+
+  std::string carry_;
+  int lines_ = 0;
+  bool started_ = false;
 };
 
 inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }

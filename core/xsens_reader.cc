@@ -1,6 +1,8 @@
 // Parses Xsens MT Manager text exports and named-column CSV into a Recording.
 #include "core/xsens_reader.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -138,19 +140,141 @@ bool IsNanToken(const char* p, const char* end) {
   return end - p >= 3 && (p[0] | 0x20) == 'n' && (p[1] | 0x20) == 'a' && (p[2] | 0x20) == 'n';
 }
 
-// Reads the rows after the column-name line: field i goes to *target[role_of_field[i]]
-// for the fields up to last_needed. Each field is scanned once; a needed one is
-// parsed where it stands. kDelimiter ' ' stands for runs of blanks.
+// Asks that the whole 2 MiB pages inside [data, data + bytes) be huge pages
+// (Linux's transparent huge pages, where they are enabled for such requests):
+// filling a column of millions of samples then takes a page fault per 2 MiB, not
+// per 4 KiB. Only large columns are worth it.
+void AdviseHugePages(void* data, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = 2 << 20;
+  if (bytes < 4 * kHuge) return;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+}  // namespace
+
+struct XsensTextReader::State {
+  // Rows read before the columns are sized from their length.
+  static constexpr std::size_t kSizingRows = 64;
+
+  Recording rec;
+  InputUnits units;
+  ReadColumns columns;
+  std::size_t size_hint;
+  text::PieceLines pieces;
+  Status error;         // the first error, which ends the text
+  int column_line = 0;  // the column-name line's number; 0 until it is read
+  char delimiter = ' ';
+  std::vector<int> role_of_field;  // -1: not read
+  int last_needed = 0;             // the last field read
+  bool ticks = false;              // the time is SampleTimeFine's
+  std::vector<double> tick_values;
+  std::vector<double>* target[kRoleCount] = {};
+  std::size_t rows = 0;
+  std::size_t sizing_bytes = 0;  // the first rows' length
+
+  Status ReadLines(text::LineCursor& lines);
+  Status ReadColumnNames(std::string_view line, int line_number);
+  template <char kDelimiter>
+  Status ReadRows(text::LineCursor& lines);
+  void SizeColumns();
+};
+
+Status XsensTextReader::State::ReadLines(text::LineCursor& lines) {
+  std::string_view line;
+  while (column_line == 0) {
+    if (!lines.Next(&line)) return Status::Ok();
+    if (text::Trim(line).empty()) continue;
+    if (IsHeaderLine(line)) {
+      ReadHeaderFact(line, &rec);
+      continue;
+    }
+    if (Status s = ReadColumnNames(line, lines.line_number()); !s.ok()) return s;
+  }
+  switch (delimiter) {
+    case '\t': return ReadRows<'\t'>(lines);
+    case ',': return ReadRows<','>(lines);
+    case ';': return ReadRows<';'>(lines);
+    default: return ReadRows<' '>(lines);
+  }
+}
+
+Status XsensTextReader::State::ReadColumnNames(std::string_view line, int line_number) {
+  const std::string& source = rec.source;
+  delimiter = DetectDelimiter(line);
+  int field_of_role[kRoleCount];
+  std::fill(std::begin(field_of_role), std::end(field_of_role), -1);
+  const std::vector<Field> names = SplitFields(line, delimiter);
+  for (std::size_t index = 0; index < names.size(); ++index) {
+    const int role = RoleOf(names[index].text);
+    if (role >= 0 && field_of_role[role] >= 0) {
+      return Status::InvalidInput(
+          Where(source, line_number, names[index].column) + ": column " +
+          Quote(text::Trim(names[index].text)) + " (field " + std::to_string(index + 1) +
+          ") repeats field " + std::to_string(field_of_role[role] + 1));
+    }
+    if (role >= 0) field_of_role[role] = static_cast<int>(index);
+    role_of_field.push_back(role);
+  }
+  const auto skip = [&](int role) {
+    if (field_of_role[role] < 0) return;
+    role_of_field[field_of_role[role]] = -1;
+    field_of_role[role] = -1;
+  };
+  if (field_of_role[kTime] >= 0) skip(kTicks);  // seconds win over ticks
+  if (columns.time == ReadColumns::Time::kSkip ||
+      (columns.time == ReadColumns::Time::kWithoutRate && rec.update_rate_hz)) {
+    skip(kTime);
+    skip(kTicks);
+  }
+  if (!columns.temperature) skip(kTemperature);
+  for (int role = kAccX; role <= kGyrZ; ++role) {
+    if (field_of_role[role] < 0) {
+      return Status::InvalidInput(
+          Where(source, line_number) + ": no column for " + kChannelNames[role] +
+          " (looked for " + Describe(static_cast<Role>(role)) + ") in the column-name line " +
+          Quote(line));
+    }
+  }
+  for (int c = 0; c < kChannelCount; ++c) target[c] = &rec.channels[c];
+  target[kTime] = &rec.time_s;
+  target[kTicks] = &tick_values;
+  target[kTemperature] = &rec.temperature_c;
+  ticks = field_of_role[kTicks] >= 0;
+  for (int f : field_of_role) last_needed = std::max(last_needed, f);
+  for (int role = 0; role < kRoleCount; ++role) {
+    if (field_of_role[role] < 0) target[role] = nullptr;
+  }
+  column_line = line_number;
+  return Status::Ok();
+}
+
+// Reserves every column once for the rows the text will have at the first rows'
+// length, with a margin: capacity that is never touched costs no memory.
+void XsensTextReader::State::SizeColumns() {
+  if (size_hint == 0 || sizing_bytes == 0) return;
+  const double per_byte = static_cast<double>(rows) / static_cast<double>(sizing_bytes);
+  const auto expected = static_cast<std::size_t>(1.1 * per_byte * static_cast<double>(size_hint)) + 16;
+  for (std::vector<double>* column : target) {
+    if (column == nullptr) continue;
+    column->reserve(expected);
+    AdviseHugePages(column->data(), column->capacity() * sizeof(double));
+  }
+}
+
+// Reads rows: field i goes to *target[role_of_field[i]] for the fields up to
+// last_needed. Each field is scanned once; a needed one is parsed where it stands.
+// kDelimiter ' ' stands for runs of blanks.
 template <char kDelimiter>
-Status ReadRows(text::LineCursor* lines, const std::string& source,
-                const std::vector<int>& role_of_field, int last_needed,
-                std::vector<double>* const* target) {
-  const std::size_t columns = role_of_field.size();
+Status XsensTextReader::State::ReadRows(text::LineCursor& lines) {
+  const std::string& source = rec.source;
+  const std::size_t column_count = role_of_field.size();
   constexpr bool kBlanks = kDelimiter == ' ';
   const auto is_separator = [](char c) { return kBlanks ? text::IsBlank(c) : c == kDelimiter; };
   const auto is_padding = [](char c) { return text::IsBlank(c) && c != kDelimiter; };
   std::string_view line;
-  while (lines->Next(&line)) {
+  while (lines.Next(&line)) {
     if (line.empty() || IsHeaderLine(line) || text::Trim(line).empty()) continue;
     const char* const begin = line.data();
     const char* const end = begin + line.size();
@@ -182,18 +306,15 @@ Status ReadRows(text::LineCursor* lines, const std::string& source,
           const char* field_end = field_begin;
           while (field_end != end && !is_separator(*field_end)) ++field_end;
           return Status::InvalidInput(
-              Where(source, lines->line_number(), field_begin - begin + 1) + ": column " +
+              Where(source, lines.line_number(), field_begin - begin + 1) + ": column " +
               Quote(role < kChannelCount ? kChannelNames[role] : Describe(Role(role))) + ": " +
               Quote(text::Trim(std::string_view(field_begin, field_end - field_begin))) +
               " is not a finite number");
         }
         target[role]->push_back(value);
         p = after;
-      } else if constexpr (kBlanks) {
-        while (p != end && !text::IsBlank(*p)) ++p;
       } else {
-        const void* next = std::memchr(p, kDelimiter, end - p);
-        p = next ? static_cast<const char*>(next) : end;
+        while (p != end && !is_separator(*p)) ++p;
       }
       ++fields;
       if constexpr (!kBlanks) {
@@ -203,112 +324,67 @@ Status ReadRows(text::LineCursor* lines, const std::string& source,
     }
     if (fields <= last_needed) {
       return Status::InvalidInput(
-          Where(source, lines->line_number()) + ": row has " + std::to_string(fields) +
+          Where(source, lines.line_number()) + ": row has " + std::to_string(fields) +
           " fields but the columns need " + std::to_string(last_needed + 1) +
           " (a truncated row?)");
     }
     // A last line without its newline may have been cut anywhere, even inside a
     // number that did parse: it must have every column.
-    if (!lines->terminated()) {
+    if (!lines.terminated()) {
       const std::size_t all = SplitFields(line, kDelimiter).size();
-      if (all < columns) {
-        return Status::InvalidInput(Where(source, lines->line_number()) + ": the last row has " +
+      if (all < column_count) {
+        return Status::InvalidInput(Where(source, lines.line_number()) + ": the last row has " +
                                     std::to_string(all) + " fields but the column-name line has " +
-                                    std::to_string(columns) + " (a truncated row?)");
+                                    std::to_string(column_count) + " (a truncated row?)");
       }
+    }
+    if (rows < kSizingRows) {
+      sizing_bytes += line.size() + 1;
+      if (++rows == kSizingRows) SizeColumns();
     }
   }
   return Status::Ok();
 }
 
-}  // namespace
+XsensTextReader::XsensTextReader(const std::string& source, const InputUnits& units,
+                                 ReadColumns columns, std::size_t size_hint)
+    : state_(std::make_unique<State>()) {
+  state_->rec.source = source;
+  state_->units = units;
+  state_->columns = columns;
+  state_->size_hint = size_hint;
+}
 
-Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,
-                                const InputUnits& units, ReadColumns columns) {
-  Recording rec;
-  rec.source = source;
-  text::LineCursor lines(file_text);
-  std::string_view line;
-  bool have_columns = false;
-  while (lines.Next(&line)) {
-    if (text::Trim(line).empty()) continue;
-    if (!IsHeaderLine(line)) {
-      have_columns = true;
-      break;
-    }
-    ReadHeaderFact(line, &rec);
+XsensTextReader::XsensTextReader(XsensTextReader&&) noexcept = default;
+XsensTextReader::~XsensTextReader() = default;
+
+Status XsensTextReader::Add(std::string_view piece) {
+  State& s = *state_;
+  if (s.error.ok()) {
+    s.error = s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
   }
-  if (!have_columns) {
+  return s.error;
+}
+
+Result<Recording> XsensTextReader::Finish() {
+  State& s = *state_;
+  if (s.error.ok()) {
+    s.error = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+  }
+  if (!s.error.ok()) return s.error;
+  Recording& rec = s.rec;
+  const std::string& source = rec.source;
+  if (s.column_line == 0) {
     return Status::InvalidInput(source + ": no column-name line and no data (the file is " +
-                                (file_text.empty() ? "empty" : "only header lines") + ")");
+                                (s.pieces.started() ? "only header lines" : "empty") + ")");
   }
-
-  const int column_line = lines.line_number();
-  const char delimiter = DetectDelimiter(line);
-  std::vector<int> role_of_field;
-  int field_of_role[kRoleCount];
-  std::fill(std::begin(field_of_role), std::end(field_of_role), -1);
-  const std::vector<Field> names = SplitFields(line, delimiter);
-  for (std::size_t index = 0; index < names.size(); ++index) {
-    const int role = RoleOf(names[index].text);
-    if (role >= 0 && field_of_role[role] >= 0) {
-      return Status::InvalidInput(
-          Where(source, column_line, names[index].column) + ": column " +
-          Quote(text::Trim(names[index].text)) + " (field " + std::to_string(index + 1) +
-          ") repeats field " + std::to_string(field_of_role[role] + 1));
-    }
-    if (role >= 0) field_of_role[role] = static_cast<int>(index);
-    role_of_field.push_back(role);
-  }
-  const auto skip = [&](int role) {
-    if (field_of_role[role] < 0) return;
-    role_of_field[field_of_role[role]] = -1;
-    field_of_role[role] = -1;
-  };
-  if (field_of_role[kTime] >= 0) skip(kTicks);  // seconds win over ticks
-  if (!columns.time) {
-    skip(kTime);
-    skip(kTicks);
-  }
-  if (!columns.temperature) skip(kTemperature);
-  for (int role = kAccX; role <= kGyrZ; ++role) {
-    if (field_of_role[role] < 0) {
-      return Status::InvalidInput(
-          Where(source, column_line) + ": no column for " + kChannelNames[role] +
-          " (looked for " + Describe(static_cast<Role>(role)) + ") in the column-name line " +
-          Quote(line));
-    }
-  }
-
-  std::vector<double>* target[kRoleCount] = {};
-  for (int c = 0; c < kChannelCount; ++c) target[c] = &rec.channels[c];
-  std::vector<double> ticks;
-  target[kTime] = &rec.time_s;
-  target[kTicks] = &ticks;
-  target[kTemperature] = &rec.temperature_c;
-  int last_needed = 0;
-  for (int f : field_of_role) last_needed = std::max(last_needed, f);
-  const std::size_t estimated_rows = file_text.size() / std::max<std::size_t>(line.size(), 16);
-  for (int role = 0; role < kRoleCount; ++role) {
-    if (field_of_role[role] >= 0) target[role]->reserve(estimated_rows + 16);
-  }
-
-  Status rows;
-  switch (delimiter) {
-    case '\t': rows = ReadRows<'\t'>(&lines, source, role_of_field, last_needed, target); break;
-    case ',': rows = ReadRows<','>(&lines, source, role_of_field, last_needed, target); break;
-    case ';': rows = ReadRows<';'>(&lines, source, role_of_field, last_needed, target); break;
-    default: rows = ReadRows<' '>(&lines, source, role_of_field, last_needed, target); break;
-  }
-  if (!rows.ok()) return rows;
-
   if (rec.size() == 0) {
-    return Status::InvalidInput(Where(source, column_line) +
+    return Status::InvalidInput(Where(source, s.column_line) +
                                 ": no data rows after the column-name line");
   }
-  if (field_of_role[kTicks] >= 0) {
-    TicksToSeconds(&ticks);
-    rec.time_s = std::move(ticks);
+  if (s.ticks) {
+    TicksToSeconds(&s.tick_values);
+    rec.time_s = std::move(s.tick_values);
   }
   // A time column with gaps gives no sample times (MT Manager writes NaN into
   // SampleTimeFine for some devices); the header's update rate still may.
@@ -318,15 +394,22 @@ Result<Recording> ReadXsensText(std::string_view file_text, const std::string& s
   rec.time_missing = missing(rec.time_s);
   if (rec.time_missing > 0) rec.time_s.clear();
   for (int c = 0; c < kChannelCount; ++c) rec.missing[c] = missing(rec.channels[c]);
-  const double accel_si = ToSI(units.accel);
-  const double gyro_si = ToSI(units.gyro);
+  const double accel_si = ToSI(s.units.accel);
+  const double gyro_si = ToSI(s.units.gyro);
   for (int c = 0; c < kChannelCount; ++c) {
     const double k = c < 3 ? accel_si : gyro_si;
     if (k != 1.0) {
       for (double& v : rec.channels[c]) v *= k;
     }
   }
-  return rec;
+  return std::move(rec);
+}
+
+Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,
+                                const InputUnits& units, ReadColumns columns) {
+  XsensTextReader reader(source, units, columns, file_text.size());
+  if (Status s = reader.Add(file_text); !s.ok()) return s;
+  return reader.Finish();
 }
 
 }  // namespace imucal

@@ -1,6 +1,7 @@
 // Reader for Xsens MT Manager text exports and CSV files whose header names the columns.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -27,12 +28,34 @@ namespace imucal {
 // (Xsens 10 kHz ticks, unwrapped), Temperature/temp. Readings are converted from
 // `units` to SI. Errors name the source, the line, the column and the field.
 // `columns` says which columns besides the six channels the caller uses; the rest
-// are skipped unread.
+// are skipped unread. The time column can be read only when the header gives no
+// update rate (kWithoutRate), for a caller that needs one or the other.
 struct ReadColumns {
-  bool time = true;
+  enum class Time { kRead, kSkip, kWithoutRate };
+  Time time = Time::kRead;
   bool temperature = true;
 };
 Result<Recording> ReadXsensText(std::string_view text, const std::string& source,
                                 const InputUnits& units, ReadColumns columns = {});
+
+// The same reader for a text that arrives in pieces of any size (a file read
+// through a reused buffer): Add each piece in order, then Finish once.
+// `size_hint` is the text's whole size in bytes when known (0 if not): the
+// columns are then sized once, from the first rows' length, instead of grown.
+class XsensTextReader {
+ public:
+  XsensTextReader(const std::string& source, const InputUnits& units, ReadColumns columns = {},
+                  std::size_t size_hint = 0);
+  XsensTextReader(XsensTextReader&&) noexcept;
+  ~XsensTextReader();
+
+  // The first error (it names the line) ends the text: Add and Finish return it again.
+  Status Add(std::string_view piece);
+  Result<Recording> Finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace imucal

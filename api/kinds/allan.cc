@@ -35,24 +35,27 @@ class Allan final : public RunKind {
     }
     const InputUnits units = kinds::ReadUnits(in.fields);
     const RecordingText& text = in.recordings[0];
-    Result<Recording> recording = ReadXsensText(text.text, text.name, units, {.temperature = false});
-    if (!recording.ok()) return recording.status();
     const std::optional<double> rate_hz = in.fields.Number("rate_hz");
+    Result<Recording> recording = ReadXsensText(
+        text.text, text.name, units,
+        {.time = rate_hz ? ReadColumns::Time::kSkip : ReadColumns::Time::kWithoutRate,
+         .temperature = false});
+    if (!recording.ok()) return recording.status();
     Result<double> tau0 = rate_hz ? Result<double>(1 / *rate_hz) : SampleInterval(*recording);
     if (!tau0.ok()) return tau0.status().WithContext("field rate_hz is missing");
-    Result<RecordingAllan> allan = AnalyzeRecordingAllan(*recording, *tau0);
-    if (!allan.ok()) return allan.status();
+    const std::string product_code = recording->product_code;
     ComputedRun out;
     out.device_id = recording->device_id;
+    Result<RecordingAllan> allan = AnalyzeRecordingAllan(std::move(recording.value()), *tau0);
+    if (!allan.ok()) return allan.status();
     out.document = ToJson(*allan);
     out.document["mode"] = "standard";
     // The site and threshold do not enter an Allan analysis; they are kept in the
     // options for the content hash's sake (its form is older than kinds as modules).
     out.options = kinds::CanonicalOptions(name(), "standard", kinds::ReadSite(in.fields), units, 2.5);
     out.options["rate_hz"] = rate_hz ? json(*rate_hz) : json(nullptr);
-    out.document["product_code"] =
-        recording->product_code.empty() ? json(nullptr) : json(recording->product_code);
-    Result<LabContext> lab = kinds::ReadLabContext(in, recording->product_code);
+    out.document["product_code"] = product_code.empty() ? json(nullptr) : json(product_code);
+    Result<LabContext> lab = kinds::ReadLabContext(in, product_code);
     if (!lab.ok()) return lab.status();
     AddNoiseConformity(*allan, *lab, &out.document);
     return out;

@@ -151,7 +151,7 @@ TEST(XsensReaderTest, ColumnsTheCallerDoesNotUseAreNotRead) {
   ASSERT_FALSE(all.ok());
   EXPECT_NE(all.status().message().find("f.txt:2:1: column 'sampletimefine': '12:00:01' is not a finite number"),
             std::string::npos) << all.status().message();
-  Result<Recording> channels = ReadXsensText(text, "f.txt", {}, {.time = false, .temperature = false});
+  Result<Recording> channels = ReadXsensText(text, "f.txt", {}, {.time = ReadColumns::Time::kSkip, .temperature = false});
   ASSERT_TRUE(channels.ok()) << channels.status().message();
   EXPECT_DOUBLE_EQ(channels->channels[2][0], 9.8);
   EXPECT_TRUE(channels->time_s.empty());
@@ -164,38 +164,39 @@ struct Malformed {
   std::string expected;  // substring the message must hold
 };
 
+const Malformed kMalformed[] = {
+    {"empty file", "", "f.txt: no column-name line and no data (the file is empty)"},
+    {"header only", std::string(kLongHeader), "(the file is only header lines)"},
+    {"missing column",
+     "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\n1\t2\t3\t4\t5\n",
+     "f.txt:1: no column for Gyr_Z (looked for gyr_z, gyro_z, gyrz, gz)"},
+    {"missing column after long header",
+     std::string(kLongHeader) + "PacketCounter\tAcc_X\tAcc_Y\tGyr_X\tGyr_Y\tGyr_Z\n",
+     "f.txt:13: no column for Acc_Z"},
+    {"text in a number field",
+     "ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n1,2,abc,4,5,6\n",
+     "f.txt:3:5: column 'Acc_Z': 'abc' is not a finite number"},
+    {"nan with more", "ax ay az gx gy gz\n1 2 3 nano 5 6\n",
+     "f.txt:2:7: column 'Gyr_X': 'nano' is not a finite number"},
+    {"infinity", "ax ay az gx gy gz\n1 2 3 inf 5 6\n",
+     "f.txt:2:7: column 'Gyr_X': 'inf' is not a finite number"},
+    {"decimal comma", "ax;ay;az;gx;gy;gz\n1;2;9,81;4;5;6\n",
+     "f.txt:2:5: column 'Acc_Z': '9,81' is not a finite number"},
+    {"truncated row",
+     "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n1\t2\t3\t4\t5\t6\n1\t2\t3\t4\n",
+     "f.txt:3: row has 4 fields but the columns need 6 (a truncated row?)"},
+    {"truncated last line",
+     "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\n1\t2\t3\t4\t5\t6\t7\n1\t2\t3\t4\t5\t6",
+     "f.txt:3: the last row has 6 fields but the column-name line has 7 (a truncated row?)"},
+    {"no data rows", "ax ay az gx gy gz\n\n", "f.txt:1: no data rows after the column-name line"},
+    {"repeated column", "ax ay az Acc_X gx gy gz\n1 2 3 4 5 6 7\n",
+     "f.txt:1:10: column 'Acc_X' (field 4) repeats field 1"},
+    {"headerless numbers", "0.01 1 2 3\n0.02 1 2 3\n",
+     "f.txt:1: no column for Acc_X"},
+};
+
 TEST(XsensReaderTest, MalformedFilesNameWhatAndWhere) {
-  const Malformed cases[] = {
-      {"empty file", "", "f.txt: no column-name line and no data (the file is empty)"},
-      {"header only", std::string(kLongHeader), "(the file is only header lines)"},
-      {"missing column",
-       "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\n1\t2\t3\t4\t5\n",
-       "f.txt:1: no column for Gyr_Z (looked for gyr_z, gyro_z, gyrz, gz)"},
-      {"missing column after long header",
-       std::string(kLongHeader) + "PacketCounter\tAcc_X\tAcc_Y\tGyr_X\tGyr_Y\tGyr_Z\n",
-       "f.txt:13: no column for Acc_Z"},
-      {"text in a number field",
-       "ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n1,2,abc,4,5,6\n",
-       "f.txt:3:5: column 'Acc_Z': 'abc' is not a finite number"},
-      {"nan with more", "ax ay az gx gy gz\n1 2 3 nano 5 6\n",
-       "f.txt:2:7: column 'Gyr_X': 'nano' is not a finite number"},
-      {"infinity", "ax ay az gx gy gz\n1 2 3 inf 5 6\n",
-       "f.txt:2:7: column 'Gyr_X': 'inf' is not a finite number"},
-      {"decimal comma", "ax;ay;az;gx;gy;gz\n1;2;9,81;4;5;6\n",
-       "f.txt:2:5: column 'Acc_Z': '9,81' is not a finite number"},
-      {"truncated row",
-       "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n1\t2\t3\t4\t5\t6\n1\t2\t3\t4\n",
-       "f.txt:3: row has 4 fields but the columns need 6 (a truncated row?)"},
-      {"truncated last line",
-       "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tMag_X\n1\t2\t3\t4\t5\t6\t7\n1\t2\t3\t4\t5\t6",
-       "f.txt:3: the last row has 6 fields but the column-name line has 7 (a truncated row?)"},
-      {"no data rows", "ax ay az gx gy gz\n\n", "f.txt:1: no data rows after the column-name line"},
-      {"repeated column", "ax ay az Acc_X gx gy gz\n1 2 3 4 5 6 7\n",
-       "f.txt:1:10: column 'Acc_X' (field 4) repeats field 1"},
-      {"headerless numbers", "0.01 1 2 3\n0.02 1 2 3\n",
-       "f.txt:1: no column for Acc_X"},
-  };
-  for (const Malformed& c : cases) {
+  for (const Malformed& c : kMalformed) {
     SCOPED_TRACE(c.name);
     Result<Recording> r = ReadXsensText(c.text, "f.txt", {});
     ASSERT_FALSE(r.ok());
@@ -203,6 +204,87 @@ TEST(XsensReaderTest, MalformedFilesNameWhatAndWhere) {
     EXPECT_NE(r.status().message().find(c.expected), std::string::npos)
         << "message: " << r.status().message();
   }
+}
+
+// The text cut into pieces of `size` bytes, read piece by piece.
+Result<Recording> ReadInPieces(std::string_view text, std::size_t size, ReadColumns columns = {}) {
+  XsensTextReader reader("f.txt", {}, columns, text.size());
+  for (std::size_t at = 0; at < text.size(); at += size) {
+    if (Status s = reader.Add(text.substr(at, size)); !s.ok()) return s;
+  }
+  return reader.Finish();
+}
+
+void ExpectSameRecording(const Recording& a, const Recording& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (int c = 0; c < kChannelCount; ++c) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (std::isnan(a.channels[c][i])) {
+        EXPECT_TRUE(std::isnan(b.channels[c][i])) << kChannelNames[c] << " row " << i;
+      } else {
+        EXPECT_EQ(a.channels[c][i], b.channels[c][i]) << kChannelNames[c] << " row " << i;
+      }
+    }
+  }
+  EXPECT_EQ(a.missing, b.missing);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.temperature_c, b.temperature_c);
+  EXPECT_EQ(a.device_id, b.device_id);
+  EXPECT_EQ(a.product_code, b.product_code);
+  EXPECT_EQ(a.update_rate_hz, b.update_rate_hz);
+}
+
+TEST(XsensReaderTest, PiecesOfAnySizeReadAsTheWholeText) {
+  // A BOM, CRLF, a long header, an empty field, NaN, a comment between rows and a
+  // last line without its newline: every place a cut could fall badly.
+  std::string text = "\xEF\xBB\xBF" + std::string(kLongHeader);
+  text += "PacketCounter\tSampleTimeFine\tTemperature\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\r\n";
+  for (int i = 0; i < 40; ++i) {
+    const std::string k = std::to_string(i);
+    text += k + "\t" + std::to_string(1000 + 25 * i) + "\t25." + k + "\t0.0" + k + "\t" +
+            (i == 7 ? "" : "-0.2") + "\t9.80" + k + "\t" + (i == 9 ? "NaN" : "0.001") +
+            "\t-1e-3\t0.00" + k + "\r\n";
+    if (i == 20) text += "// a comment MT Manager did not write\r\n";
+  }
+  text += "40\t2000\t26\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03";
+  const Recording whole = MustRead(text);
+  ASSERT_EQ(whole.size(), 41u);
+  EXPECT_EQ(whole.missing[1], 1u);
+  EXPECT_EQ(whole.missing[3], 1u);
+  for (std::size_t size : {1, 2, 3, 5, 64, 333, 4096}) {
+    SCOPED_TRACE("pieces of " + std::to_string(size) + " bytes");
+    Result<Recording> pieces = ReadInPieces(text, size);
+    ASSERT_TRUE(pieces.ok()) << pieces.status().message();
+    ExpectSameRecording(whole, *pieces);
+  }
+}
+
+TEST(XsensReaderTest, ErrorsReadInPiecesNameTheSamePlace) {
+  for (const Malformed& c : kMalformed) {
+    SCOPED_TRACE(c.name);
+    const Result<Recording> whole = ReadXsensText(c.text, "f.txt", {});
+    ASSERT_FALSE(whole.ok());
+    for (std::size_t size : {1, 4, 17}) {
+      const Result<Recording> pieces = ReadInPieces(c.text, size);
+      ASSERT_FALSE(pieces.ok());
+      EXPECT_EQ(pieces.status().message(), whole.status().message()) << size << "-byte pieces";
+    }
+  }
+}
+
+TEST(XsensReaderTest, TimeWithoutRateIsReadOnlyWhenTheHeaderGivesNoRate) {
+  const std::string rows = "SampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n"
+                           "1000\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03\n"
+                           "1100\t0.1\t0.2\t9.8\t0.01\t0.02\t0.03\n";
+  const ReadColumns columns = {.time = ReadColumns::Time::kWithoutRate};
+  Result<Recording> rated = ReadXsensText("// Update Rate: 100.0Hz\n" + rows, "f.txt", {}, columns);
+  ASSERT_TRUE(rated.ok()) << rated.status().message();
+  EXPECT_TRUE(rated->time_s.empty());
+  EXPECT_DOUBLE_EQ(*rated->update_rate_hz, 100.0);
+  Result<Recording> unrated = ReadXsensText(rows, "f.txt", {}, columns);
+  ASSERT_TRUE(unrated.ok()) << unrated.status().message();
+  ASSERT_EQ(unrated->time_s.size(), 2u);
+  EXPECT_DOUBLE_EQ(unrated->time_s[1] - unrated->time_s[0], 0.01);
 }
 
 }  // namespace
