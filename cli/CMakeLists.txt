@@ -24,3 +24,11 @@ target_link_libraries(imucal PRIVATE imucal_json)
 add_executable(imucal-upload upload.cc args.cc file_io.cc)
 target_link_libraries(imucal-upload PRIVATE imucal_api)
 add_dependencies(imucal imucal-upload)
+
+# A calibrate is a few milliseconds of work: linked statically, the tool starts
+# without loading and relocating libstdc++, 2 to 4 ms of each run (measured with
+# hyperfine: `imucal --help` 4.4 ms dynamic, 2.4 ms static). Sanitizer runtimes
+# cannot be linked statically.
+if(NOT IMUCAL_SANITIZE)
+  target_link_options(imucal PRIVATE -static)
+endif()
