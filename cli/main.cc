@@ -1,10 +1,12 @@
 // imucal: offline IMU calibration on the command line, over the same core as the service.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <vector>
+
 #include <iostream>
 #include <string>
 
@@ -46,6 +48,10 @@ constexpr const char* kUsage =
 
 int main(int argc, char** argv) {
   using namespace imucal::cli;
+  // One short process that reads recording after recording: what one frees, the
+  // next reuses, instead of the heap being trimmed back to the kernel and its
+  // pages faulted in again (glibc's default trims at 128 KiB free).
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   if (argc < 2) {
     std::cerr << kUsage << "\n";
     return 2;
