@@ -29,10 +29,10 @@ Result<Recording> ReadTriaxial(const std::string& path, const std::string& senso
     return Status::InvalidInput("--triaxial: '" + sensor + "' is not one of accel, gyro");
   }
   const bool gyro = sensor == "gyro";
-  Result<std::string> text = ReadFile(path);
-  if (!text.ok()) return text.status();
-  Result<TriaxialSeries> series =
-      ReadTriaxialText(*text, path, gyro ? ToSI(units.gyro) : ToSI(units.accel));
+  const double to_si = gyro ? ToSI(units.gyro) : ToSI(units.accel);
+  Result<TriaxialSeries> series = ReadPiecewise(path, [&](std::size_t size) {
+    return TriaxialTextReader(path, to_si, size);
+  });
   if (!series.ok()) return series.status();
   Recording r;
   r.source = path;

@@ -54,13 +54,9 @@ Status InputFile::Read(const std::function<Status(std::string_view piece)>& cons
 
 Result<Recording> ReadRecording(const std::string& path, const InputUnits& units,
                                 ReadColumns columns) {
-  Result<InputFile> file = InputFile::Open(path);
-  if (!file.ok()) return file.status();
-  XsensTextReader reader(path, units, columns, file->size());
-  if (Status s = file->Read([&](std::string_view piece) { return reader.Add(piece); }); !s.ok()) {
-    return s;
-  }
-  return reader.Finish();
+  return ReadPiecewise(path, [&](std::size_t size) {
+    return XsensTextReader(path, units, columns, size);
+  });
 }
 
 Result<std::string> ReadFile(const std::string& path) {

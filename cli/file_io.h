@@ -33,6 +33,20 @@ class InputFile {
   std::size_t size_;
 };
 
+// The file at `path` read piece by piece by the reader `make(size)` gives (one of
+// core's text readers: Add each piece, then Finish), its size in bytes known.
+template <typename MakeReader>
+auto ReadPiecewise(const std::string& path, const MakeReader& make)
+    -> decltype(make(std::size_t{}).Finish()) {
+  Result<InputFile> file = InputFile::Open(path);
+  if (!file.ok()) return file.status();
+  auto reader = make(file->size());
+  if (Status s = file->Read([&](std::string_view piece) { return reader.Add(piece); }); !s.ok()) {
+    return s;
+  }
+  return reader.Finish();
+}
+
 // An Xsens export or named-column CSV, read piece by piece (XsensTextReader).
 Result<Recording> ReadRecording(const std::string& path, const InputUnits& units,
                                 ReadColumns columns = {});

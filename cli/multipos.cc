@@ -80,15 +80,14 @@ int MultiPosition(int argc, char** argv) {
   options.accel_in_si = accel_unit->si;
   options.gyro_in_si = gyro_unit->si;
 
-  Result<std::string> accel_text = ReadFile(*accel_path);
-  if (!accel_text.ok()) return Fail("multipos", accel_text.status().message());
-  Result<std::string> gyro_text = ReadFile(*gyro_path);
-  if (!gyro_text.ok()) return Fail("multipos", gyro_text.status().message());
-  Result<TriaxialSeries> accel =
-      ReadSensorText(*accel_text, *accel_path, Sensor::kAccelerometer, accel_unit->to_si);
+  const auto read = [](const std::string& path, Sensor sensor, double to_si) {
+    return ReadPiecewise(path, [&](std::size_t size) {
+      return SensorTextReader(path, sensor, to_si, size);
+    });
+  };
+  Result<TriaxialSeries> accel = read(*accel_path, Sensor::kAccelerometer, accel_unit->to_si);
   if (!accel.ok()) return Fail("multipos", accel.status().message());
-  Result<TriaxialSeries> gyro =
-      ReadSensorText(*gyro_text, *gyro_path, Sensor::kGyroscope, gyro_unit->to_si);
+  Result<TriaxialSeries> gyro = read(*gyro_path, Sensor::kGyroscope, gyro_unit->to_si);
   if (!gyro.ok()) return Fail("multipos", gyro.status().message());
   Result<MultiPositionCalibration> cal = CalibrateMultiPosition(*accel, *gyro, options);
   if (!cal.ok()) return Fail("multipos", cal.status().message());

@@ -2,6 +2,7 @@
 // file or an Xsens export / named-column CSV, whichever the text is.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -18,5 +19,23 @@ enum class Sensor { kAccelerometer, kGyroscope };
 // multiplied by `to_si` (1 for SI input or ADC counts).
 Result<TriaxialSeries> ReadSensorText(std::string_view text, const std::string& source,
                                       Sensor sensor, double to_si);
+
+// The same for a text that arrives in pieces of any size: the pieces are held
+// only until that first line is whole, then go to the reader it chose. Add each
+// piece in order, then Finish once; `size_hint` is the text's size when known.
+class SensorTextReader {
+ public:
+  SensorTextReader(const std::string& source, Sensor sensor, double to_si,
+                   std::size_t size_hint = 0);
+  SensorTextReader(SensorTextReader&&) noexcept;
+  ~SensorTextReader();
+
+  Status Add(std::string_view piece);
+  Result<TriaxialSeries> Finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace imucal

@@ -7,12 +7,20 @@
 
 namespace imucal {
 
-Result<TriaxialSeries> ReadTriaxialText(std::string_view file_text, const std::string& source,
-                                        double to_si) {
-  static constexpr const char* kFieldNames[4] = {"t", "x", "y", "z"};
+struct TriaxialTextReader::State {
+  explicit State(std::size_t size_hint) : estimate(size_hint) {}
+  Status ReadLines(text::LineCursor& lines);
+
   TriaxialSeries series;
-  series.source = source;
-  text::LineCursor lines(file_text);
+  double to_si = 1;
+  text::RowEstimate estimate;
+  text::PieceLines pieces;
+  Status error;  // the first error, which ends the text
+};
+
+Status TriaxialTextReader::State::ReadLines(text::LineCursor& lines) {
+  static constexpr const char* kFieldNames[4] = {"t", "x", "y", "z"};
+  const std::string& source = series.source;
   std::string_view line;
   while (lines.Next(&line)) {
     const char* const begin = line.data();
@@ -45,11 +53,49 @@ Result<TriaxialSeries> ReadTriaxialText(std::string_view file_text, const std::s
     }
     series.time_s.push_back(values[0]);
     for (int a = 0; a < 3; ++a) series.axes[a].push_back(values[a + 1] * to_si);
+    if (estimate.Count(line.size() + 1)) {
+      text::ReserveColumn(&series.time_s, estimate.rows());
+      for (std::vector<double>& axis : series.axes) text::ReserveColumn(&axis, estimate.rows());
+    }
   }
-  if (series.size() == 0) {
-    return Status::InvalidInput(source + ": no data rows (expected lines of t x y z)");
+  return Status::Ok();
+}
+
+TriaxialTextReader::TriaxialTextReader(const std::string& source, double to_si,
+                                       std::size_t size_hint)
+    : state_(std::make_unique<State>(size_hint)) {
+  state_->series.source = source;
+  state_->to_si = to_si;
+}
+
+TriaxialTextReader::TriaxialTextReader(TriaxialTextReader&&) noexcept = default;
+TriaxialTextReader::~TriaxialTextReader() = default;
+
+Status TriaxialTextReader::Add(std::string_view piece) {
+  State& s = *state_;
+  if (s.error.ok()) {
+    s.error = s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
   }
-  return series;
+  return s.error;
+}
+
+Result<TriaxialSeries> TriaxialTextReader::Finish() {
+  State& s = *state_;
+  if (s.error.ok()) {
+    s.error = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+  }
+  if (!s.error.ok()) return s.error;
+  if (s.series.size() == 0) {
+    return Status::InvalidInput(s.series.source + ": no data rows (expected lines of t x y z)");
+  }
+  return std::move(s.series);
+}
+
+Result<TriaxialSeries> ReadTriaxialText(std::string_view file_text, const std::string& source,
+                                        double to_si) {
+  TriaxialTextReader reader(source, to_si, file_text.size());
+  if (Status s = reader.Add(file_text); !s.ok()) return s;
+  return reader.Finish();
 }
 
 std::string WriteTriaxialText(const TriaxialSeries& series) {

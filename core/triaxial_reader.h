@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -30,6 +31,24 @@ struct TriaxialSeries {
 // Each x, y, z is multiplied by `to_si`. Errors name the source, line and column.
 Result<TriaxialSeries> ReadTriaxialText(std::string_view text, const std::string& source,
                                         double to_si);
+
+// The same reader for a text that arrives in pieces of any size (a file read
+// through a reused buffer): Add each piece in order, then Finish once.
+// `size_hint`, the text's whole size when known (else 0), sizes the columns once.
+class TriaxialTextReader {
+ public:
+  TriaxialTextReader(const std::string& source, double to_si, std::size_t size_hint = 0);
+  TriaxialTextReader(TriaxialTextReader&&) noexcept;
+  ~TriaxialTextReader();
+
+  // The first error (it names the line) ends the text: Add and Finish return it again.
+  Status Add(std::string_view piece);
+  Result<TriaxialSeries> Finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 // The text ReadTriaxialText reads back: "t x y z" per line, time to 1 µs, axes to
 // 9 significant digits.

@@ -1,8 +1,6 @@
 // Parses Xsens MT Manager text exports and named-column CSV into a Recording.
 #include "core/xsens_reader.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -140,28 +138,15 @@ bool IsNanToken(const char* p, const char* end) {
   return end - p >= 3 && (p[0] | 0x20) == 'n' && (p[1] | 0x20) == 'a' && (p[2] | 0x20) == 'n';
 }
 
-// Asks that the whole 2 MiB pages inside [data, data + bytes) be huge pages
-// (Linux's transparent huge pages, where they are enabled for such requests):
-// filling a column of millions of samples then takes a page fault per 2 MiB, not
-// per 4 KiB. Only large columns are worth it.
-void AdviseHugePages(void* data, std::size_t bytes) {
-  constexpr std::uintptr_t kHuge = 2 << 20;
-  if (bytes < 4 * kHuge) return;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-}
-
 }  // namespace
 
 struct XsensTextReader::State {
-  // Rows read before the columns are sized from their length.
-  static constexpr std::size_t kSizingRows = 64;
+  explicit State(std::size_t size_hint) : estimate(size_hint) {}
 
   Recording rec;
   InputUnits units;
   ReadColumns columns;
-  std::size_t size_hint;
+  text::RowEstimate estimate;
   text::PieceLines pieces;
   Status error;         // the first error, which ends the text
   int column_line = 0;  // the column-name line's number; 0 until it is read
@@ -171,14 +156,11 @@ struct XsensTextReader::State {
   bool ticks = false;              // the time is SampleTimeFine's
   std::vector<double> tick_values;
   std::vector<double>* target[kRoleCount] = {};
-  std::size_t rows = 0;
-  std::size_t sizing_bytes = 0;  // the first rows' length
 
   Status ReadLines(text::LineCursor& lines);
   Status ReadColumnNames(std::string_view line, int line_number);
   template <char kDelimiter>
   Status ReadRows(text::LineCursor& lines);
-  void SizeColumns();
 };
 
 Status XsensTextReader::State::ReadLines(text::LineCursor& lines) {
@@ -248,19 +230,6 @@ Status XsensTextReader::State::ReadColumnNames(std::string_view line, int line_n
   }
   column_line = line_number;
   return Status::Ok();
-}
-
-// Reserves every column once for the rows the text will have at the first rows'
-// length, with a margin: capacity that is never touched costs no memory.
-void XsensTextReader::State::SizeColumns() {
-  if (size_hint == 0 || sizing_bytes == 0) return;
-  const double per_byte = static_cast<double>(rows) / static_cast<double>(sizing_bytes);
-  const auto expected = static_cast<std::size_t>(1.1 * per_byte * static_cast<double>(size_hint)) + 16;
-  for (std::vector<double>* column : target) {
-    if (column == nullptr) continue;
-    column->reserve(expected);
-    AdviseHugePages(column->data(), column->capacity() * sizeof(double));
-  }
 }
 
 // Reads rows: field i goes to *target[role_of_field[i]] for the fields up to
@@ -338,9 +307,10 @@ Status XsensTextReader::State::ReadRows(text::LineCursor& lines) {
                                     std::to_string(column_count) + " (a truncated row?)");
       }
     }
-    if (rows < kSizingRows) {
-      sizing_bytes += line.size() + 1;
-      if (++rows == kSizingRows) SizeColumns();
+    if (estimate.Count(line.size() + 1)) {
+      for (std::vector<double>* column : target) {
+        if (column != nullptr) text::ReserveColumn(column, estimate.rows());
+      }
     }
   }
   return Status::Ok();
@@ -348,11 +318,10 @@ Status XsensTextReader::State::ReadRows(text::LineCursor& lines) {
 
 XsensTextReader::XsensTextReader(const std::string& source, const InputUnits& units,
                                  ReadColumns columns, std::size_t size_hint)
-    : state_(std::make_unique<State>()) {
+    : state_(std::make_unique<State>(size_hint)) {
   state_->rec.source = source;
   state_->units = units;
   state_->columns = columns;
-  state_->size_hint = size_hint;
 }
 
 XsensTextReader::XsensTextReader(XsensTextReader&&) noexcept = default;
