@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Benchmark of issue 5: Allan analysis of a 3-hour, 100 Hz, six-channel static
-# recording (a simulated Xsens export, about 170 MB), parsing included, whole
-# process: `imucal allan --json` (target < 2 s) against bench/allan_numpy.py, the
-# same overlapping statistic vectorised with numpy, on the same file in the same
-# run (target: imucal at least as fast). Also checks that both give the same curve.
-# Usage: bench/allan.sh [BUILD_DIR]   (needs python3-numpy, python3-pandas, hyperfine)
+# Allan analysis of a 3-hour, 100 Hz, six-channel static recording (a simulated
+# Xsens export, about 170 MB), parsing included, whole process: `imucal allan
+# --json` (issue 17's targets: at most 0.3 s, peak memory under 64 MB) against
+# bench/allan_numpy.py, the same overlapping statistic vectorised with numpy, on
+# the same file in the same run. Also checks that both give the same curve.
+# Usage: bench/allan.sh [BUILD_DIR]   (needs python3-numpy, python3-pandas, hyperfine, time)
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -29,13 +29,15 @@ assert all(len(theirs[c]) == len(ours[c]["points"]) for c in theirs)
 print(f"same curve: {len(theirs['Gyr_X'])} points per channel, largest relative difference {worst:.1e}")
 PY
 
+peak_kb=$(/usr/bin/time -f %M "$build/cli/imucal" allan --json "$file" 2>&1 >/dev/null | tail -1)
 hyperfine --style basic --warmup 1 --runs 10 --export-json "$work/imucal.json" \
   "$build/cli/imucal allan --json $file" >/dev/null
 hyperfine --style basic --warmup 1 --runs 5 --export-json "$work/numpy.json" \
   "$python $here/allan_numpy.py $file" >/dev/null
 median() { "$python" -c 'import json,sys; print(json.load(open(sys.argv[1]))["results"][0]["median"])' "$1"; }
-awk -v i="$(median "$work/imucal.json")" -v p="$(median "$work/numpy.json")" 'BEGIN {
-  printf "imucal allan:         %7.3f s  (target < 2 s)\n", i
+awk -v i="$(median "$work/imucal.json")" -v p="$(median "$work/numpy.json")" -v kb="$peak_kb" 'BEGIN {
+  printf "imucal allan:         %7.3f s  (target <= 0.3 s)\n", i
+  printf "imucal peak memory:   %7.1f MB (target < 64 MB)\n", kb / 1024
   printf "numpy (cumsum):       %7.3f s\n", p
   printf "imucal is %.1f x as fast (target >= 1)\n", p / i
 }'

@@ -164,13 +164,14 @@ double AllanDeviation(std::span<const double> phase, double tau0_s, std::int64_t
   return std::sqrt(sum / (2.0 * terms * tau * tau));
 }
 
-__attribute__((target_clones("avx2", "default")))
-double OverlappingAllanDeviation(std::span<const double> phase, double tau0_s,
-                                 std::int64_t m) {
-  const auto n = static_cast<std::int64_t>(phase.size());
-  const double* x = phase.data();
-  // Four partial sums, which the compiler keeps in vector registers: the loop is
-  // the whole cost of a long recording's curve.
+namespace {
+
+// Σ (x[i+2m] − 2x[i+m] + x[i])² over every i: the whole cost of a long
+// recording's curve. Four partial sums, which the compiler keeps in vector
+// registers.
+[[gnu::always_inline]] inline double SumOfSquaredSecondDifferences(const double* x,
+                                                                    std::int64_t n,
+                                                                    std::int64_t m) {
   double partial[4] = {0, 0, 0, 0};
   std::int64_t i = 0;
   for (; i + 3 + 2 * m < n; i += 4) {
@@ -184,6 +185,26 @@ double OverlappingAllanDeviation(std::span<const double> phase, double tau0_s,
     const double d = x[i + 2 * m] - 2 * x[i + m] + x[i];
     sum += d * d;
   }
+  return sum;
+}
+
+// The same sum in 256-bit registers, where the processor has AVX2 (the same
+// operations in the same order: the same result). Chosen at run time, not by an
+// ifunc: sanitizer runtimes cannot run a resolver before they start.
+[[gnu::target("avx2")]] double SumOfSquaredSecondDifferencesAvx2(const double* x,
+                                                                  std::int64_t n,
+                                                                  std::int64_t m) {
+  return SumOfSquaredSecondDifferences(x, n, m);
+}
+
+}  // namespace
+
+double OverlappingAllanDeviation(std::span<const double> phase, double tau0_s,
+                                 std::int64_t m) {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  const auto n = static_cast<std::int64_t>(phase.size());
+  const double sum = avx2 ? SumOfSquaredSecondDifferencesAvx2(phase.data(), n, m)
+                          : SumOfSquaredSecondDifferences(phase.data(), n, m);
   const double tau = m * tau0_s;
   return std::sqrt(sum / (2.0 * static_cast<double>(n - 2 * m) * tau * tau));
 }
