@@ -91,6 +91,8 @@ Status SensorTextReader::Add(std::string_view piece) {
   State& s = *state_;
   if (s.chosen()) return s.Feed(piece);
   s.pending.append(piece);
+  // Only a newline can complete the line that decides.
+  if (piece.find('\n') == std::string_view::npos) return Status::Ok();
   const std::optional<bool> looks_triaxial = LooksTriaxial(s.pending, false);
   return looks_triaxial ? s.Choose(*looks_triaxial) : Status::Ok();
 }

@@ -56,11 +56,13 @@ class LineCursor {
 // buffer) into runs of whole lines, each handed to `read` as a LineCursor that
 // numbers its lines on from the runs before. A line split between pieces is kept
 // until its end arrives; Finish hands over the text's last line when it has no
-// newline. `read` returns a Status: the first error stops the text.
+// newline. `read` returns a Status: the first error ends the text, and Add and
+// Finish return it again from then on.
 class PieceLines {
  public:
   template <typename Read>
   Status Add(std::string_view piece, Read&& read) {
+    if (!error_.ok()) return error_;
     started_ = started_ || !piece.empty();
     if (!carry_.empty()) {
       const void* nl = std::memchr(piece.data(), '\n', piece.size());
@@ -71,41 +73,44 @@ class PieceLines {
       const std::size_t head = static_cast<const char*>(nl) - piece.data() + 1;
       carry_.append(piece.substr(0, head));
       piece.remove_prefix(head);
-      if (Status s = Run(carry_, read); !s.ok()) return s;
+      if (!Run(carry_, read)) return error_;
     }
     const std::size_t last = piece.rfind('\n');
     if (last == std::string_view::npos) {
       carry_.assign(piece);
       return Status::Ok();
     }
-    Status s = Run(piece.substr(0, last + 1), read);
+    Run(piece.substr(0, last + 1), read);
     carry_.assign(piece.substr(last + 1));
-    return s;
+    return error_;
   }
 
   template <typename Read>
   Status Finish(Read&& read) {
-    if (carry_.empty()) return Status::Ok();
+    if (!error_.ok() || carry_.empty()) return error_;
     const std::string last = std::move(carry_);
     carry_.clear();
-    return Run(last, read);
+    Run(last, read);
+    return error_;
   }
 
   // Whether any byte has arrived.
   bool started() const { return started_; }
 
  private:
+  // Whether `read` took the lines without an error.
   template <typename Read>
-  Status Run(std::string_view lines, Read& read) {
+  bool Run(std::string_view lines, Read& read) {
     LineCursor cursor(lines, lines_);
-    Status s = read(cursor);
+    error_ = read(cursor);
     lines_ = cursor.line_number();
-    return s;
+    return error_.ok();
   }
 
   std::string carry_;
   int lines_ = 0;
   bool started_ = false;
+  Status error_;
 };
 
 // How many rows a text of `text_bytes` will have, from the length of its first

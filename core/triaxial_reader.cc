@@ -15,7 +15,6 @@ struct TriaxialTextReader::State {
   double to_si = 1;
   text::RowEstimate estimate;
   text::PieceLines pieces;
-  Status error;  // the first error, which ends the text
 };
 
 Status TriaxialTextReader::State::ReadLines(text::LineCursor& lines) {
@@ -73,18 +72,15 @@ TriaxialTextReader::~TriaxialTextReader() = default;
 
 Status TriaxialTextReader::Add(std::string_view piece) {
   State& s = *state_;
-  if (s.error.ok()) {
-    s.error = s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
-  }
-  return s.error;
+  return s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
 }
 
 Result<TriaxialSeries> TriaxialTextReader::Finish() {
   State& s = *state_;
-  if (s.error.ok()) {
-    s.error = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+  if (Status read = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+      !read.ok()) {
+    return read;
   }
-  if (!s.error.ok()) return s.error;
   if (s.series.size() == 0) {
     return Status::InvalidInput(s.series.source + ": no data rows (expected lines of t x y z)");
   }

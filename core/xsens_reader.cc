@@ -148,7 +148,6 @@ struct XsensTextReader::State {
   ReadColumns columns;
   text::RowEstimate estimate;
   text::PieceLines pieces;
-  Status error;         // the first error, which ends the text
   int column_line = 0;  // the column-name line's number; 0 until it is read
   char delimiter = ' ';
   std::vector<int> role_of_field;  // -1: not read
@@ -329,18 +328,15 @@ XsensTextReader::~XsensTextReader() = default;
 
 Status XsensTextReader::Add(std::string_view piece) {
   State& s = *state_;
-  if (s.error.ok()) {
-    s.error = s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
-  }
-  return s.error;
+  return s.pieces.Add(piece, [&s](text::LineCursor& lines) { return s.ReadLines(lines); });
 }
 
 Result<Recording> XsensTextReader::Finish() {
   State& s = *state_;
-  if (s.error.ok()) {
-    s.error = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+  if (Status read = s.pieces.Finish([&s](text::LineCursor& lines) { return s.ReadLines(lines); });
+      !read.ok()) {
+    return read;
   }
-  if (!s.error.ok()) return s.error;
   Recording& rec = s.rec;
   const std::string& source = rec.source;
   if (s.column_line == 0) {
