@@ -93,11 +93,13 @@ json ToJson(const RecordingAllan& allan) {
         {"points", points},
         {"noise_terms", terms}};
   }
-  return {{"kind", "allan"},
-          {"tau0_s", allan.tau0_s},
-          {"samples", samples},
-          {"statistic", "overlapping Allan deviation, 68 % chi-square intervals"},
-          {"channels", channels}};
+  json j = {{"kind", "allan"},
+            {"tau0_s", allan.tau0_s},
+            {"samples", samples},
+            {"statistic", "overlapping Allan deviation, 68 % chi-square intervals"},
+            {"channels", channels}};
+  if (!allan.device_id.empty()) j["device_id"] = allan.device_id;
+  return j;
 }
 
 json ToJson(const RateTableCalibration& cal, double latitude_deg) {

@@ -30,6 +30,7 @@ Result<nlohmann::json> ReadJson(const std::string& path) {
 // The device a saved result is of: a stored run's, else its recordings' DeviceId.
 std::string DeviceOf(const nlohmann::json& result) {
   if (result.contains("device") && result["device"].is_string()) return result["device"];
+  if (result.contains("device_id") && result["device_id"].is_string()) return result["device_id"];
   if (result.contains("positions") && result["positions"].is_array()) {
     for (const nlohmann::json& p : result["positions"]) {
       if (p.contains("device_id") && p["device_id"].is_string()) return p["device_id"];
@@ -75,6 +76,7 @@ int Export(int argc, char** argv) {
     Result<nlohmann::json> allan = ReadJson(*path);
     if (!allan.ok()) return Fail("export", allan.status().message());
     if ((*allan)["kind"] != "allan") return Fail("export", *path + ": not an allan --json result");
+    if (lookup["device"] == "") lookup["device"] = DeviceOf(*allan);
     lookup["noise"] = NoiseSummary(*allan);
   }
   if (lookup["device"] == "") lookup["device"] = "unknown (give --device)";

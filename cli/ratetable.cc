@@ -1,9 +1,11 @@
 // imucal ratetable: gyroscope calibration from rate-table recordings.
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include "api/noise_json.h"
+#include "api/rate_table_manifest.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
@@ -15,11 +17,13 @@ namespace imucal::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: imucal ratetable --step FILE:AXIS:RATE_DEG_S [--step ...] [--latitude-deg X]\n"
-    "                        [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
+    "usage: imucal ratetable (--step FILE:AXIS:RATE_DEG_S [--step ...] | --manifest FILE)\n"
+    "                        [--latitude-deg X] [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
     "                        [--outlier-threshold Z] [--json]\n"
     "  AXIS: the IMU axis pointing up along the table axis (+x..-z); RATE_DEG_S: the\n"
-    "  commanded rate, positive counterclockwise seen from above, 0 for a static step.";
+    "  commanded rate, positive counterclockwise seen from above, 0 for a static step.\n"
+    "  --manifest: a JSON array of {file, axis, rate_deg_s} (as imucal simulate --kind\n"
+    "  rate_table writes), its files found beside it.";
 
 struct StepArg {
   std::string path;
@@ -51,11 +55,26 @@ Result<StepArg> ParseStep(const std::string& arg) {
   return step;
 }
 
+// The steps a manifest file names, their paths taken relative to its folder.
+Result<std::vector<StepArg>> ReadManifest(const std::string& path) {
+  Result<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  Result<std::vector<RateTableManifestEntry>> entries =
+      ParseRateTableManifest(*text, path + ": manifest");
+  if (!entries.ok()) return entries.status();
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  std::vector<StepArg> steps;
+  for (const RateTableManifestEntry& e : *entries) {
+    steps.push_back({(folder / e.file).string(), e.axis, e.rate_deg_s});
+  }
+  return steps;
+}
+
 }  // namespace
 
 int RateTable(int argc, char** argv) {
   Result<Args> args = Args::Parse(argc, argv, 0,
-                                  {{"step", true}, {"latitude-deg", true}, {"gyro-unit", true},
+                                  {{"step", true}, {"manifest", true}, {"latitude-deg", true}, {"gyro-unit", true},
                                    {"accel-unit", true}, {"outlier-threshold", true},
                                    {"json", false}, {"help", false}});
   if (!args.ok()) return Fail("ratetable", args.status().message() + "\n" + kUsage, 2);
@@ -64,14 +83,20 @@ int RateTable(int argc, char** argv) {
     return 0;
   }
   if (!args->positional().empty()) {
-    return Fail("ratetable", "give each recording with --step FILE:AXIS:RATE_DEG_S\n" +
-                                 std::string(kUsage), 2);
+    return Fail("ratetable", "give the recordings with --step FILE:AXIS:RATE_DEG_S or --manifest "
+                             "FILE\n" + std::string(kUsage), 2);
   }
   std::vector<StepArg> step_args;
   for (const std::string& s : args->All("step")) {
     Result<StepArg> step = ParseStep(s);
     if (!step.ok()) return Fail("ratetable", step.status().message(), 2);
     step_args.push_back(*step);
+  }
+  if (const std::optional<std::string> manifest = args->Get("manifest")) {
+    if (!step_args.empty()) return Fail("ratetable", "give --step or --manifest, not both", 2);
+    Result<std::vector<StepArg>> listed = ReadManifest(*manifest);
+    if (!listed.ok()) return Fail("ratetable", listed.status().message(), 2);
+    step_args = std::move(listed.value());
   }
   if (step_args.empty()) return Fail("ratetable", std::string("no steps\n") + kUsage, 2);
   RateTableOptions options;

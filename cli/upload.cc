@@ -3,6 +3,7 @@
 // libraries, whose loading would triple its start-up time.
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <thread>
@@ -62,9 +63,26 @@ std::string Unreachable(const std::string& server, httplib::Error error) {
     case httplib::Error::Read:
       return server + " closed the connection before answering (imucald stopped, or the upload "
              "took longer than 120 s)";
+    case httplib::Error::Write:
+      return server + " closed the connection while the recordings were being sent (imucald "
+             "stopped, or the body is far over its --max-upload-mb)";
     default: break;
   }
   return "cannot reach " + server + ": " + httplib::to_string(error);
+}
+
+// The server's answer to a request it refused: its problem's detail, or the body
+// as it came.
+std::string Refusal(const httplib::Response& r) {
+  const nlohmann::json problem = nlohmann::json::parse(r.body, nullptr, false);
+  const std::string text = "the server answered " + std::to_string(r.status);
+  if (problem.is_object() && problem.contains("detail") && problem["detail"].is_string()) {
+    return text + ": " + problem["detail"].get<std::string>();
+  }
+  constexpr std::size_t kShown = 2000;
+  return text + (r.body.empty() ? std::string(" with no body")
+                                : ": " + r.body.substr(0, kShown) +
+                                      (r.body.size() > kShown ? "..." : ""));
 }
 
 std::string BaseName(const std::string& path) {
@@ -175,12 +193,18 @@ int Upload(int argc, char** argv) {
     r = send();
   }
   if (!r) return Fail("upload", Unreachable(*server, r.error()));
+  if (r->status != 200 && r->status != 201) return Fail("upload", Refusal(*r));
   const nlohmann::json body = nlohmann::json::parse(r->body, nullptr, false);
-  if (r->status != 200 && r->status != 201) {
-    const std::string detail = body.is_object() && body.contains("detail")
-                                   ? body["detail"].get<std::string>()
-                                   : r->body;
-    return Fail("upload", "the server answered " + std::to_string(r->status) + ": " + detail);
+  if (!body.is_object()) {
+    return Fail("upload", "the server's answer is not a JSON object: " + r->body.substr(0, 200));
+  }
+  // What the server computed the run with but would rather have been told.
+  if (const auto w = body.find("warnings"); w != body.end() && w->is_array()) {
+    for (const nlohmann::json& warning : *w) {
+      if (warning.is_string()) {
+        std::cerr << "imucal upload: warning: " << warning.get<std::string>() << "\n";
+      }
+    }
   }
   if (args->Has("json")) {
     std::cout << body.dump(2) << "\n";
@@ -194,4 +218,9 @@ int Upload(int argc, char** argv) {
 
 }  // namespace imucal::cli
 
-int main(int argc, char** argv) { return imucal::cli::Upload(argc - 1, argv + 1); }
+int main(int argc, char** argv) {
+  // A server that closes while the body is being sent is an error to report (with
+  // its answer, where one came), not a signal that ends the process unheard.
+  std::signal(SIGPIPE, SIG_IGN);
+  return imucal::cli::Upload(argc - 1, argv + 1);
+}

@@ -188,12 +188,24 @@ namespace {
   return sum;
 }
 
+#if defined(__x86_64__)
 // The same sum in 256-bit registers, where the processor has AVX2 (the same
 // operations in the same order: the same result). Chosen at run time, not by an
-// ifunc: sanitizer runtimes cannot run a resolver before they start.
+// ifunc: sanitizer runtimes cannot run a resolver before they start. Elsewhere
+// (arm64: NEON is in every such processor) the portable loop is what the
+// compiler vectorises.
 [[gnu::target("avx2")]] double SumOfSquaredSecondDifferencesAvx2(const double* x,
                                                                   std::int64_t n,
                                                                   std::int64_t m) {
+  return SumOfSquaredSecondDifferences(x, n, m);
+}
+#endif
+
+double SumOfSquaredSecondDifferencesHere(const double* x, std::int64_t n, std::int64_t m) {
+#if defined(__x86_64__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return SumOfSquaredSecondDifferencesAvx2(x, n, m);
+#endif
   return SumOfSquaredSecondDifferences(x, n, m);
 }
 
@@ -201,10 +213,8 @@ namespace {
 
 double OverlappingAllanDeviation(std::span<const double> phase, double tau0_s,
                                  std::int64_t m) {
-  static const bool avx2 = __builtin_cpu_supports("avx2");
   const auto n = static_cast<std::int64_t>(phase.size());
-  const double sum = avx2 ? SumOfSquaredSecondDifferencesAvx2(phase.data(), n, m)
-                          : SumOfSquaredSecondDifferences(phase.data(), n, m);
+  const double sum = SumOfSquaredSecondDifferencesHere(phase.data(), n, m);
   const double tau = m * tau0_s;
   return std::sqrt(sum / (2.0 * static_cast<double>(n - 2 * m) * tau * tau));
 }
@@ -343,6 +353,7 @@ Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
 Result<RecordingAllan> AnalyzeRecordingAllan(Recording recording, double tau0_s) {
   RecordingAllan out;
   out.tau0_s = tau0_s;
+  out.device_id = recording.device_id;
   std::array<std::optional<Status>, kChannelCount> errors;
   ParallelFor(kChannelCount, [&](std::size_t c) {
     std::vector<double>& samples = recording.channels[c];

@@ -95,6 +95,7 @@ Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
 // a recording moved in is analysed in its own memory.
 struct RecordingAllan {
   double tau0_s = 0;
+  std::string device_id;  // the recording's, empty when its file names none
   std::array<std::optional<AllanAnalysis>, kChannelCount> channels;
 };
 Result<RecordingAllan> AnalyzeRecordingAllan(Recording recording, double tau0_s);

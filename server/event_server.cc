@@ -19,6 +19,16 @@ namespace imucal {
 
 using Clock = std::chrono::steady_clock;
 
+// After a connection's last answer, what the client still sends is read and
+// dropped (a lingering close), so that it reads the answer rather than a reset:
+// up to kDrainBytes for kDrainTime; after a body refused as too large (413), up
+// to its declared length, at most kDrainRefusedBytes for kDrainRefusedTime, since
+// most clients send a body whole before they read.
+constexpr std::size_t kDrainBytes = 16u << 20;
+constexpr std::chrono::seconds kDrainTime{2};
+constexpr std::size_t kDrainRefusedBytes = std::size_t{1} << 30;
+constexpr std::chrono::seconds kDrainRefusedTime{30};
+
 struct EventServer::Connection {
   int fd = -1;
   Shard* shard = nullptr;  // the one whose event thread waits for it
@@ -34,6 +44,9 @@ struct EventServer::Connection {
   bool busy = false;      // taken by a thread: in no epoll wait, never swept
   bool draining = false;  // answered for the last time; what still comes is dropped
   std::size_t drained = 0;
+  // How much, and for how long, is read and dropped after the last answer.
+  std::size_t drain_limit = kDrainBytes;
+  Clock::duration drain_time = kDrainTime;
   Clock::time_point idle_since;  // the last answer, the accept, or the drain's start
 
   std::string_view Unread() const {
@@ -50,8 +63,6 @@ namespace {
 // Requests answered from memory per wake of one connection (pipelined ones); the
 // rest wait for the next wake, so that one client cannot hold its event thread.
 constexpr int kFromMemoryPerWake = 8;
-constexpr std::size_t kDrainBytes = 16u << 20;
-constexpr std::chrono::seconds kDrainTime{2};
 // Writes gathered before a send, so that a response's head and a small body
 // leave in one.
 constexpr std::size_t kGatherBytes = 64u << 10;
@@ -529,6 +540,10 @@ void EventServer::Refuse(Connection& c, const Status& refusal, const RequestHead
                          bool may_wait) {
   const Reply reply = handlers_.refuse(refusal, head, c.remote_ip, Clock::now());
   c.input_begin = c.input_end = 0;  // nothing after a refused head is ever a request
+  if (refusal.code() == StatusCode::kTooLarge && head != nullptr) {
+    c.drain_limit = std::min<std::size_t>(head->content_length, kDrainRefusedBytes);
+    c.drain_time = kDrainRefusedTime;
+  }
   if (!Send(c, Serialize(reply, false, true, options_), may_wait)) return Close(c);
   if (!c.output.empty()) {
     c.close_after_output = true;
@@ -575,7 +590,7 @@ void EventServer::Drain(Connection& c) {
     const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, MSG_DONTWAIT);
     if (n > 0) {
       c.drained += static_cast<std::size_t>(n);
-      if (c.drained > kDrainBytes) return Close(c);
+      if (c.drained > c.drain_limit) return Close(c);
     } else if (n < 0 && errno == EINTR) {
       continue;
     } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
@@ -646,7 +661,7 @@ void EventServer::Sweep(Shard& shard) {
   std::lock_guard<std::mutex> lock(shard.mutex);
   std::vector<Connection*> expired;
   for (const auto& [c, owned] : shard.connections) {
-    if (!c->busy && now - c->idle_since > (c->draining ? kDrainTime : options_.keep_alive_timeout)) {
+    if (!c->busy && now - c->idle_since > (c->draining ? c->drain_time : options_.keep_alive_timeout)) {
       expired.push_back(c);
     }
   }

@@ -75,6 +75,10 @@ function keyView(message) {
     h('p', {}, 'This imucal service shows its devices to holders of a key. Enter yours (a read key is ',
       'enough to look; releasing or rejecting a run asks for an admin key once). It is kept until ',
       'you close the browser.'),
+    h('p', { id: 'key-source' }, 'A key comes from whoever runs this service: ',
+      h('code', {}, 'imucald keys add --db DB --scope read'), ' (or ', h('code', {}, '--scope write'),
+      ' to upload, ', h('code', {}, '--scope admin'), ' to release) prints a new one; after ',
+      h('code', {}, 'make run'), ' an admin key is in ', h('code', {}, 'var/admin.key'), '.'),
     message ? h('p', { class: 'muted' }, message) : '',
     h('form', {
       id: 'key-page',

@@ -6,6 +6,7 @@
 #include "api/kinds/kind_fields.h"
 #include "api/lab_record.h"
 #include "api/noise_json.h"
+#include "api/rate_table_manifest.h"
 #include "api/run_kind.h"
 #include "core/rate_table.h"
 #include "core/text_scan.h"
@@ -14,56 +15,6 @@ namespace imucal {
 namespace {
 
 using nlohmann::json;
-
-// The commanded rates a manifest may name, deg/s.
-constexpr double kMaxTableRate_deg_s = 10000;
-
-struct ManifestEntry {
-  std::string file;
-  Orientation axis;
-  double rate_deg_s = 0;
-};
-
-Result<std::vector<ManifestEntry>> ParseManifest(const std::string& manifest_json) {
-  const json doc = json::parse(manifest_json, nullptr, false);
-  if (doc.is_discarded() || !doc.is_array() || doc.empty()) {
-    return Status::Malformed("field manifest must be a non-empty JSON array of {\"file\", "
-                             "\"axis\", \"rate_deg_s\"}");
-  }
-  std::vector<ManifestEntry> entries;
-  for (std::size_t i = 0; i < doc.size(); ++i) {
-    const json& e = doc[i];
-    const std::string where = "field manifest[" + std::to_string(i) + "]";
-    if (!e.is_object() || !e.contains("file") || !e["file"].is_string()) {
-      return Status::Malformed(where + ".file must name an uploaded recording");
-    }
-    ManifestEntry entry;
-    entry.file = e["file"].get<std::string>();
-    const std::optional<Orientation> axis =
-        e.contains("axis") && e["axis"].is_string() ? ParseOrientation(e["axis"].get<std::string>())
-                                                    : std::nullopt;
-    if (!axis) {
-      return Status::Malformed(where + ".axis must be one of +x -x +y -y +z -z (the IMU axis "
-                               "pointing up along the table axis)");
-    }
-    entry.axis = *axis;
-    if (!e.contains("rate_deg_s") || !e["rate_deg_s"].is_number()) {
-      return Status::Malformed(where + ".rate_deg_s must be a number (the commanded rate, "
-                               "counterclockwise seen from above)");
-    }
-    entry.rate_deg_s = e["rate_deg_s"].get<double>();
-    if (!(std::abs(entry.rate_deg_s) <= kMaxTableRate_deg_s)) {
-      return Status::InvalidInput(where + ".rate_deg_s: " + text::Format("%g", entry.rate_deg_s) +
-                                  " is outside -10000 to 10000");
-    }
-    if (std::any_of(entries.begin(), entries.end(),
-                    [&](const ManifestEntry& other) { return other.file == entry.file; })) {
-      return Status::Malformed(where + ": file " + text::Quote(entry.file) + " is listed twice");
-    }
-    entries.push_back(std::move(entry));
-  }
-  return entries;
-}
 
 class RateTable final : public RunKind {
  public:
@@ -92,20 +43,21 @@ class RateTable final : public RunKind {
                                "{\"file\": ..., \"axis\": \"+z\", \"rate_deg_s\": 30}, one per "
                                "recording");
     }
-    Result<std::vector<ManifestEntry>> manifest = ParseManifest(*manifest_text);
+    Result<std::vector<RateTableManifestEntry>> manifest =
+        ParseRateTableManifest(*manifest_text, "field manifest");
     if (!manifest.ok()) return manifest.status();
     // Every recording is in the manifest and every manifest entry was uploaded.
-    std::vector<const ManifestEntry*> entries;
+    std::vector<const RateTableManifestEntry*> entries;
     for (const RecordingText& t : in.recordings) {
       const auto it = std::find_if(manifest->begin(), manifest->end(),
-                                   [&](const ManifestEntry& e) { return e.file == t.name; });
+                                   [&](const RateTableManifestEntry& e) { return e.file == t.name; });
       if (it == manifest->end()) {
         return Status::InvalidInput("recording " + text::Quote(t.name) +
                                     " is not in the manifest: give its axis and rate");
       }
       entries.push_back(&*it);
     }
-    for (const ManifestEntry& e : *manifest) {
+    for (const RateTableManifestEntry& e : *manifest) {
       if (std::none_of(in.recordings.begin(), in.recordings.end(),
                        [&](const RecordingText& t) { return t.name == e.file; })) {
         return Status::InvalidInput("the manifest names " + text::Quote(e.file) +
@@ -148,7 +100,7 @@ class RateTable final : public RunKind {
     if (!lab.ok()) return lab.status();
     AddLabRecord(steps, options, *cal, uncertainty, *lab, &out.document);
     json listed = json::array();
-    for (const ManifestEntry& e : *manifest) {
+    for (const RateTableManifestEntry& e : *manifest) {
       listed.push_back({{"file", e.file}, {"axis", Name(e.axis)}, {"rate_deg_s", e.rate_deg_s}});
     }
     out.options["manifest"] = listed;

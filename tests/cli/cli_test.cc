@@ -212,6 +212,7 @@ TEST_F(CliTest, AllanReadsTheNoiseTermsOfALongStaticRecording) {
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const nlohmann::json j = nlohmann::json::parse(o.out);
   EXPECT_EQ(j["kind"], "allan");
+  EXPECT_EQ(j["device_id"], "SIM00001") << "the recording's DeviceId";
   EXPECT_DOUBLE_EQ(j["tau0_s"].get<double>(), 0.1) << "from the header's update rate";
   for (const char* channel : {"Gyr_X", "Gyr_Y", "Gyr_Z"}) {
     const nlohmann::json& terms = j["channels"][channel]["noise_terms"];
@@ -230,6 +231,12 @@ TEST_F(CliTest, AllanReadsTheNoiseTermsOfALongStaticRecording) {
                 3 * (rrw["high"].get<double>() - rrw["low"].get<double>()))
         << channel;
   }
+  // Kalibr's imu.yaml made offline from the saved result names the device.
+  std::ofstream(dir_ / "allan.json") << o.out;
+  const Output kalibr = Imucal("export --format kalibr --allan " + (dir_ / "allan.json").string());
+  ASSERT_EQ(kalibr.exit_code, 0) << kalibr.err;
+  EXPECT_NE(kalibr.out.find("imucal calibration of device SIM00001"), std::string::npos)
+      << kalibr.out;
   const Output text = Imucal("allan " + out + "/static.txt");
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_NE(text.out.find("N random walk"), std::string::npos) << text.out;
@@ -262,6 +269,10 @@ TEST_F(CliTest, RateTableRecoversTheSimulatedGyroscope) {
   }
   const Output text = Imucal("ratetable" + steps);
   EXPECT_NE(text.out.find("Full model"), std::string::npos) << text.out;
+  // The manifest that simulate wrote names the same steps.
+  const Output listed = Imucal("ratetable --json --manifest " + out + "/manifest.json");
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  EXPECT_EQ(nlohmann::json::parse(listed.out), j);
 }
 
 TEST_F(CliTest, AllanAndRateTableRefuseBadInput) {
@@ -271,6 +282,8 @@ TEST_F(CliTest, AllanAndRateTableRefuseBadInput) {
   const std::string z_up = out + "/rate_z_30.txt", z_down = out + "/rate_z_-30.txt";
   const std::string triaxial = (dir_ / "acc.txt").string();
   std::ofstream(triaxial) << "0 1 2 3\n0.01 1 2 3\n";
+  const std::string bad_axis = (dir_ / "bad_axis.json").string();
+  std::ofstream(bad_axis) << R"([{"file": "rt/rate_z_30.txt", "axis": "up", "rate_deg_s": 30}])";
   const struct {
     std::string args;
     int exit_code;
@@ -288,6 +301,13 @@ TEST_F(CliTest, AllanAndRateTableRefuseBadInput) {
        "axis z: every step turns counterclockwise about +z: the opposite direction is needed"},
       {"ratetable --step " + z_up + ":+y:30 --step " + z_down + ":+y:-30", 1,
        "rate_z_30.txt: the manifest says +y up at 30 deg/s, but the IMU turned about its z axis"},
+      {"ratetable --manifest " + out + "/manifest.json --step " + z_up + ":+z:30", 2,
+       "give --step or --manifest, not both"},
+      {"ratetable --manifest " + out + "/none.json", 2, "none.json"},
+      {"ratetable --manifest " + triaxial, 2,
+       "acc.txt: manifest must be a non-empty JSON array of {\"file\", \"axis\", \"rate_deg_s\"}"},
+      {"ratetable --manifest " + bad_axis, 2,
+       "bad_axis.json: manifest[0].axis must be one of +x -x +y -y +z -z"},
   };
   for (const auto& c : cases) {
     const Output o = Imucal(c.args);

@@ -244,6 +244,7 @@ test('a first visit without a key gets a key page, and the key lasts for the bro
   await fresh.goto(`${base}/devices/SIM00001`);
   await fresh.waitForSelector('#key-page');
   assert.match(await fresh.textContent('h1'), /An API key is needed/);
+  assert.match(await fresh.textContent('#key-source'), /imucald keys add --db DB --scope read.*var\/admin\.key/s);
   assert.doesNotMatch(await fresh.textContent('main'), /401/);
   await fresh.screenshot({ path: path.join(shots, 'key-page.png'), fullPage: true });
   await fresh.fill('#key-page-input', keys.read);

@@ -59,7 +59,8 @@ class ImucaldProcessTest : public ::testing::Test {
 
   // Starts `imucald serve` on a free port (or `listen`) and waits until it says
   // where it listens.
-  void StartServer(const std::string& listen = "127.0.0.1:0") {
+  void StartServer(const std::string& listen = "127.0.0.1:0",
+                   const std::string& max_upload_mb = "64") {
     const std::string log = (dir_ / "server.log").string();
     fs::remove(log);  // a port left by an earlier start must not be read
     server_ = ::fork();
@@ -67,7 +68,7 @@ class ImucaldProcessTest : public ::testing::Test {
     if (server_ == 0) {
       std::freopen(log.c_str(), "w", stderr);
       ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
-              static_cast<char*>(nullptr));
+              "--max-upload-mb", max_upload_mb.c_str(), static_cast<char*>(nullptr));
       std::_Exit(127);
     }
     const std::regex serving("\"address\":\"http://127\\.0\\.0\\.1:([0-9]+)\"");
@@ -105,6 +106,35 @@ class ImucaldProcessTest : public ::testing::Test {
   pid_t server_ = -1;
   int port_ = 0;
 };
+
+// What the server said reaches the one who ran `imucal upload`: the 413 of a body
+// over --max-upload-mb (sent whole before the client reads, as the server reads
+// and drops it), and the warnings of a run it stored.
+TEST_F(ImucaldProcessTest, UploadShowsTheServersRefusalAndWarnings) {
+  const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write");
+  ASSERT_EQ(key.exit_code, 0) << key.err;
+  const std::string token = key.out.substr(0, key.out.find('\n'));
+  for (const char* seconds : {"60", "5"}) {
+    ASSERT_EQ(Run(std::string(IMUCAL) + " simulate --out " + (dir_ / seconds).string() +
+                  " --seed 3 --seconds " + seconds).exit_code, 0);
+  }
+  StartServer("127.0.0.1:0", "1");
+  const std::string upload = "IMUCAL_KEY=" + token + " " + IMUCAL + " upload --server " + Url() + " ";
+  const Output large = Run(upload + (dir_ / "60").string() + "/MT_*.txt");
+  EXPECT_EQ(large.exit_code, 1) << "not a signal's exit code: " << large.err;
+  EXPECT_NE(large.err.find("the server answered 413: the request body (Content-Length "),
+            std::string::npos)
+      << large.err;
+  EXPECT_NE(large.err.find("larger than the limit of 1 MB (imucald --max-upload-mb)"),
+            std::string::npos)
+      << large.err;
+
+  const Output small = Run(upload + (dir_ / "5").string() + "/MT_*.txt");
+  ASSERT_EQ(small.exit_code, 0) << small.err;
+  EXPECT_NE(small.out.find("stored run 1"), std::string::npos) << small.out;
+  EXPECT_NE(small.err.find("imucal upload: warning: latitude_deg was not given"), std::string::npos)
+      << small.err;
+}
 
 TEST_F(ImucaldProcessTest, KeysServeUploadRevokeBackupStopAndRestore) {
   const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write --name rig1");
