@@ -6,6 +6,8 @@ option(IMUCAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(IMUCAL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(IMUCAL_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 option(IMUCAL_E2E "Run the dashboard's browser tests with the suite (node, chromium)" ON)
+option(IMUCAL_SERVICE "Build the service (imucald, the HTTP API, imucal upload); OFF: the core and the offline CLI only, as the arm64 cross build" ON)
+option(IMUCAL_CONTAINER_TESTS "Run the container image's tests with the suite (root, docker)" ON)
 set(IMUCAL_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -31,12 +33,25 @@ find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(api)
-add_subdirectory(server)
+if(IMUCAL_SERVICE)
+  add_subdirectory(server)
+endif()
 add_subdirectory(cli)
 
 if(IMUCAL_BUILD_TESTS)
   enable_testing()
-  find_package(GTest REQUIRED)
+  if(CMAKE_CROSSCOMPILING)
+    # Debian's libgtest-dev is built for this machine; the target's is built here
+    # from the sources it ships.
+    set(IMUCAL_GTEST_SOURCE_DIR "/usr/src/googletest" CACHE PATH "GoogleTest's sources")
+    set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+    add_subdirectory(${IMUCAL_GTEST_SOURCE_DIR} googletest EXCLUDE_FROM_ALL)
+    # GCC 12's false -Wrestrict in libstdc++'s string code inlined into gtest.cc
+    # (GCC bug 105329): GoogleTest's own source, not ours.
+    target_compile_options(gtest PRIVATE -Wno-restrict)
+  else()
+    find_package(GTest REQUIRED)
+  endif()
   add_subdirectory(tests)
 endif()
 

@@ -15,6 +15,8 @@ COPY api api
 COPY server server
 COPY cli cli
 COPY migrations migrations
+# The dashboard, embedded in imucald at build time (server/CMakeLists.txt).
+COPY web web
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DIMUCAL_BUILD_TESTS=OFF \
       -DIMUCAL_BUILD_BENCH=OFF \
  && cmake --build build --parallel "$(nproc)" --target imucald imucal imucal-upload \

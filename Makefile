@@ -9,13 +9,17 @@ DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
                 libcairo2-dev fonts-dejavu-core
 # The tests' own PostgreSQL server and load balancer (started and stopped by them),
-# and poppler-utils to read back the certificates' PDF.
-TEST_PACKAGES := postgresql-15 haproxy poppler-utils
+# poppler-utils to read back the certificates' PDF, curl for the documented examples.
+TEST_PACKAGES := postgresql-15 haproxy poppler-utils curl
+# What `make check` needs beyond the build: poppler-utils reads the certificates'
+# PDF back.
+CHECK_PACKAGES := poppler-utils
 BENCH_PACKAGES := time hyperfine wrk nginx curl
 FUZZ_PACKAGES := clang libclang-rt-14-dev
+ARM64_PACKAGES := g++-aarch64-linux-gnu qemu-user-static file
 FUZZ_SECONDS ?= 30
 
-.PHONY: deps test-deps bench-deps e2e-deps configure programs build install test sanitize tsan fuzz run bench clean
+.PHONY: deps test-deps bench-deps e2e-deps configure programs build install test check sanitize tsan fuzz run bench arm64 clean
 
 define install_missing
 	@missing=$$(for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -58,22 +62,38 @@ install: programs
 	  $(DESTDIR)$(PREFIX)/bin/
 
 # The browser tests of the dashboard need Debian's chromium, node and npm (node
-# may come with its own npm, as nodesource's does), and playwright-core from npm.
+# may come with its own npm, as nodesource's does), and the packages pinned in
+# tests/e2e/package-lock.json. `npm ci` runs only when the lockfile is newer than
+# what it installed last.
+E2E_MODULES := tests/e2e/node_modules/.package-lock.json
 e2e-deps:
 	$(call install_missing,chromium)
 	@command -v npm >/dev/null || { \
 	  if [ "$$(id -u)" = 0 ]; then \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq nodejs npm; \
 	  else echo "missing node and npm (sudo apt-get install nodejs npm)"; exit 1; fi; }
-	cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error
+	@$(MAKE) --no-print-directory $(E2E_MODULES)
 
+$(E2E_MODULES): tests/e2e/package-lock.json
+	cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+
+# Every test (ctest labels: unit, service, postgres, fleet, spec, browser, docs,
+# container).
 test: test-deps e2e-deps build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS)
+
+# The fast subset: the unit and service tests (real SQLite files, the real server
+# on loopback). Needs neither root, nor network, nor PostgreSQL, nor chromium.
+check: configure
+	$(call install_missing,$(CHECK_PACKAGES))
+	cmake --build $(BUILD_DIR) --parallel $(JOBS) --target core_tests api_tests cli_tests server_tests
+	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS) -L '^(unit|service)$$'
 
 # The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
 sanitize: deps test-deps
 	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DIMUCAL_SANITIZE=address,undefined \
-	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
+	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF -DIMUCAL_CONTAINER_TESTS=OFF
 	cmake --build build-sanitize --parallel $(JOBS)
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
@@ -82,7 +102,7 @@ sanitize: deps test-deps
 # worker threads, the store's connection pool, the core's parallel loops.
 tsan: deps test-deps
 	cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMUCAL_SANITIZE=thread \
-	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF
+	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF -DIMUCAL_CONTAINER_TESTS=OFF
 	cmake --build build-tsan --parallel $(JOBS)
 	ctest --test-dir build-tsan --output-on-failure --parallel $(JOBS) --timeout 900
 
@@ -101,18 +121,27 @@ fuzz: deps
 	    -print_final_stats=1 $$corpus || exit 1; \
 	done
 
-# The service on its embedded default: var/imucal.db, 127.0.0.1:8080.
+# The service on its embedded default: var/imucal.db, 127.0.0.1:8080. LISTEN, DB
+# and MAX_UPLOAD_MB change them (or IMUCAL_LISTEN, IMUCAL_DB, IMUCAL_MAX_UPLOAD_MB
+# in the environment). An admin key for DB is kept in ADMIN_KEY.
+LISTEN ?= $(or $(IMUCAL_LISTEN),127.0.0.1:8080)
+DB ?= $(or $(IMUCAL_DB),var/imucal.db)
+MAX_UPLOAD_MB ?= $(or $(IMUCAL_MAX_UPLOAD_MB),64)
+ADMIN_KEY ?= var/admin.key
 run: programs
-	@mkdir -p var
-	@test -s var/admin.key || (umask 077 && $(BUILD_DIR)/server/imucald keys add --db var/imucal.db \
-	  --scope admin --name "make run" >var/admin.key 2>/dev/null)
-	@echo "imucald on http://127.0.0.1:8080 (database var/imucal.db; Ctrl-C stops it)."
-	@echo "An admin key is in var/admin.key. Upload a simulated run from another shell:"
-	@echo "  $(BUILD_DIR)/cli/imucal simulate --out var/demo --unit 1 --seed 1"
-	@echo "  IMUCAL_KEY=\$$(cat var/admin.key) $(BUILD_DIR)/cli/imucal upload --server http://127.0.0.1:8080 var/demo/*.txt"
-	@echo "  curl -H \"Authorization: Bearer \$$(cat var/admin.key)\" http://127.0.0.1:8080/v1/devices/SIM00001/calibration"
-	@echo "The dashboard: http://127.0.0.1:8080/ (enter the key at the top of the page)."
-	$(BUILD_DIR)/server/imucald serve --db var/imucal.db --listen 127.0.0.1:8080
+	@deploy/run_local.sh $(BUILD_DIR) "$(DB)" "$(LISTEN)" "$(MAX_UPLOAD_MB)" "$(ADMIN_KEY)"
+
+# The core and the offline CLI cross-built for arm64 (Debian's cross compiler,
+# GoogleTest from the sources libgtest-dev ships), their tests run under qemu-user.
+arm64: deps
+	$(call install_missing,$(ARM64_PACKAGES))
+	cmake -S . -B build-arm64 -DCMAKE_BUILD_TYPE=Release -DCMAKE_SYSTEM_NAME=Linux \
+	  -DCMAKE_SYSTEM_PROCESSOR=aarch64 -DCMAKE_CXX_COMPILER=aarch64-linux-gnu-g++ \
+	  "-DCMAKE_CROSSCOMPILING_EMULATOR=qemu-aarch64-static;-L;/usr/aarch64-linux-gnu" \
+	  -DIMUCAL_SERVICE=OFF -DIMUCAL_BUILD_BENCH=OFF
+	cmake --build build-arm64 --parallel $(JOBS)
+	file build-arm64/cli/imucal | grep -q aarch64
+	ctest --test-dir build-arm64 --output-on-failure --parallel $(JOBS)
 
 bench: build bench-deps test-deps
 	bench/run.sh $(BUILD_DIR)

@@ -1,8 +1,9 @@
 // A kind of calibration run (six_position, allan, rate_table, multi_position,
 // thermal): one module per kind (api/kinds/NAME.cc) owns its option fields and
 // their bounds, its computation over the core, its JSON, and its part in the
-// device's lookup and drift. The rest of the service asks the registry (FindKind, RunKinds) and never
-// compares kind names. The README's layout section lists what a new kind adds.
+// device's lookup and drift. The rest of the service asks the registry (FindKind,
+// RunKinds); docs/architecture.md, "Adding a kind of run", lists what a new kind
+// adds and the places that still name kinds.
 #pragma once
 
 #include <optional>

@@ -21,9 +21,11 @@ target_link_libraries(imucal PRIVATE imucal_json)
 # imucal, cpp-httplib and OpenSSL would be loaded by every command, 8 ms of a
 # calibrate's start-up (measured: a program that only links them, against one that
 # does not, hyperfine).
-add_executable(imucal-upload upload.cc args.cc file_io.cc)
-target_link_libraries(imucal-upload PRIVATE imucal_api)
-add_dependencies(imucal imucal-upload)
+if(IMUCAL_SERVICE)
+  add_executable(imucal-upload upload.cc args.cc file_io.cc)
+  target_link_libraries(imucal-upload PRIVATE imucal_api)
+  add_dependencies(imucal imucal-upload)
+endif()
 
 # A calibrate is a few milliseconds of work: linked statically, the tool starts
 # without loading and relocating libstdc++, 2 to 4 ms of each run (measured with

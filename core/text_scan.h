@@ -146,6 +146,7 @@ class RowEstimate {
 // fault per 2 MiB instead of per 4 KiB.
 inline void ReserveColumn(std::vector<double>* column, std::size_t rows) {
   column->reserve(rows);
+#ifdef MADV_HUGEPAGE  // Linux; elsewhere the column takes pages as they come
   constexpr std::uintptr_t kHuge = 2 << 20;
   const std::size_t bytes = column->capacity() * sizeof(double);
   if (bytes < 4 * kHuge) return;
@@ -153,6 +154,7 @@ inline void ReserveColumn(std::vector<double>* column, std::size_t rows) {
   const std::uintptr_t begin = (data + kHuge - 1) & ~(kHuge - 1);
   const std::uintptr_t end = (data + bytes) & ~(kHuge - 1);
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
 }
 
 inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }

@@ -1,6 +1,6 @@
 # imucal beyond one machine: PostgreSQL, two imucald replicas over it, and haproxy
-# in front on 127.0.0.1:8080 (deploy/haproxy/haproxy.cfg). README, "Several
-# replicas on PostgreSQL", has the commands; in short, from the repository root:
+# in front on 127.0.0.1:8080 (deploy/haproxy/haproxy.cfg). docs/operations.md,
+# "Several replicas on PostgreSQL", has the commands; in short, from the repository root:
 #   export IMUCAL_DB_PASSWORD=$(head -c 18 /dev/urandom | base64)
 #   docker-compose -f deploy/compose.yaml up -d --build
 # Every image is built here from Debian's packages: no registry is needed beyond

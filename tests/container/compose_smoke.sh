@@ -2,7 +2,7 @@
 # deploy/compose.yaml as an operator runs it: PostgreSQL, two imucald replicas and
 # haproxy built and started; a key made in a replica, a run uploaded and looked up
 # through the load balancer; one replica stopped, the lookup still answered by the
-# other; a pg_dump as the README shows it; everything torn down with its volume.
+# other; a pg_dump as docs/operations.md shows it; everything torn down with its volume.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 suite=bookworm

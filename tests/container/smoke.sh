@@ -71,6 +71,12 @@ curl -sf -H "Authorization: Bearer $key" -o "$work/certificate.pdf" \
   "http://127.0.0.1:$port/v1/devices/SIM00001/runs/1/certificate" || fail "certificate"
 [ "$(head -c 5 "$work/certificate.pdf")" = "%PDF-" ] || fail "the certificate is not a PDF"
 first=$(lookup) || fail "lookup after the release"
+# The dashboard the image carries: its page, its script, and the device list it
+# asks the API for once a key is entered.
+curl -sf "http://127.0.0.1:$port/" | grep -q "<title>imucal</title>" || fail "no dashboard at /"
+curl -sf "http://127.0.0.1:$port/web/app.js" | grep -q "/v1/fleet" || fail "no dashboard script"
+curl -sf -H "Authorization: Bearer $key" "http://127.0.0.1:$port/v1/fleet" | grep -q '"SIM00001"' \
+  || fail "the dashboard's device list"
 for _ in $(seq 20); do
   [ "$(docker inspect -f '{{.State.Health.Status}}' "$c1")" = healthy ] && break
   sleep 0.5
@@ -87,4 +93,4 @@ echo "smoke: stopped on SIGTERM in $stop_ms ms, exit code 0"
 c2=$(run); containers+=("$c2")
 wait_ready "$c2"
 [ "$(lookup)" = "$first" ] || fail "the data did not survive a restart on the volume"
-echo "smoke: passed (build, non-root run, key, upload, lookup, certificate, health, SIGTERM, restart)"
+echo "smoke: passed (build, non-root run, key, upload, lookup, certificate, dashboard, health, SIGTERM, restart)"
