@@ -14,6 +14,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Unity builds: each target's files compiled in batches of eight, so that the
+# templates of nlohmann/json and Eigen are instantiated and optimised once per
+# batch rather than once per file (make run's build on 2 cores: 232 s one file at
+# a time, 132 s in batches). -DCMAKE_UNITY_BUILD=OFF for one file at a time.
+if(NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

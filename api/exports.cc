@@ -367,8 +367,11 @@ std::string HistoryCsv(const std::vector<StoredRun>& runs) {
         }
       }
     }
-    out += "," + Field(r.reject_reason.value_or("")) + "," + Field(r.operator_name) + "," +
-           Field(r.rig) + "," + Field(r.notes) + "\r\n";
+    for (const std::string& text : {r.reject_reason.value_or(""), r.operator_name, r.rig, r.notes}) {
+      out += ",";
+      out += Field(text);
+    }
+    out += "\r\n";
   }
   return out;
 }

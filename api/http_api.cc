@@ -6,6 +6,7 @@
 
 #include "api/access_log.h"
 #include "api/log.h"
+#include "api/rfc3339.h"
 
 namespace imucal {
 
@@ -121,8 +122,7 @@ std::optional<std::string_view> Call::Header(std::string_view name) const {
 
 double ApiContext::Now() const {
   if (options.now_unix_s) return options.now_unix_s();
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return NowUnixSeconds();
 }
 
 HttpApi::HttpApi(Store& store, ApiOptions options)

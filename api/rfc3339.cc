@@ -101,4 +101,9 @@ std::string FormatRfc3339(double unix_s, int fraction_digits) {
   return buf;
 }
 
+double NowUnixSeconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 }  // namespace imucal

@@ -15,4 +15,7 @@ Result<double> ParseRfc3339(std::string_view text);
 // milliseconds ("2024-03-14T10:22:01.250Z"); other values mean 0.
 std::string FormatRfc3339(double unix_s, int fraction_digits = 0);
 
+// The system clock's time, in seconds since 1970-01-01T00:00:00Z.
+double NowUnixSeconds();
+
 }  // namespace imucal

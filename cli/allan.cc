@@ -15,7 +15,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kAllanUsage =
     "usage: imucal allan [--rate-hz R] [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
     "                    [--triaxial accel|gyro] [--json] FILE\n"
     "  FILE: an Xsens text export or CSV with named columns; with --triaxial, one\n"
@@ -51,13 +51,13 @@ int Allan(int argc, char** argv) {
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"rate-hz", true}, {"gyro-unit", true}, {"accel-unit", true},
                                    {"triaxial", true}, {"json", false}, {"help", false}});
-  if (!args.ok()) return Fail("allan", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("allan", args.status().message() + "\n" + kAllanUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kAllanUsage << "\n";
     return 0;
   }
   if (args->positional().size() != 1) {
-    return Fail("allan", std::string("give one recording\n") + kUsage, 2);
+    return Fail("allan", std::string("give one recording\n") + kAllanUsage, 2);
   }
   Result<InputUnits> units = args->Units();
   Result<std::optional<double>> rate_hz = args->OptionalNumber("rate-hz");

@@ -12,7 +12,7 @@
 namespace imucal::cli {
 
 int Apply(int argc, char** argv) {
-  constexpr const char* kUsage =
+  constexpr const char* kApplyUsage =
       "usage: imucal apply --calibration RESULT.json [--out FILE] [--gyro-unit rad/s|deg/s]\n"
       "                    [--accel-unit m/s2|g] FILE\n"
       "writes FILE corrected (x = C (raw - b)) as an Xsens text export in SI units; when\n"
@@ -21,14 +21,14 @@ int Apply(int argc, char** argv) {
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"calibration", true}, {"out", true}, {"gyro-unit", true},
                                    {"accel-unit", true}, {"help", false}});
-  if (!args.ok()) return Fail("apply", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("apply", args.status().message() + "\n" + kApplyUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kApplyUsage << "\n";
     return 0;
   }
   const std::optional<std::string> calibration_path = args->Get("calibration");
   if (!calibration_path || args->positional().size() != 1) {
-    return Fail("apply", std::string("needs --calibration and one FILE\n") + kUsage, 2);
+    return Fail("apply", std::string("needs --calibration and one FILE\n") + kApplyUsage, 2);
   }
   Result<InputUnits> parsed_units = args->Units();
   if (!parsed_units.ok()) return Fail("apply", parsed_units.status().message(), 2);

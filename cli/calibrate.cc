@@ -16,7 +16,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kCalibrateUsage =
     "usage: imucal calibrate [--mode standard|seed] [--latitude-deg X] [--height-m H]\n"
     "                        [--gravity-m-s2 G] [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
     "                        [--outlier-threshold Z] [--recorded-at RFC3339] [--json]\n"
@@ -30,12 +30,12 @@ int Calibrate(int argc, char** argv) {
                                    {"gravity-m-s2", true}, {"gyro-unit", true},
                                    {"accel-unit", true}, {"outlier-threshold", true},
                                    {"recorded-at", true}, {"json", false}, {"help", false}});
-  if (!args.ok()) return Fail("calibrate", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("calibrate", args.status().message() + "\n" + kCalibrateUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kCalibrateUsage << "\n";
     return 0;
   }
-  if (args->positional().empty()) return Fail("calibrate", std::string("no files\n") + kUsage, 2);
+  if (args->positional().empty()) return Fail("calibrate", std::string("no files\n") + kCalibrateUsage, 2);
 
   SixPositionOptions options;
   SummaryOptions summary_options;

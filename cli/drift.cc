@@ -10,16 +10,16 @@
 namespace imucal::cli {
 
 int Drift(int argc, char** argv) {
-  constexpr const char* kUsage =
+  constexpr const char* kDriftUsage =
       "usage: imucal drift [--json] [--accel-bias-tol-m-s2 X] [--accel-scale-tol X]\n"
       "                    [--gyro-bias-tol-rad-s X] [--gyro-scale-tol X] RESULT.json...";
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"json", false}, {"help", false},
                                    {"accel-bias-tol-m-s2", true}, {"accel-scale-tol", true},
                                    {"gyro-bias-tol-rad-s", true}, {"gyro-scale-tol", true}});
-  if (!args.ok()) return Fail("drift", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("drift", args.status().message() + "\n" + kDriftUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kDriftUsage << "\n";
     return 0;
   }
   DriftOptions options;

@@ -13,7 +13,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kExportUsage =
     "usage: imucal export --format px4|ardupilot|kalibr [--calibration RESULT.json]\n"
     "                     [--allan ALLAN.json] [--device ID]\n"
     "  RESULT.json: calibrate/multipos/ratetable --json output (px4, ardupilot);\n"
@@ -45,14 +45,14 @@ int Export(int argc, char** argv) {
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"format", true}, {"calibration", true}, {"allan", true},
                                    {"device", true}, {"help", false}});
-  if (!args.ok()) return Fail("export", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("export", args.status().message() + "\n" + kExportUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kExportUsage << "\n";
     return 0;
   }
   const std::optional<std::string> format_name = args->Get("format");
   if (!format_name || !args->positional().empty()) {
-    return Fail("export", std::string("needs --format\n") + kUsage, 2);
+    return Fail("export", std::string("needs --format\n") + kExportUsage, 2);
   }
   Result<ExportFormat> format = ParseExportFormat(*format_name);
   if (!format.ok() || *format == ExportFormat::kJson || *format == ExportFormat::kCsv) {

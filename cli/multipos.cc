@@ -15,7 +15,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kMultiposUsage =
     "usage: imucal multipos --accel FILE --gyro FILE [--accel-unit counts|m/s2|g]\n"
     "                       [--gyro-unit counts|rad/s|deg/s] [--init-static-s S]\n"
     "                       [--gravity-m-s2 G | --latitude-deg X --height-m H] [--json]\n"
@@ -51,14 +51,14 @@ int MultiPosition(int argc, char** argv) {
                                    {"gyro-unit", true}, {"init-static-s", true},
                                    {"gravity-m-s2", true}, {"latitude-deg", true},
                                    {"height-m", true}, {"json", false}, {"help", false}});
-  if (!args.ok()) return Fail("multipos", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("multipos", args.status().message() + "\n" + kMultiposUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kMultiposUsage << "\n";
     return 0;
   }
   const std::optional<std::string> accel_path = args->Get("accel"), gyro_path = args->Get("gyro");
   if (!accel_path || !gyro_path || !args->positional().empty()) {
-    return Fail("multipos", std::string("needs --accel FILE and --gyro FILE\n") + kUsage, 2);
+    return Fail("multipos", std::string("needs --accel FILE and --gyro FILE\n") + kMultiposUsage, 2);
   }
   Result<UnitChoice> accel_unit = ParseUnit(args->Get("accel-unit"), Sensor::kAccelerometer);
   Result<UnitChoice> gyro_unit = ParseUnit(args->Get("gyro-unit"), Sensor::kGyroscope);

@@ -16,7 +16,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kRateTableUsage =
     "usage: imucal ratetable (--step FILE:AXIS:RATE_DEG_S [--step ...] | --manifest FILE)\n"
     "                        [--latitude-deg X] [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
     "                        [--outlier-threshold Z] [--json]\n"
@@ -77,14 +77,16 @@ int RateTable(int argc, char** argv) {
                                   {{"step", true}, {"manifest", true}, {"latitude-deg", true}, {"gyro-unit", true},
                                    {"accel-unit", true}, {"outlier-threshold", true},
                                    {"json", false}, {"help", false}});
-  if (!args.ok()) return Fail("ratetable", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("ratetable", args.status().message() + "\n" + kRateTableUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kRateTableUsage << "\n";
     return 0;
   }
   if (!args->positional().empty()) {
-    return Fail("ratetable", "give the recordings with --step FILE:AXIS:RATE_DEG_S or --manifest "
-                             "FILE\n" + std::string(kUsage), 2);
+    return Fail("ratetable",
+                std::string("give the recordings with --step FILE:AXIS:RATE_DEG_S or --manifest "
+                            "FILE\n") + kRateTableUsage,
+                2);
   }
   std::vector<StepArg> step_args;
   for (const std::string& s : args->All("step")) {
@@ -98,7 +100,7 @@ int RateTable(int argc, char** argv) {
     if (!listed.ok()) return Fail("ratetable", listed.status().message(), 2);
     step_args = std::move(listed.value());
   }
-  if (step_args.empty()) return Fail("ratetable", std::string("no steps\n") + kUsage, 2);
+  if (step_args.empty()) return Fail("ratetable", std::string("no steps\n") + kRateTableUsage, 2);
   RateTableOptions options;
   SummaryOptions summary;
   Result<InputUnits> units = args->Units();

@@ -19,7 +19,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kSimulateUsage =
     "usage: imucal simulate --out DIR [--kind six_position|static|rate_table|multi_position|thermal]\n"
     "                       [--seed N] [--unit U]\n"
     "                       [--seconds S] [--rate-hz R] [--grade mems|tactical]\n"
@@ -74,13 +74,13 @@ int Simulate(int argc, char** argv) {
        {"accel-n", true}, {"accel-b", true}, {"accel-k", true}, {"rates-deg-s", true},
        {"no-static-step", false}, {"poses", true}, {"counts", false}, {"order", true},
        {"temperature-c", true}, {"help", false}});
-  if (!args.ok()) return Fail("simulate", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("simulate", args.status().message() + "\n" + kSimulateUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kSimulateUsage << "\n";
     return 0;
   }
   const std::optional<std::string> out = args->Get("out");
-  if (!out || !args->positional().empty()) return Fail("simulate", kUsage, 2);
+  if (!out || !args->positional().empty()) return Fail("simulate", kSimulateUsage, 2);
 
   const std::string kind = args->Get("kind").value_or("six_position");
   if (kind != "six_position" && kind != "static" && kind != "rate_table" &&

@@ -13,7 +13,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kThermalUsage =
     "usage: imucal thermal [--order 1..5|auto] [--reference-temperature-c T]\n"
     "                      [--temperature-lag-s S] [--bin-width-c W]\n"
     "                      [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g] [--json] FILE\n"
@@ -32,12 +32,12 @@ int Thermal(int argc, char** argv) {
                                    {"temperature-lag-s", true}, {"bin-width-c", true},
                                    {"gyro-unit", true}, {"accel-unit", true}, {"json", false},
                                    {"help", false}});
-  if (!args.ok()) return Fail("thermal", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("thermal", args.status().message() + "\n" + kThermalUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kThermalUsage << "\n";
     return 0;
   }
-  if (args->positional().size() != 1) return Fail("thermal", std::string("give one recording\n") + kUsage, 2);
+  if (args->positional().size() != 1) return Fail("thermal", std::string("give one recording\n") + kThermalUsage, 2);
   ThermalOptions options;
   const std::string order = args->Get("order").value_or("3");
   if (order == "auto") {

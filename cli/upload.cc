@@ -21,7 +21,7 @@
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kUploadUsage =
     "usage: imucal upload --server URL [--key KEY] [--device SERIAL] [--kind KIND]\n"
     "                     [--mode standard|seed] [--latitude-deg X] [--height-m H]\n"
     "                     [--gravity-m-s2 G] [--gyro-unit rad/s|deg/s|counts]\n"
@@ -104,9 +104,9 @@ int Upload(int argc, char** argv) {
        {"bin-width-c", true},
        {"json", false},
        {"help", false}});
-  if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUsage, 2);
+  if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUploadUsage, 2);
   if (args->Has("help")) {
-    std::cout << kUsage << "\n";
+    std::cout << kUploadUsage << "\n";
     return 0;
   }
   const std::optional<std::string> server = args->Get("server");
@@ -133,7 +133,7 @@ int Upload(int argc, char** argv) {
     manifest = entries.dump();
   }
   if (!server || paths.empty()) {
-    return Fail("upload", std::string("needs --server and the recordings\n") + kUsage, 2);
+    return Fail("upload", std::string("needs --server and the recordings\n") + kUploadUsage, 2);
   }
   if (server->rfind("http://", 0) != 0 && server->rfind("https://", 0) != 0) {
     return Fail("upload", "--server must be a URL such as http://127.0.0.1:8080", 2);

@@ -8,16 +8,13 @@
 
 #include <Eigen/Dense>
 
+#include "core/text_scan.h"
 #include "core/units.h"
 
 namespace imucal {
 namespace {
 
-std::string Format(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
+using text::Format;
 
 // The still samples: time, the six channels and the smoothed temperature with its
 // rate, samples with a missing value left out.

@@ -42,11 +42,6 @@ int Fail(const std::string& message, int code = 1) {
   return code;
 }
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 // The soft limit on open files raised to the hard one: each client connection is one.
 void RaiseOpenFileLimit() {
   rlimit limit{};
@@ -124,7 +119,7 @@ int Keys(const std::vector<std::string>& args) {
     Result<std::unique_ptr<Store>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
     const std::string name = flags->values.count("name") ? flags->values["name"] : "";
-    Result<GeneratedKey> key = GenerateKey(*scope, name, Now());
+    Result<GeneratedKey> key = GenerateKey(*scope, name, NowUnixSeconds());
     if (!key.ok()) return Fail(key.status().message());
     if (Status s = (*store)->AddKey(key->record); !s.ok()) return Fail(s.message());
     std::cout << key->token << "\n";
@@ -150,7 +145,7 @@ int Keys(const std::vector<std::string>& args) {
     if (flags->positional.size() != 1) return Fail("keys revoke needs one KEY_ID", 2);
     Result<std::unique_ptr<Store>> store = OpenDb(*flags);
     if (!store.ok()) return Fail(store.status().message());
-    if (Status s = (*store)->RevokeKey(flags->positional[0], Now()); !s.ok()) {
+    if (Status s = (*store)->RevokeKey(flags->positional[0], NowUnixSeconds()); !s.ok()) {
       return Fail(s.message());
     }
     std::cerr << "imucald: key " << flags->positional[0] << " revoked\n";

@@ -12,19 +12,16 @@
 #include <cstdio>
 #include <cstring>
 
+#include "api/rfc3339.h"
 #include "server/embedded.h"
 #include "server/raw_file_codec.h"
+#include "server/run_query.h"
 
 namespace imucal {
 namespace {
 
 // Held while migrations run, so that replicas starting together migrate once.
 constexpr long long kMigrationLock = 7427001;
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string Number(double v) {
   char buf[32];
@@ -165,16 +162,6 @@ class Transaction {
   Status begun_;
   bool committed_ = false;
 };
-
-constexpr const char* kRunColumns =
-    "SELECT r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
-    "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
-    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id), k.number, k.issued_at, "
-    "k.released_by "
-    "FROM runs r JOIN calibrations c ON c.run_id = r.run_id "
-    "LEFT JOIN certificates k ON k.run_id = r.run_id ";
-
-std::string RunQuery(const char* where_and_order) { return std::string(kRunColumns) + where_and_order; }
 
 std::vector<StoredRun> ReadRuns(const PGresult* r) {
   std::vector<StoredRun> runs;
@@ -645,7 +632,7 @@ Status PostgresStore::Release(const std::string& device, std::int64_t run_id, co
       !s.ok()) {
     return s;
   }
-  const double now = Now();
+  const double now = NowUnixSeconds();
   if (Status s = ExecStatus(conn, "INSERT INTO certificates (run_id, issued_at, released_by) "
                                   "VALUES ($1, $2, $3) ON CONFLICT (run_id) DO NOTHING",
                             Params().Add(run_id).Add(now).Add(actor), "number the certificate");
@@ -672,7 +659,7 @@ Result<std::int64_t> PostgresStore::AddProfileVersion(const std::string& subject
       !s.ok()) {
     return s;
   }
-  const double now = Now();
+  const double now = NowUnixSeconds();
   Result<ResultPtr> r = Exec(conn, "INSERT INTO profiles (subject, version, document, actor, created_at) "
                                    "SELECT $1::text, COALESCE(MAX(version), 0) + 1, $2::text, $3::text, "
                                    "$4::double precision FROM profiles "
@@ -726,7 +713,7 @@ Status PostgresStore::Reject(const std::string& device, std::int64_t run_id, con
       !s.ok()) {
     return s;
   }
-  if (Status s = Audit(conn, Now(), actor, "reject", device, run_id, reason); !s.ok()) return s;
+  if (Status s = Audit(conn, NowUnixSeconds(), actor, "reject", device, run_id, reason); !s.ok()) return s;
   if (Status s = tx.Commit(); !s.ok()) return s;
   Changed();
   return Status::Ok();

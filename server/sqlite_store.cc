@@ -12,8 +12,10 @@
 #include <thread>
 #include <string>
 
+#include "api/rfc3339.h"
 #include "server/embedded.h"
 #include "server/raw_file_codec.h"
+#include "server/run_query.h"
 
 namespace imucal {
 namespace {
@@ -125,14 +127,6 @@ class WriteTransaction {
   bool committed_ = false;
 };
 
-constexpr const char* kRunColumns =
-    "r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, r.uploaded_at, "
-    "r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, c.document, "
-    "EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id), k.number, k.issued_at, "
-    "k.released_by ";
-constexpr const char* kRunJoins = "FROM runs r JOIN calibrations c ON c.run_id = r.run_id "
-                                  "LEFT JOIN certificates k ON k.run_id = r.run_id ";
-
 StoredRun ReadRun(const Statement& s) {
   StoredRun r;
   r.run_id = s.Int(0);
@@ -152,10 +146,6 @@ StoredRun ReadRun(const Statement& s) {
   r.released = s.Int(14) != 0;
   if (!s.IsNull(15)) r.certificate = CertificateRecord{s.Int(15), s.Double(16), s.Text(17)};
   return r;
-}
-
-std::string RunQuery(const std::string& where_and_order) {
-  return std::string("SELECT ") + kRunColumns + kRunJoins + where_and_order;
 }
 
 Result<std::vector<StoredRun>> ReadRuns(Statement& s, const std::string& what) {
@@ -203,11 +193,6 @@ Status Audit(sqlite3* db, double at, const std::string& actor, const char* actio
   s.Bind(1, at).Bind(2, actor).Bind(3, std::string(action)).Bind(4, device).Bind(5, run_id)
       .Bind(6, detail);
   return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("writing the audit row");
-}
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 // Applies the migrations a database lacks; PRAGMA user_version counts those applied.
@@ -531,7 +516,7 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                        "SELECT device, kind, run_id FROM runs WHERE run_id = ?");
   update.Bind(1, run_id);
   if (update.Step() != SQLITE_DONE) return update.status("releasing the run");
-  const double now = Now();
+  const double now = NowUnixSeconds();
   Statement number(db, "INSERT OR IGNORE INTO certificates (run_id, issued_at, released_by) "
                        "VALUES (?, ?, ?)");
   number.Bind(1, run_id).Bind(2, now).Bind(3, actor);
@@ -552,7 +537,7 @@ Result<std::int64_t> SqliteStore::AddProfileVersion(const std::string& subject,
   next.Bind(1, subject);
   if (next.Step() != SQLITE_ROW) return next.status("numbering the profile version");
   const std::int64_t version = next.Int(0);
-  const double now = Now();
+  const double now = NowUnixSeconds();
   Statement insert(db, "INSERT INTO profiles (subject, version, document, actor, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
   insert.Bind(1, subject).Bind(2, version).Bind(3, document_json).Bind(4, actor).Bind(5, now);
@@ -598,7 +583,7 @@ Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
   Statement unrelease(db, "DELETE FROM releases WHERE run_id = ?");
   unrelease.Bind(1, run_id);
   if (unrelease.Step() != SQLITE_DONE) return unrelease.status("withdrawing the release");
-  if (Status a = Audit(db, Now(), actor, "reject", device, run_id, reason); !a.ok()) return a;
+  if (Status a = Audit(db, NowUnixSeconds(), actor, "reject", device, run_id, reason); !a.ok()) return a;
   return tx.Commit();
 }
 

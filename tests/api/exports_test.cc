@@ -21,7 +21,7 @@ using nlohmann::json;
 
 // A lookup with a diagonal correction (what the autopilots can hold) and a known
 // off-diagonal term.
-json Lookup(double off_diagonal = 0) {
+json SampleLookup(double off_diagonal = 0) {
   json c = {{"matrix", {{1.002, off_diagonal, 0}, {0, 0.998, 0}, {0, 0, 1.001}}},
             {"offset", {0.03, -0.02, 0.01}}};
   json g = {{"matrix", {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}, {"offset", {1e-3, -2e-3, 3e-3}}};
@@ -51,7 +51,7 @@ std::vector<std::string> Split(const std::string& line, char sep) {
 // parameter's name, kind being "off", "scale" or "gyro_off".
 template <typename Name>
 void ExpectAppliesLikeTheCorrection(const std::map<std::string, double>& p, const Name& name) {
-  const json l = Lookup();
+  const json l = SampleLookup();
   const double raw[3] = {9.9, -0.3, 0.2};
   for (int i = 0; i < 3; ++i) {
     const char axis = "XYZ"[i];
@@ -66,7 +66,7 @@ void ExpectAppliesLikeTheCorrection(const std::map<std::string, double>& p, cons
 // QGroundControl's parameter file: comment lines, then "vehicle component name
 // value type", tab-separated, type 9 for floats; the names are PX4's.
 TEST(ExportsTest, Px4ParametersFollowQGroundControlsFileAndPx4sConvention) {
-  Result<Exported> e = ExportLookup(Lookup(0.004), ExportFormat::kPx4);
+  Result<Exported> e = ExportLookup(SampleLookup(0.004), ExportFormat::kPx4);
   ASSERT_TRUE(e.ok()) << e.status().message();
   std::map<std::string, double> params;
   bool header = false;
@@ -95,7 +95,7 @@ TEST(ExportsTest, Px4ParametersFollowQGroundControlsFileAndPx4sConvention) {
 }
 
 TEST(ExportsTest, ArduPilotParametersAreNameCommaValueWithItsNames) {
-  Result<Exported> e = ExportLookup(Lookup(), ExportFormat::kArduPilot);
+  Result<Exported> e = ExportLookup(SampleLookup(), ExportFormat::kArduPilot);
   ASSERT_TRUE(e.ok()) << e.status().message();
   std::map<std::string, double> params;
   for (const std::string& line : Lines(e->body)) {
@@ -129,7 +129,7 @@ ThermalModel Model(int order, double reference_c, double size) {
 }
 
 json ThermalLookup(const ThermalModel& accel, const ThermalModel& gyro, json accel_c, json gyro_c) {
-  json l = Lookup();
+  json l = SampleLookup();
   l["thermal"] = {{"accelerometer", ThermalModelJson(accel, "m/s2")},
                   {"gyroscope", ThermalModelJson(gyro, "rad/s")}};
   l["sources"] = {{"accelerometer", {{"run_id", "7"}, {"kind", "six_position"}, {"temperature_c", accel_c}}},
@@ -223,7 +223,7 @@ TEST(ExportsTest, ThermalExportsRefuseAnOrderAbove3AndAnUnknownCalibrationTemper
 }
 
 TEST(ExportsTest, AutopilotsRefuseACalibrationInCounts) {
-  json l = Lookup();
+  json l = SampleLookup();
   l["accelerometer"]["unit"] = "counts";
   for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
     Result<Exported> e = ExportLookup(l, f);
@@ -249,7 +249,7 @@ json Allan(bool walk_resolved) {
 
 // Kalibr's imu.yaml (its IMU noise model wiki page): exactly these keys.
 TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
-  json l = Lookup();
+  json l = SampleLookup();
   l["noise"] = NoiseSummary(Allan(true));
   Result<Exported> e = ExportLookup(l, ExportFormat::kKalibr);
   ASSERT_TRUE(e.ok()) << e.status().message();

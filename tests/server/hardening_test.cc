@@ -14,18 +14,10 @@
 namespace imucal {
 namespace {
 
+using imucal::testing::Exchange;
 using imucal::testing::RawConnection;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
-
-// Sends `request` on a new connection and returns everything the server sends
-// back until it closes the connection or 2 s pass.
-std::string Exchange(int port, const std::string& request) {
-  RawConnection c(port);
-  if (!c.connected()) return "connect failed";
-  c.Send(request);  // the server may close before taking everything: expected
-  return c.ReadToClose(std::chrono::seconds(2));
-}
 
 int Responses(const std::string& reply) { return RawConnection::Responses(reply); }
 

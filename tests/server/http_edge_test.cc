@@ -17,21 +17,13 @@
 namespace imucal {
 namespace {
 
+using imucal::testing::Exchange;
 using imucal::testing::RawConnection;
 using imucal::testing::RunFiles;
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
 using nlohmann::json;
 using namespace std::chrono_literals;
-
-// Sends `request` on a new connection; everything the server sends back until it
-// closes the connection or `timeout` passes.
-std::string Exchange(int port, const std::string& request, std::chrono::milliseconds timeout = 2s) {
-  RawConnection c(port);
-  if (!c.connected()) return "connect failed";
-  c.Send(request);  // the server may close before taking everything: expected
-  return c.ReadToClose(timeout);
-}
 
 // The value of a response header in `reply` (the first response), or "".
 std::string HeaderOf(const std::string& reply, const std::string& name) {

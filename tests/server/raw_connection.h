@@ -128,4 +128,14 @@ class RawConnection {
   bool closed_ = false;
 };
 
+// Sends `request` on a new connection; everything the server sends back until it
+// closes the connection or `timeout` passes.
+inline std::string Exchange(int port, const std::string& request,
+                            std::chrono::milliseconds timeout = std::chrono::seconds(2)) {
+  RawConnection c(port);
+  if (!c.connected()) return "connect failed";
+  c.Send(request);  // the server may close before taking everything: expected
+  return c.ReadToClose(timeout);
+}
+
 }  // namespace imucal::testing
