@@ -90,21 +90,29 @@ check: configure
 	cmake --build $(BUILD_DIR) --parallel $(JOBS) --target core_tests api_tests cli_tests server_tests
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS) -L '^(unit|service)$$'
 
-# The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
+# The suite less the browser and container tests under AddressSanitizer and
+# UndefinedBehaviorSanitizer. -O1, as the sanitizers' authors advise: assertions
+# stay on, and Eigen's code runs some ten times faster than at -O0.
 sanitize: deps test-deps
-	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DIMUCAL_SANITIZE=address,undefined \
+	cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
+	  -DIMUCAL_SANITIZE=address,undefined \
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF -DIMUCAL_CONTAINER_TESTS=OFF
 	cmake --build build-sanitize --parallel $(JOBS)
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  ctest --test-dir build-sanitize --output-on-failure --parallel $(JOBS)
 
-# The suite less the browser tests under ThreadSanitizer: the server's event and
-# worker threads, the store's connection pool, the core's parallel loops.
+# The tests that run threads, under ThreadSanitizer: the server's (labels
+# service, postgres, fleet), whose event and worker threads, store connection
+# pools and caches they drive, and through uploads and the fleet list the core's
+# parallel loops (every caller of ParallelFor). Left out: the unit tests, which
+# but for the CLI's reads of its files in SummarizeRecordings' workers (the loop
+# uploads run too) are single-threaded.
 tsan: deps test-deps
 	cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMUCAL_SANITIZE=thread \
 	  -DIMUCAL_BUILD_BENCH=OFF -DIMUCAL_E2E=OFF -DIMUCAL_CONTAINER_TESTS=OFF
-	cmake --build build-tsan --parallel $(JOBS)
-	ctest --test-dir build-tsan --output-on-failure --parallel $(JOBS) --timeout 900
+	cmake --build build-tsan --parallel $(JOBS) --target server_tests
+	ctest --test-dir build-tsan --output-on-failure --parallel $(JOBS) --timeout 900 \
+	  -L '^(service|postgres|fleet)$$'
 
 # Each libFuzzer target for FUZZ_SECONDS on its seed corpus (a copy: the corpus
 # in the repo is not grown by CI).
