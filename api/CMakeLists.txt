@@ -15,6 +15,7 @@ add_library(imucal_json
   profiles.cc
   rate_table_manifest.cc
   thermal_json.cc
+  utf8.cc
   rfc3339.cc
   run_fields.cc
   run_kind.cc

@@ -159,6 +159,17 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
   CertificateContent c;
   c.number = CertificateNumber(run.certificate->number);
   c.title = "Calibration certificate";
+  if (!run.accepted) {
+    // A record is never changed, only withdrawn: what it stated stays legible.
+    c.title += " - WITHDRAWN";
+    c.sections.push_back(
+        {"Withdrawn",
+         {{"Reason", run.reject_reason.value_or("none given")}},
+         {},
+         {},
+         {"This certificate is withdrawn: its run was rejected after it was released. The "
+          "results below must not be used."}});
+  }
 
   std::string device_id = TextOr(Get(doc, "device_id"), "not in the recordings");
   for (const json& p : Get(doc, "positions")) {

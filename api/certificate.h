@@ -37,7 +37,8 @@ std::string CertificateNumber(std::int64_t number);
 // significant digits ("%.6g").
 std::string CertificateValue(double value, std::optional<double> expanded_uncertainty = std::nullopt);
 
-// kConflict for a run that was never released (it has no number); kInvalidInput
+// A run rejected after its release gets its certificate marked withdrawn, with the
+// reason first. kConflict for a run that was never released (it has no number); kInvalidInput
 // for one that is not a six-position or rate-table run with an uncertainty budget
 // (seed mode, summaries without standard errors, a rate table without a full
 // model). `released_by` and `operator_name` name

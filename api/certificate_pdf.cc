@@ -2,11 +2,13 @@
 // surface, which embeds (subsets of) the DejaVu fonts it draws with.
 #include <algorithm>
 #include <numeric>
+#include <unordered_map>
 
 #include <cairo-pdf.h>
 #include <cairo.h>
 
 #include "api/certificate.h"
+#include "api/utf8.h"
 
 namespace imucal {
 namespace {
@@ -30,36 +32,60 @@ void Font(cairo_t* cr, double size, bool bold) {
   cairo_set_font_size(cr, size);
 }
 
+// Cairo refuses a string that is not UTF-8 (and then draws nothing more): what
+// it is given has invalid bytes replaced.
 double Width(cairo_t* cr, const std::string& s) {
   cairo_text_extents_t e;
-  cairo_text_extents(cr, s.c_str(), &e);
+  cairo_text_extents(cr, !utf8::FirstInvalid(s) ? s.c_str() : utf8::Valid(s).c_str(), &e);
   return e.x_advance;
 }
 
-// `text` broken at spaces (or, for a word wider than `width`, anywhere) into lines.
-std::vector<std::string> Wrap(cairo_t* cr, const std::string& text, double width) {
+// `text` broken at spaces into lines of at most `width`, and a word wider than that
+// between characters (a long hash or path; never inside a character, combining
+// marks included). Cairo's toy text API neither kerns nor shapes, so a string's
+// width is the sum of its characters': each distinct one is measured once, and a
+// text is wrapped in time linear in its length.
+std::vector<std::string> Wrap(cairo_t* cr, const std::string& raw, double width) {
+  const std::string text = utf8::Valid(raw);
+  const std::vector<std::size_t> cuts = utf8::CharacterBoundaries(text);
+  std::unordered_map<std::string, double> widths;
+  const auto width_of = [&](std::size_t k) {  // of the k-th character
+    const std::string c = text.substr(cuts[k], cuts[k + 1] - cuts[k]);
+    const auto [it, added] = widths.try_emplace(c, 0);
+    if (added) it->second = Width(cr, c);
+    return it->second;
+  };
+  const double space = Width(cr, " ");
   std::vector<std::string> lines;
   std::string line;
-  std::size_t i = 0;
-  while (i < text.size()) {
-    std::size_t j = text.find(' ', i);
-    if (j == std::string::npos) j = text.size();
-    std::string word = text.substr(i, j - i);
-    i = j + 1;
-    std::string candidate = line.empty() ? word : line + " " + word;
-    if (Width(cr, candidate) <= width) {
-      line = std::move(candidate);
-      continue;
+  double line_width = 0;
+  for (std::size_t k = 0; k + 1 < cuts.size();) {
+    // The next word: characters up to a space or the end.
+    std::size_t end = k;
+    double word_width = 0;
+    while (end + 1 < cuts.size() && text[cuts[end]] != ' ') word_width += width_of(end++);
+    const std::string word = text.substr(cuts[k], cuts[end] - cuts[k]);
+    const double joined = line.empty() ? word_width : line_width + space + word_width;
+    if (joined <= width) {
+      if (!line.empty()) line += ' ';
+      line += word;
+      line_width = joined;
+    } else {
+      if (!line.empty()) lines.push_back(std::move(line));
+      line.clear();
+      line_width = 0;
+      for (std::size_t c = k; c < end; ++c) {  // as many characters a line as fit, one at least
+        const double w = width_of(c);
+        if (!line.empty() && line_width + w > width) {
+          lines.push_back(std::move(line));
+          line.clear();
+          line_width = 0;
+        }
+        line.append(text, cuts[c], cuts[c + 1] - cuts[c]);
+        line_width += w;
+      }
     }
-    if (!line.empty()) lines.push_back(line);
-    line.clear();
-    while (Width(cr, word) > width && word.size() > 1) {  // a long hash or path
-      std::size_t n = word.size() - 1;
-      while (n > 1 && Width(cr, word.substr(0, n)) > width) --n;
-      lines.push_back(word.substr(0, n));
-      word = word.substr(n);
-    }
-    line = word;
+    k = end + 1;  // past the space
   }
   if (!line.empty() || lines.empty()) lines.push_back(line);
   return lines;
@@ -68,7 +94,7 @@ std::vector<std::string> Wrap(cairo_t* cr, const std::string& text, double width
 void Text(Canvas& c, double x, double baseline, const std::string& s) {
   if (!c.draw) return;
   cairo_move_to(c.cr, x, baseline);
-  cairo_show_text(c.cr, s.c_str());
+  cairo_show_text(c.cr, !utf8::FirstInvalid(s) ? s.c_str() : utf8::Valid(s).c_str());
 }
 
 // The running head and foot of a page; the font in use is kept.
@@ -109,14 +135,17 @@ void Paragraph(Canvas& c, const std::string& text, double x, double width) {
 void Fields(Canvas& c, const std::vector<std::pair<std::string, std::string>>& fields) {
   const double value_x = kMargin + kLabelWidth;
   const double value_width = kPageWidth - kMargin - value_x;
+  // The lines a page holds: a longer value is continued on the next page.
+  const auto page_lines = static_cast<std::size_t>((kBottom - kMargin - 8) / kLine);
   for (const auto& [label, value] : fields) {
     Font(c.cr, kBodySize, false);
     const std::vector<std::string> lines = Wrap(c.cr, value, value_width);
-    Need(c, kLine * static_cast<double>(lines.size()));
+    Need(c, kLine * static_cast<double>(std::min(lines.size(), page_lines)));
     Font(c.cr, kBodySize, true);
     Text(c, kMargin, c.y + kLine - 3, label);
     Font(c.cr, kBodySize, false);
     for (const std::string& line : lines) {
+      Need(c, kLine);
       c.y += kLine;
       Text(c, value_x, c.y - 3, line);
     }

@@ -335,10 +335,13 @@ void HttpApi::Install(httplib::Server& server) {
   server.set_error_handler([this](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return;
     const bool timed_out = options_.request_timed_out && options_.request_timed_out();
+    const bool stopping = options_.stopping && options_.stopping();
     Reply reply = Problem(
-        timed_out ? Status::Of(StatusCode::kTimeout,
-                               "the request's body did not arrive in time (it stalled, or came "
-                               "slower than the server's minimum rate)")
+        stopping ? Status::Unavailable("the server is stopping and did not read the whole "
+                                       "request: send it again")
+        : timed_out ? Status::Of(StatusCode::kTimeout,
+                                 "the request's body did not arrive in time (it stalled, or "
+                                 "came slower than the server's minimum rate)")
         : res.status >= HttpStatus(StatusCode::kInternal)
             ? Status::Internal("the HTTP library answered " + std::to_string(res.status))
             : Status::Malformed("the request's body could not be read as its Content-Type "

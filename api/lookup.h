@@ -49,6 +49,10 @@ class Lookups {
   Result<std::shared_ptr<const Lookup>> Get(const std::string& serial, ExportFormat format,
                                             std::int64_t version);
 
+  // Lookups evicted from the cache to make room for others (4096 at most are kept,
+  // and as many last-known ones).
+  std::uint64_t Evictions() const { return cache_.Evictions(); }
+
  private:
   Result<Lookup> Build(const std::string& serial, ExportFormat format);
 

@@ -42,7 +42,8 @@ void Metrics::RecordCalibrationFailure() {
   ++calibration_failures_;
 }
 
-std::string Metrics::Render(std::uint64_t db_write_waits, const ServerGauges& server) const {
+std::string Metrics::Render(std::uint64_t db_write_waits, std::uint64_t lookup_cache_evictions,
+                            const ServerGauges& server) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out;
   char line[512];
@@ -89,6 +90,13 @@ std::string Metrics::Render(std::uint64_t db_write_waits, const ServerGauges& se
                 static_cast<unsigned long long>(uploads_duplicate_),
                 static_cast<unsigned long long>(calibration_failures_),
                 static_cast<unsigned long long>(db_write_waits));
+  out += line;
+  std::snprintf(line, sizeof line,
+                "# HELP imucal_lookup_cache_evictions_total Lookups evicted from the cache "
+                "(current or last known) to make room for another device's.\n"
+                "# TYPE imucal_lookup_cache_evictions_total counter\n"
+                "imucal_lookup_cache_evictions_total %llu\n",
+                static_cast<unsigned long long>(lookup_cache_evictions));
   out += line;
   std::snprintf(line, sizeof line,
                 "# HELP imucal_http_open_connections Client connections open now.\n"

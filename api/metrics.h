@@ -1,7 +1,7 @@
 // The service's Prometheus metrics (text exposition format 0.0.4): requests by
 // route and status, a latency histogram per route, uploads, calibration failures,
-// database busy waits, and the HTTP server's open connections and requests waiting
-// for a worker. No label carries a device.
+// database busy waits, lookup cache evictions, and the HTTP server's open
+// connections and requests waiting for a worker. No label carries a device.
 #pragma once
 
 #include <array>
@@ -30,7 +30,8 @@ class Metrics {
   void RecordUpload(bool created);
   void RecordCalibrationFailure();
 
-  std::string Render(std::uint64_t db_write_waits, const ServerGauges& server) const;
+  std::string Render(std::uint64_t db_write_waits, std::uint64_t lookup_cache_evictions,
+                     const ServerGauges& server) const;
 
  private:
   // From 50 µs: a lookup answered from memory takes about 0.1 ms.

@@ -1,6 +1,7 @@
 // RFC 3339 parsing and formatting on <chrono>'s civil calendar (no time-zone state).
 #include "api/rfc3339.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -79,6 +80,8 @@ Result<double> ParseRfc3339(std::string_view s) {
 
 std::string FormatRfc3339(double unix_s, int fraction_digits) {
   using namespace std::chrono;
+  // RFC 3339 has four-digit years: 0000-01-01T00:00:00Z to 9999-12-31T23:59:59Z.
+  unix_s = std::clamp(unix_s, -62167219200.0, 253402300799.0);
   const double scale = fraction_digits == 3 ? 1e3 : 1;
   const long long ticks = static_cast<long long>(std::floor(unix_s * scale));
   const long long whole = ticks >= 0 ? ticks / static_cast<long long>(scale)
@@ -88,7 +91,7 @@ std::string FormatRfc3339(double unix_s, int fraction_digits) {
   const sys_days day = floor<days>(t);
   const year_month_day date{day};
   const hh_mm_ss<seconds> time{t - day};
-  char buf[40];
+  char buf[64];  // room for any int the compiler cannot see is a four-digit year
   const int n = std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02d", int(date.year()),
                               unsigned(date.month()), unsigned(date.day()),
                               int(time.hours().count()), int(time.minutes().count()),

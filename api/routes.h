@@ -41,6 +41,9 @@ struct ApiOptions {
   // Whether the request this thread answers did not arrive in time (its body
   // stalled or trickled): the server's to say, for a 408 instead of a 400.
   std::function<bool()> request_timed_out = nullptr;
+  // Whether the server is stopping: a body it cut short is answered 503 (come
+  // again, to another replica or after the restart), not 400.
+  std::function<bool()> stopping = nullptr;
 };
 
 // Readiness as last checked (Store::CheckReady), kept for a second so that the

@@ -93,10 +93,20 @@ Reply Certificate(ApiContext& c, const Call& call) {
   }
   Result<CertificateContent> content = BuildCertificate(*run, released_by);
   if (!content.ok()) return Problem(content.status());
-  if (WantsHtml(call)) return Reply::Content(CertificateHtml(*content), "text/html; charset=utf-8");
+  // A withdrawn certificate (its run rejected after the release) answers 410 Gone,
+  // with the document that says so.
+  const int status = run->accepted ? 200 : 410;
+  if (WantsHtml(call)) {
+    // It is text from uploads: no script, nothing loaded, no framing but by the
+    // dashboard (same origin), whatever it says.
+    return std::move(Reply{status, "text/html; charset=utf-8", CertificateHtml(*content), {}}
+                         .Header("Content-Security-Policy",
+                                 "default-src 'none'; style-src 'unsafe-inline'; "
+                                 "frame-ancestors 'self'; base-uri 'none'; form-action 'none'"));
+  }
   Result<std::string> pdf = CertificatePdf(*content);
   if (!pdf.ok()) return Problem(pdf.status());
-  return std::move(Reply::Content(std::move(pdf.value()), "application/pdf")
+  return std::move(Reply{status, "application/pdf", std::move(pdf.value()), {}}
                        .Header("Content-Disposition",
                                "inline; filename=\"" + content->number + ".pdf\""));
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "api/paging.h"
+#include "api/rfc3339.h"
 #include "api/routes.h"
 #include "api/run_json.h"
 #include "core/outliers.h"
@@ -22,6 +23,24 @@ Result<UploadRequest> ReadUpload(const Call& call) {
                     "Content-Type " + text::Quote(call.Header("Content-Type").value_or("")) +
                         " is not accepted: send the recordings as multipart/form-data, or pose "
                         "summaries as application/json");
+}
+
+// How far a run's recorded_at may be ahead of the server's clock (a lab machine's
+// clock a little fast); beyond it the run would stay the latest forever.
+constexpr double kRecordedAtSkew_s = 3600;
+
+// recorded_at within 1970-01-01 and now plus kRecordedAtSkew_s.
+Status CheckRecordedAt(double recorded_at, double now) {
+  if (recorded_at < 0) {
+    return Status::InvalidInput("field recorded_at: " + FormatRfc3339(recorded_at) +
+                                " is before 1970-01-01T00:00:00Z");
+  }
+  if (recorded_at > now + kRecordedAtSkew_s) {
+    return Status::InvalidInput("field recorded_at: " + FormatRfc3339(recorded_at) +
+                                " is later than the server's clock (" + FormatRfc3339(now) +
+                                ") by more than an hour: a run is uploaded after it is recorded");
+  }
+  return Status::Ok();
 }
 
 Result<ComputedUpload> ReadAndCompute(ApiContext& c, const Call& call, const LabContextSource& lab,
@@ -100,6 +119,9 @@ Reply Upload(ApiContext& c, const Call& call) {
                                         "/runs, or check the files"));
   }
   const double now = c.Now();
+  if (const std::optional<double> recorded_at = request.fields.Time("recorded_at")) {
+    if (Status s = CheckRecordedAt(*recorded_at, now); !s.ok()) return Problem(s);
+  }
   NewRun stored;
   stored.device = *serial;
   stored.kind = std::string(request.kind->name());

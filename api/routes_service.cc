@@ -43,7 +43,8 @@ std::optional<Reply> ReadyzFromMemory(ApiContext& c, const Call&) {
 
 Reply MetricsText(ApiContext& c, const Call&) {
   const ServerGauges server = c.options.server_gauges ? c.options.server_gauges() : ServerGauges{};
-  return Reply::Content(c.metrics.Render(c.store.WriteWaits(), server), "text/plain; version=0.0.4");
+  return Reply::Content(c.metrics.Render(c.store.WriteWaits(), c.lookups.Evictions(), server),
+                        "text/plain; version=0.0.4");
 }
 
 Reply OpenApi(ApiContext& c, const Call&) {

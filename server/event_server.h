@@ -94,6 +94,9 @@ class EventServer {
   // body stalled past read_timeout, or came slower than the minimum rate).
   static bool RequestTimedOut();
 
+  // Whether Stop was called: a body still arriving is then cut short.
+  bool Stopping() const { return stopping_; }
+
   struct Connection;  // a socket, its unread bytes and its state; in the .cc
 
  private:

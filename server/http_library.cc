@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <string_view>
 #include <type_traits>
@@ -82,7 +83,19 @@ class HttpLibrary::Stream final : public httplib::Stream {
   // The channel's reads wait (and time out) themselves.
   bool is_readable() const override { return true; }
   bool is_writable() const override { return true; }
-  ssize_t read(char* ptr, size_t size) override { return channel_.Read(ptr, size); }
+  ssize_t read(char* ptr, size_t size) override {
+    if (head_read_ < request_head_.size()) {
+      const std::size_t n = std::min(size, request_head_.size() - head_read_);
+      std::memcpy(ptr, request_head_.data() + head_read_, n);
+      head_read_ += n;
+      return static_cast<ssize_t>(n);
+    }
+    return channel_.Read(ptr, size);
+  }
+
+  // A request head the library reads in place of the one sent, which the caller
+  // has taken off the channel.
+  void ReplaceRequestHead(std::string head) { request_head_ = std::move(head); }
 
   using httplib::Stream::write;
   ssize_t write(const char* ptr, size_t size) override {
@@ -139,6 +152,8 @@ class HttpLibrary::Stream final : public httplib::Stream {
   RequestChannel& channel_;
   const std::string keep_alive_;
   std::string head_;  // of the response being written, until it is whole
+  std::string request_head_;
+  std::size_t head_read_ = 0;
   bool in_body_ = false;
 };
 
@@ -156,6 +171,27 @@ httplib::Server& HttpLibrary::server() { return *server_; }
 bool HttpLibrary::Serve(RequestChannel& channel, const RequestHead& head) {
   Stream strm(channel, "Keep-Alive: timeout=" + std::to_string(keep_alive_timeout_s_) +
                            ", max=" + std::to_string(keep_alive_max_requests_) + "\r\n");
+  // Range and If-Range ask for partial content, which the API has none of; the
+  // library would parse a Range before the setup below could drop it, and answer
+  // one it cannot parse with 400. It reads the head without them.
+  const auto partial = [](const HeaderField& f) {
+    return EqualsNoCase(f.name, "Range") || EqualsNoCase(f.name, "If-Range");
+  };
+  if (std::any_of(head.fields.begin(), head.fields.end(), partial)) {
+    std::string rebuilt = std::string(head.method) + " " + std::string(head.target) + " HTTP/1." +
+                          std::to_string(head.minor_version) + "\r\n";
+    for (const HeaderField& f : head.fields) {
+      if (!partial(f)) rebuilt += std::string(f.name) + ": " + std::string(f.value) + "\r\n";
+    }
+    rebuilt += "\r\n";
+    char sent[4096];  // the head as sent, all of it already received
+    for (std::size_t left = head.size - head.begin; left > 0;) {
+      const ssize_t n = channel.Read(sent, std::min(left, sizeof sent));
+      if (n <= 0) return false;
+      left -= static_cast<std::size_t>(n);
+    }
+    strm.ReplaceRequestHead(std::move(rebuilt));
+  }
   const auto setup = [&head](httplib::Request& req) {
     // The fields as sent: the library percent-decodes values, which would make it
     // read a field otherwise than the head's reader did.

@@ -49,7 +49,8 @@ Service::Service(Store& store, const ServiceConfig& config)
                                     return ServerGauges{server_.OpenConnections(),
                                                         server_.WaitingForWorker()};
                                   },
-                              .request_timed_out = &EventServer::RequestTimedOut}),
+                              .request_timed_out = &EventServer::RequestTimedOut,
+                              .stopping = [this] { return server_.Stopping(); }}),
       library_(static_cast<int>(kKeepAliveTimeout.count()), kKeepAliveMaxRequests),
       server_(EventServerOptions{.workers = config_.threads,
                                  .keep_alive_timeout = kKeepAliveTimeout,

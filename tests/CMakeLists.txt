@@ -61,6 +61,7 @@ if(IMUCAL_SERVICE)
     api/rfc3339_test.cc
     api/router_test.cc
     api/run_fields_test.cc
+    api/utf8_test.cc
     api/versioned_cache_test.cc
   )
   target_link_libraries(api_tests PRIVATE imucal_api GTest::gtest_main)

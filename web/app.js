@@ -458,7 +458,8 @@ function labNodes(serial, runId, r) {
     const headers = { Accept: accept };
     if (state.key) headers.Authorization = `Bearer ${state.key}`;
     const response = await fetch(path, { headers });
-    if (!response.ok) throw new Error(`${response.status}: ${(await response.json()).detail}`);
+    // 410: the certificate is withdrawn, and its document says why.
+    if (!response.ok && response.status !== 410) throw new Error(`${response.status}: ${(await response.json()).detail}`);
     return response;
   };
   nodes.push(h('h2', {}, `Certificate ${r.certificate.number}`),
@@ -466,7 +467,7 @@ function labNodes(serial, runId, r) {
       h('button', { type: 'button', id: 'certificate-html', onclick: async () => {
         try {
           const html = await (await fetchCertificate('text/html')).text();
-          target.replaceChildren(h('iframe', { class: 'certificate', title: `certificate ${r.certificate.number}`, srcdoc: html }));
+          target.replaceChildren(h('iframe', { class: 'certificate', title: `certificate ${r.certificate.number}`, sandbox: '', srcdoc: html }));
         } catch (e) { target.replaceChildren(alertBox(e.message)); }
       } }, 'Show the printable certificate'), ' ',
       h('button', { type: 'button', id: 'certificate-pdf', onclick: async () => {

@@ -31,6 +31,15 @@ TEST(Rfc3339Test, FormatsUtcWholeSeconds) {
   EXPECT_EQ(FormatRfc3339(951782400), "2000-02-29T00:00:00Z");
 }
 
+// A due date past 9999 (a run recorded at its end, plus an interval) is written
+// as 9999's last second: RFC 3339 has no five-digit year.
+TEST(Rfc3339Test, WritesFourDigitYearsOnly) {
+  EXPECT_EQ(FormatRfc3339(253402300799.0), "9999-12-31T23:59:59Z");
+  EXPECT_EQ(FormatRfc3339(253402300799.0 + 3650 * 86400.0), "9999-12-31T23:59:59Z");
+  EXPECT_EQ(FormatRfc3339(1e300, 3), "9999-12-31T23:59:59.000Z");
+  EXPECT_EQ(FormatRfc3339(-1e12), "0000-01-01T00:00:00Z");
+}
+
 TEST(Rfc3339Test, FormatsMilliseconds) {
   EXPECT_EQ(FormatRfc3339(1710411721.25, 3), "2024-03-14T10:22:01.250Z");
   EXPECT_EQ(FormatRfc3339(1710411721.9999, 3), "2024-03-14T10:22:01.999Z");

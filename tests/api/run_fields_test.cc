@@ -52,6 +52,9 @@ TEST(RunFieldsTest, RefusesWhatIsNotOfItsTypeOrOutOfBounds) {
        "field recorded_at: 'yesterday' is not an RFC 3339 time"},
       {"too long", {{"notes", std::string(5000, 'n')}}, true, StatusCode::kInvalidInput,
        "field notes is 5000 bytes long; at most 4096"},
+      // A text part of a multipart form is bytes: a certificate draws UTF-8 only.
+      {"not UTF-8", {{"operator", "Ana \xC3("}}, true, StatusCode::kMalformed,
+       "field operator: byte 5 (0xC3) is not UTF-8; send text as UTF-8"},
       {"unknown in a form", {{"rate_hz", "100"}}, true, StatusCode::kMalformed,
        "part 'rate_hz' is neither a recording"},
       {"unknown in JSON", {{"rate_hz", 100}}, false, StatusCode::kMalformed,

@@ -38,19 +38,32 @@ TEST(VersionedCacheTest, RemembersTheLastValueOfAKeyAcrossVersions) {
   EXPECT_EQ(cache.LastKnown("SIM2"), std::nullopt);
 }
 
-TEST(VersionedCacheTest, StaysWithinItsBound) {
+TEST(VersionedCacheTest, StaysWithinItsBoundByEvictingTheKeyPutLongestAgo) {
   VersionedCache<int> cache(2);
   cache.Put(1, "a", 1);
   cache.Put(1, "b", 2);
-  EXPECT_EQ(cache.Get(1, "b"), 2);
-  cache.Put(1, "c", 3);  // full: emptied, then c
-  EXPECT_EQ(cache.Get(1, "a"), std::nullopt);
+  cache.Put(1, "a", 10);  // a is now the one put last
+  cache.Put(1, "c", 3);   // full: b goes, a stays
+  EXPECT_EQ(cache.Get(1, "a"), 10);
   EXPECT_EQ(cache.Get(1, "b"), std::nullopt);
   EXPECT_EQ(cache.Get(1, "c"), 3);
-  cache.Put(1, "c", 4);  // a key already there replaces its value without emptying
-  cache.Put(1, "d", 5);
-  EXPECT_EQ(cache.Get(1, "c"), 4);
-  EXPECT_EQ(cache.Get(1, "d"), 5);
+  EXPECT_EQ(cache.LastKnown("a"), 10);
+  EXPECT_EQ(cache.LastKnown("b"), std::nullopt);
+  EXPECT_EQ(cache.Evictions(), 2u) << "b, from the current map and from the last-known one";
+}
+
+// Stale-if-error through an outage: more keys polled than the bound keeps the
+// bound's worth of them, not none (every key beyond it used to empty the map).
+TEST(VersionedCacheTest, KeepsItsBoundOfLastKnownValuesUnderManyMoreKeys) {
+  constexpr int kBound = 4096, kKeys = 4200;
+  VersionedCache<int> cache(kBound);
+  for (int version = 1; version <= 3; ++version) {
+    for (int k = 0; k < kKeys; ++k) cache.Put(version, "SIM" + std::to_string(k), version * k);
+  }
+  int known = 0;
+  for (int k = 0; k < kKeys; ++k) known += cache.LastKnown("SIM" + std::to_string(k)).has_value();
+  EXPECT_EQ(known, kBound);
+  EXPECT_EQ(cache.LastKnown("SIM" + std::to_string(kKeys - 1)), 3 * (kKeys - 1));
 }
 
 }  // namespace

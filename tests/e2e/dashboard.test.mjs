@@ -311,7 +311,9 @@ test('the run page shows the lab record and the certificate, printable and as PD
   assert.equal((await page.$$('#lab-record tbody tr')).length, 15);
   assert.ok((await page.$$('#lab-record span.pass')).length >= 12, 'verdicts shown');
   await page.click('#certificate-html');
-  const frame = await (await page.waitForSelector('iframe.certificate')).contentFrame();
+  const iframe = await page.waitForSelector('iframe.certificate');
+  assert.equal(await iframe.getAttribute('sandbox'), '', 'the certificate is framed with no rights');
+  const frame = await iframe.contentFrame();
   await frame.waitForSelector('h1');
   const text = await frame.textContent('body');
   assert.match(text, /Calibration certificate/);

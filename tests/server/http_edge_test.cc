@@ -317,6 +317,48 @@ TEST_F(HttpEdgeTest, ANotModifiedHasNoContentLengthFromMemoryOrFromAWorker) {
   EXPECT_EQ(HeaderOf(rebuilt, "Content-Length"), "") << rebuilt;
 }
 
+// The API serves whole representations: a Range (and If-Range), well-formed or
+// not, changes no answer, from a worker (the first lookup after an upload, a
+// device's runs) or from memory (the lookup once cached).
+TEST_F(HttpEdgeTest, RangeHeadersAreIgnoredOnEveryRoute) {
+  StartService();
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
+  for (const char* range : {"bytes=oops", "bytes=0-9", "lines=1-"}) {
+    for (const char* path : {"/v1/devices/SIM00001/calibration", "/v1/devices/SIM00001/runs"}) {
+      const std::string request = std::string("GET ") + path +
+                                  " HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + reader_ +
+                                  "\r\nRange: " + range +
+                                  "\r\nIf-Range: \"x\"\r\nConnection: close\r\n\r\n";
+      const std::string reply = Exchange(port_, request);
+      EXPECT_EQ(reply.rfind("HTTP/1.1 200 ", 0), 0u) << path << ", Range: " << range << "\n"
+                                                     << reply.substr(0, 300);
+      EXPECT_EQ(HeaderOf(reply, "Content-Range"), "") << reply.substr(0, 300);
+    }
+  }
+}
+
+// A stop while an upload's body is arriving: the client is told to send it again
+// (503 with Retry-After, the connection closed), not that its request was
+// malformed, so that imucal upload retries it.
+TEST_F(HttpEdgeTest, AStopWhileABodyArrivesAnswers503SoTheClientSendsItAgain) {
+  StartService();
+  RawConnection c(port_);
+  ASSERT_TRUE(c.connected());
+  c.Send("POST /v1/devices/SIM00001/runs HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + writer_ +
+         "\r\nContent-Type: multipart/form-data; boundary=b\r\nContent-Length: 100000\r\n\r\n"
+         "--b\r\n");
+  // Time for the head to reach a worker, which then waits for the body; a stop
+  // before that is answered the same (the queued request is served, its body cut).
+  std::this_thread::sleep_for(200ms);
+  std::thread stopper([this] { StopService(); });
+  const std::string reply = c.ReadToClose(10s);
+  stopper.join();
+  EXPECT_EQ(reply.rfind("HTTP/1.1 503 ", 0), 0u) << reply;
+  EXPECT_EQ(HeaderOf(reply, "Retry-After"), "1") << reply;
+  EXPECT_EQ(HeaderOf(reply, "Connection"), "close") << reply;
+  EXPECT_NE(reply.find("the server is stopping"), std::string::npos) << reply;
+}
+
 TEST_F(HttpEdgeTest, ABodyThatStallsIsAnswered408) {
   config_.body_timeout = 1s;
   StartService();

@@ -439,6 +439,81 @@ TEST_F(LabRecordsTest, AllanRunsJudgeTheirNoiseTermsAgainstTheProfilesLimits) {
                                            "gyroscope.random_walk.y", "gyroscope.random_walk.z"}));
 }
 
+// Names as labs write them: a rig in Chinese, an operator of 128 "é", a product
+// code of 6,000 characters with no space. Each is wrapped between whole
+// characters (cairo refuses a string cut inside one and then draws nothing), and
+// a text part that is not UTF-8 is refused at upload, saying where.
+TEST_F(LabRecordsTest, CertificatesDrawAnyNameBetweenWholeCharacters) {
+  std::string rig, name;
+  for (int i = 0; i < 70; ++i) rig += "\xE6\xB5\x8B";  // 测
+  for (int i = 0; i < 128; ++i) name += "\xC3\xA9";     // é
+  const std::string product(6000, 'P');
+  const RunFiles files = Exports(RandomErrorModel(ImuGrade::kMems, 80), 81, "UTF-1", product);
+  httplib::Result bad = Upload("UTF-1", files, {{"operator", "Ana \xFF"}, {"rig", rig}});
+  ASSERT_EQ(bad->status, 400) << bad->body;
+  EXPECT_NE(bad->body.find("field operator: byte 5 (0xFF) is not UTF-8"), std::string::npos)
+      << bad->body;
+  httplib::Result r = Upload("UTF-1", files, {{"operator", name}, {"rig", rig}});
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json run = Json(r);
+  ASSERT_NO_FATAL_FAILURE(Release(run));
+  httplib::Result pdf = Get("/v1/devices/UTF-1/runs/" + run["run_id"].get<std::string>() +
+                                "/certificate",
+                            reader_);
+  ASSERT_EQ(pdf->status, 200) << pdf->body;
+  const std::string file = (dir_ / "names.pdf").string();
+  std::ofstream(file, std::ios::binary) << pdf->body;
+  // pdftotext keeps each drawn line: the names' characters, line by line, all there.
+  const std::string text = Output("pdftotext " + file + " -");
+  const auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos;
+         at = text.find(what, at + what.size())) {
+      ++n;
+    }
+    return n;
+  };
+  EXPECT_GE(count("\xE6\xB5\x8B"), 70u) << text;
+  EXPECT_GE(count("\xC3\xA9"), 128u) << text;
+  EXPECT_GE(count("P"), 6000u);
+  EXPECT_EQ(text.find("\xEF\xBF\xBD"), std::string::npos) << "a character was cut";
+}
+
+// A released run rejected later: its certificate is withdrawn (410), in both
+// forms, with the reason first; the HTML carries a policy that runs nothing.
+TEST_F(LabRecordsTest, ACertificateIsWithdrawnWhenItsRunIsRejected) {
+  const json run = UploadOk("GONE-1", Exports(RandomErrorModel(ImuGrade::kMems, 90), 91, "GONE-1"),
+                            "2026-11-03T08:00:00Z");
+  const std::string path = "/v1/devices/GONE-1/runs/" + run["run_id"].get<std::string>();
+  ASSERT_NO_FATAL_FAILURE(Release(run));
+  const auto html = [&] {
+    return Client().Get((path + "/certificate").c_str(),
+                        {{"Authorization", "Bearer " + reader_}, {"Accept", "text/html"}});
+  };
+  httplib::Result before = html();
+  ASSERT_EQ(before->status, 200) << before->body;
+  EXPECT_EQ(before->get_header_value("Content-Security-Policy").rfind("default-src 'none';", 0),
+            0u);
+  EXPECT_EQ(before->body.find("WITHDRAWN"), std::string::npos);
+
+  const std::string reason = R"({"reason": "the fixture was found loose"})";
+  ASSERT_EQ(PostJson(path + "/reject", reason, admin_)->status, 200);
+  httplib::Result after = html();
+  EXPECT_EQ(after->status, 410) << after->body;
+  EXPECT_NE(after->body.find("Calibration certificate - WITHDRAWN"), std::string::npos);
+  EXPECT_NE(after->body.find("the fixture was found loose"), std::string::npos) << after->body;
+  httplib::Result pdf = Get(path + "/certificate", reader_);
+  EXPECT_EQ(pdf->status, 410);
+  ASSERT_EQ(pdf->body.substr(0, 5), "%PDF-");
+  const std::string file = (dir_ / "withdrawn.pdf").string();
+  std::ofstream(file, std::ios::binary) << pdf->body;
+  const std::string text = Output("pdftotext -layout " + file + " -");
+  EXPECT_NE(text.find("WITHDRAWN"), std::string::npos) << text;
+  EXPECT_NE(text.find("the fixture was found loose"), std::string::npos) << text;
+  EXPECT_LT(text.find("the fixture was found loose"), text.find("Item calibrated"))
+      << "the reason comes first";
+}
+
 TEST_F(LabRecordsTest, CertificateNumbersAreUniqueAndKeptByTheirRuns) {
   const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 70);
   const json a1 = UploadOk("NUM-A", Exports(imu, 71, "NUM-A"), "2026-10-01T00:00:00Z");

@@ -57,7 +57,8 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
            "imucal_uploads_total{result=\"created\"} 1\n",
            "imucal_uploads_total{result=\"duplicate\"} 1\n",
            "imucal_calibration_failures_total 1\n",
-           "# TYPE imucal_db_busy_waits_total counter\n"}) {
+           "# TYPE imucal_db_busy_waits_total counter\n",
+           "imucal_lookup_cache_evictions_total 0\n"}) {
     EXPECT_NE(m.find(expected), std::string::npos) << expected << "\n" << m;
   }
   EXPECT_EQ(m.find("SIM00001"), std::string::npos) << "a device in a label";

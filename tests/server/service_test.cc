@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "api/calibration_json.h"
+#include "api/rfc3339.h"
 #include "core/run_to_run.h"
 #include "tests/server/service_fixture.h"
 
@@ -85,6 +86,27 @@ TEST_F(ServiceTest, TheSameContentAgainAnswers200WithTheStoredRunAndStoresNothin
   // Other options make another calibration, so another run.
   httplib::Result seed = Upload("SIM00001", run, {{"mode", "seed"}});
   EXPECT_EQ(seed->status, 201) << seed->body;
+}
+
+// recorded_at orders a device's runs: one far in the future would stay its latest
+// run forever, and its due date would leave RFC 3339's four-digit years.
+TEST_F(ServiceTest, ARecordedAtAfterNowOrBefore1970IsRefusedAndNothingStored) {
+  StartService();
+  const RunFiles run = SimulatedRunFiles(3);
+  httplib::Result future = Upload("SIM00001", run, {{"recorded_at", "9999-12-31T00:00:00Z"}});
+  EXPECT_EQ(future->status, 422) << future->body;
+  EXPECT_NE(future->body.find("field recorded_at: 9999-12-31T00:00:00Z is later than the server's "
+                              "clock"),
+            std::string::npos)
+      << future->body;
+  httplib::Result past = Upload("SIM00001", run, {{"recorded_at", "1969-07-20T20:17:40Z"}});
+  EXPECT_EQ(past->status, 422) << past->body;
+  EXPECT_NE(past->body.find("is before 1970-01-01T00:00:00Z"), std::string::npos) << past->body;
+  EXPECT_EQ(StoredRuns(), 0);
+  // A lab clock a few minutes fast is no reason to refuse a run.
+  const std::string soon = FormatRfc3339(NowUnixSeconds() + 600);
+  httplib::Result ahead = Upload("SIM00001", run, {{"recorded_at", soon}});
+  EXPECT_EQ(ahead->status, 201) << ahead->body;
 }
 
 TEST_F(ServiceTest, CalibrationLookupHasAStrongETagAnd304) {
