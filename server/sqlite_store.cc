@@ -752,7 +752,7 @@ Status SqliteStore::ReadRows(const TableSpec& table, const Page& visit) {
   Statement s(c.get(), sql.c_str());
   std::vector<Row> rows;
   Status result = Status::Ok();
-  int rc;
+  int rc = SQLITE_OK;  // set by the first Step: the loop runs it at least once
   while (result.ok() && (rc = s.Step()) == SQLITE_ROW) {
     Row& row = rows.emplace_back();
     for (int i = 0; i < static_cast<int>(table.columns.size()); ++i) {
