@@ -367,9 +367,10 @@ std::string HistoryCsv(const std::vector<StoredRun>& runs) {
         }
       }
     }
-    for (const std::string& text : {r.reject_reason.value_or(""), r.operator_name, r.rig, r.notes}) {
+    const std::string reason = r.reject_reason.value_or("");
+    for (const std::string* text : {&reason, &r.operator_name, &r.rig, &r.notes}) {
       out += ",";
-      out += Field(text);
+      out += Field(*text);
     }
     out += "\r\n";
   }

@@ -50,8 +50,10 @@ Result<std::vector<RateTableManifestEntry>> ParseRateTableManifest(const std::st
       return Status::InvalidInput(at + ".rate_deg_s: " + text::Format("%g", entry.rate_deg_s) +
                                   " is outside -10000 to 10000");
     }
-    if (std::any_of(entries.begin(), entries.end(),
-                    [&](const RateTableManifestEntry& other) { return other.file == entry.file; })) {
+    const auto same_file = [&](const RateTableManifestEntry& other) {
+      return other.file == entry.file;
+    };
+    if (std::any_of(entries.begin(), entries.end(), same_file)) {
       return Status::Malformed(at + ": file " + text::Quote(entry.file) + " is listed twice");
     }
     entries.push_back(std::move(entry));

@@ -661,7 +661,8 @@ void EventServer::Sweep(Shard& shard) {
   std::lock_guard<std::mutex> lock(shard.mutex);
   std::vector<Connection*> expired;
   for (const auto& [c, owned] : shard.connections) {
-    if (!c->busy && now - c->idle_since > (c->draining ? c->drain_time : options_.keep_alive_timeout)) {
+    const Clock::duration allowed = c->draining ? c->drain_time : options_.keep_alive_timeout;
+    if (!c->busy && now - c->idle_since > allowed) {
       expired.push_back(c);
     }
   }
