@@ -661,10 +661,10 @@ void EventServer::Sweep(Shard& shard) {
   std::lock_guard<std::mutex> lock(shard.mutex);
   std::vector<Connection*> expired;
   for (const auto& [c, owned] : shard.connections) {
+    // A busy connection is its worker's: none of its other fields may be read here.
+    if (c->busy) continue;
     const Clock::duration allowed = c->draining ? c->drain_time : options_.keep_alive_timeout;
-    if (!c->busy && now - c->idle_since > allowed) {
-      expired.push_back(c);
-    }
+    if (now - c->idle_since > allowed) expired.push_back(c);
   }
   for (Connection* c : expired) CloseLocked(shard, *c);
 }
