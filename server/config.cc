@@ -61,7 +61,7 @@ Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
 
 Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env) {
   Result<ParsedFlags> flags =
-      ParseFlags(args, {"db", "db-pool", "listen", "max-upload-mb", "threads"}, {"anonymous-read"});
+      ParseFlags(args, {"db", "db-pool", "listen", "max-connections", "max-upload-mb", "threads"}, {"anonymous-read"});
   if (!flags.ok()) return flags.status();
   if (!flags->positional.empty()) {
     return Status::InvalidInput("unexpected argument '" + flags->positional[0] + "'");
@@ -113,6 +113,11 @@ Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const
     Result<long> mb = WholeNumber(what, *v, 1, 4096);
     if (!mb.ok()) return mb.status();
     config.max_upload_mb = static_cast<std::size_t>(*mb);
+  }
+  if (auto v = get("max-connections", "IMUCAL_MAX_CONNECTIONS", &what)) {
+    Result<long> n = WholeNumber(what, *v, 1, 65536);
+    if (!n.ok()) return n.status();
+    config.max_connections = static_cast<std::size_t>(*n);
   }
   if (auto v = get("threads", "IMUCAL_THREADS", &what)) {
     Result<long> n = WholeNumber(what, *v, 1, 1024);

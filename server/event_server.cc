@@ -2,6 +2,7 @@
 #include "server/event_server.h"
 
 #include <arpa/inet.h>
+#include <malloc.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -28,13 +29,18 @@ constexpr std::size_t kDrainBytes = 16u << 20;
 constexpr std::chrono::seconds kDrainTime{2};
 constexpr std::size_t kDrainRefusedBytes = std::size_t{1} << 30;
 constexpr std::chrono::seconds kDrainRefusedTime{30};
+// A connection's input buffer: it grows to the longest head allowed while one
+// arrives, and shrinks back to this once everything in it is consumed.
+constexpr std::size_t kInputBytes = 16u << 10;
+// Closed connections after which a sweep returns free heap pages to the system.
+constexpr std::size_t kTrimAfterClosed = 256;
 
 struct EventServer::Connection {
   int fd = -1;
   Shard* shard = nullptr;  // the one whose event thread waits for it
   std::string remote_ip, local_ip;
   int remote_port = -1, local_port = -1;
-  std::vector<char> input = std::vector<char>(16u << 10);  // received; [begin, end) unread
+  std::vector<char> input = std::vector<char>(kInputBytes);  // received; [begin, end) unread
   std::size_t input_begin = 0, input_end = 0;
   std::size_t requests = 0;  // answered
   // What an event thread could not send without waiting; a worker sends it, then
@@ -54,7 +60,12 @@ struct EventServer::Connection {
   }
   void Consume(std::size_t n) {
     input_begin += n;
-    if (input_begin == input_end) input_begin = input_end = 0;
+    if (input_begin != input_end) return;
+    input_begin = input_end = 0;
+    if (input.size() > kInputBytes) {
+      input.resize(kInputBytes);
+      input.shrink_to_fit();
+    }
   }
 };
 
@@ -386,29 +397,38 @@ void EventServer::Stop() {
   [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);  // cannot overflow
 }
 
-std::size_t EventServer::OpenConnections() {
-  std::size_t open = 0;
-  for (auto& shard : shards_) {
-    std::lock_guard<std::mutex> lock(shard->mutex);
-    open += shard->connections.size();
-  }
-  return open;
-}
-
 std::size_t EventServer::WaitingForWorker() {
   std::lock_guard<std::mutex> lock(work_mutex_);
   return work_.size();
 }
 
 void EventServer::Accept(int fd) {
-  int yes = 1;
-  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   auto owned = std::make_unique<Connection>();
   Connection& c = *owned;
   c.fd = fd;
   sockaddr_storage a{};
   socklen_t size = sizeof a;
   if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, c.remote_ip, c.remote_port);
+  if (open_connections_ >= options_.max_connections) {
+    // Answered without waiting for the request: the send buffer of a new socket
+    // takes a short reply whole. What the client sent already is read first, so
+    // that the close does not reset the connection under the reply.
+    const Reply reply = handlers_.refuse(
+        Status::Unavailable("the server has " + std::to_string(options_.max_connections) +
+                            " connections open, its limit; try again in a second"),
+        nullptr, c.remote_ip, Clock::now());
+    const std::string bytes = Serialize(reply, false, true, options_);
+    char unread[4096];
+    while (::recv(fd, unread, sizeof unread, MSG_DONTWAIT) > 0) {
+    }
+    [[maybe_unused]] const ssize_t sent =
+        ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    ::shutdown(fd, SHUT_WR);
+    ::close(fd);
+    return;
+  }
+  int yes = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   size = sizeof a;
   if (::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, c.local_ip, c.local_port);
   c.idle_since = Clock::now();
@@ -416,6 +436,7 @@ void EventServer::Accept(int fd) {
   c.shard = &shard;
   std::lock_guard<std::mutex> lock(shard.mutex);
   shard.connections.emplace(&c, std::move(owned));
+  ++open_connections_;
   epoll_event ev{EPOLLIN | EPOLLONESHOT, {.ptr = &c}};
   if (::epoll_ctl(shard.epoll_fd, EPOLL_CTL_ADD, fd, &ev) != 0) CloseLocked(shard, c);
 }
@@ -654,6 +675,8 @@ void EventServer::CloseLocked(Shard& shard, Connection& c) {
   ::epoll_ctl(shard.epoll_fd, EPOLL_CTL_DEL, c.fd, nullptr);
   ::close(c.fd);
   shard.connections.erase(&c);  // frees c
+  --open_connections_;
+  ++closed_since_trim_;
 }
 
 void EventServer::Sweep(Shard& shard) {
@@ -667,6 +690,12 @@ void EventServer::Sweep(Shard& shard) {
     if (now - c->idle_since > allowed) expired.push_back(c);
   }
   for (Connection* c : expired) CloseLocked(shard, *c);
+  // glibc keeps freed chunks for reuse; after a burst of connections that would
+  // be their buffers' peak for good.
+  if (closed_since_trim_ >= kTrimAfterClosed) {
+    closed_since_trim_ = 0;
+    ::malloc_trim(0);
+  }
 }
 
 }  // namespace imucal

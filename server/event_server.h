@@ -52,6 +52,11 @@ struct EventServerOptions {
   // A request declaring a larger body is refused (413) before any of it is read.
   std::uint64_t max_body_bytes = 64u << 20;
   HeadLimits head_limits = {};
+  // Connections open at once. One past it is answered 503 with Retry-After and
+  // closed as it is accepted. Each open connection buffers at most
+  // head_limits.max_head_bytes + 1 unread bytes, and 16 KiB once it is idle: with
+  // the defaults, 1024 × 64 KiB = 64 MiB of heads at most.
+  std::size_t max_connections = 1024;
 };
 
 // What the server asks of the application, besides cpp-httplib's handling.
@@ -87,7 +92,7 @@ class EventServer {
   bool running() const { return running_; }
 
   // Connections open now, and requests received that wait for a worker.
-  std::size_t OpenConnections();
+  std::size_t OpenConnections() const { return open_connections_; }
   std::size_t WaitingForWorker();
 
   // Whether the request the calling worker serves failed to arrive in time (its
@@ -134,8 +139,10 @@ class EventServer {
   void Return(Connection& c);  // back into its shard's epoll set
   void HandToWorker(Connection& c);
   void Close(Connection& c);
-  void Sweep(Shard& shard);  // idle, unfinished and drained connections past their time
-  static void CloseLocked(Shard& shard, Connection& c);  // shard.mutex held
+  // Idle, unfinished and drained connections past their time; then, once many
+  // have closed, the freed heap goes back to the system (malloc_trim).
+  void Sweep(Shard& shard);
+  void CloseLocked(Shard& shard, Connection& c);  // shard.mutex held
 
   const EventServerOptions options_;
   const EventHandlers handlers_;
@@ -146,6 +153,8 @@ class EventServer {
   std::atomic<bool> running_{false};
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t next_shard_ = 0;  // the accept loop's round robin
+  std::atomic<std::size_t> open_connections_{0};
+  std::atomic<std::size_t> closed_since_trim_{0};
   std::mutex work_mutex_;       // guards work_
   std::deque<Connection*> work_;  // connections with a request for a worker
   std::condition_variable work_ready_;

@@ -57,7 +57,8 @@ Service::Service(Store& store, const ServiceConfig& config)
                                  .keep_alive_max_requests = kKeepAliveMaxRequests,
                                  .read_timeout = config_.body_timeout,
                                  .min_rate_grace = config_.body_timeout,
-                                 .max_body_bytes = config_.max_upload_mb << 20},
+                                 .max_body_bytes = config_.max_upload_mb << 20,
+                                 .max_connections = config_.max_connections},
               EventHandlers{.from_memory =
                                 [this](const RequestHead& head, std::string_view remote,
                                        EventHandlers::Clock::time_point received) {

@@ -23,6 +23,9 @@ struct ServiceConfig {
   // --threads, IMUCAL_THREADS: HTTP workers, the requests processed at once. Open
   // connections wait for their next request without holding one (EventServer).
   int threads = 64;
+  // --max-connections, IMUCAL_MAX_CONNECTIONS: connections open at once; one more
+  // is answered 503 (EventServerOptions::max_connections).
+  std::size_t max_connections = 1024;
   // How long a worker waits for more of a request's body, and after how long it
   // must have arrived at 1 KB/s at least.
   std::chrono::seconds body_timeout{10};

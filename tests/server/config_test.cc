@@ -29,7 +29,8 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
                                {"IMUCAL_LISTEN", "0.0.0.0:9000"},
                                {"IMUCAL_ANONYMOUS_READ", "true"},
                                {"IMUCAL_MAX_UPLOAD_MB", "16"},
-                               {"IMUCAL_DB_POOL", "5"}});
+                               {"IMUCAL_DB_POOL", "5"},
+                               {"IMUCAL_MAX_CONNECTIONS", "200"}});
   Result<ServeConfig> c = ParseServeConfig({"--listen", "127.0.0.1:7000", "--threads=3"}, env);
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->db, "/data/a.db");
@@ -39,6 +40,7 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
   EXPECT_EQ(c->service.max_upload_mb, 16u);
   EXPECT_EQ(c->service.threads, 3);
   EXPECT_EQ(c->db_pool, 5);
+  EXPECT_EQ(c->service.max_connections, 200u);
   Result<ServeConfig> flag = ParseServeConfig({"--db-pool", "12"}, env);
   ASSERT_TRUE(flag.ok()) << flag.status().message();
   EXPECT_EQ(flag->db_pool, 12);
@@ -57,6 +59,7 @@ TEST(ConfigTest, BadValuesNameTheirSource) {
       {{"--port", "1"}, {}, "unknown flag --port"},
       {{"--db"}, {}, "flag --db needs a value"},
       {{}, {{"IMUCAL_DB_POOL", "0"}}, "IMUCAL_DB_POOL: '0' must be a whole number from 1 to 256"},
+      {{"--max-connections", "0"}, {}, "--max-connections: '0' must be a whole number from 1 to 65536"},
   };
   for (const auto& c : cases) {
     Result<ServeConfig> r = ParseServeConfig(c.args, Env(c.env));

@@ -215,6 +215,32 @@ TEST_F(EventServerTest, ABodyTrickledBelowTheMinimumRateEndsItsConnection) {
   EXPECT_EQ(RawConnection::CompleteResponses(fast.ReadResponses(1, 2s)), 1);
 }
 
+TEST_F(EventServerTest, AConnectionPastTheLimitIsAnswered503AndASlotFreesWhenOneCloses) {
+  Start({.max_connections = 3});
+  std::vector<std::unique_ptr<RawConnection>> open;
+  for (int i = 0; i < 3; ++i) {
+    open.push_back(std::make_unique<RawConnection>(port_));
+    // Half a head: the connection holds its slot and a buffer, and no answer comes.
+    ASSERT_TRUE(open.back()->Send("GET /quick HTTP/1.1\r\nHost: x\r\nX-Pad: " +
+                                  std::string(30000, 'p')));
+  }
+  for (int i = 0; i < 1000 && server_->OpenConnections() < 3; ++i) std::this_thread::sleep_for(1ms);
+  ASSERT_EQ(server_->OpenConnections(), 3u);
+  RawConnection past(port_);
+  ASSERT_TRUE(past.Send(kQuick));
+  const std::string refused = past.ReadToClose(2s);
+  EXPECT_TRUE(past.closed());
+  EXPECT_EQ(refused.rfind("HTTP/1.1 503", 0), 0u) << refused;
+  EXPECT_NE(refused.find("Retry-After: 1\r\n"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("3 connections open, its limit"), std::string::npos) << refused;
+  EXPECT_EQ(server_->OpenConnections(), 3u);  // the refused one took no slot
+  open.pop_back();  // the client goes: its slot is free again
+  for (int i = 0; i < 1000 && server_->OpenConnections() > 2; ++i) std::this_thread::sleep_for(1ms);
+  RawConnection next(port_);
+  ASSERT_TRUE(next.Send(kQuick));
+  EXPECT_NE(next.ReadResponses(1, 2s).find("\r\n\r\nquick"), std::string::npos);
+}
+
 TEST_F(EventServerTest, StopAnswersTheRequestInFlightAndClosesIdleConnections) {
   Start({});
   RawConnection idle(port_);
