@@ -82,10 +82,9 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
     if (!value.is_string()) return Status::Malformed(where + " must be a string");
     const std::string& s = value.get_ref<const std::string&>();
     if (const std::optional<std::size_t> bad = utf8::FirstInvalid(s)) {
-      constexpr char kHex[] = "0123456789ABCDEF";
-      const auto b = static_cast<unsigned char>(s[*bad]);
-      return Status::Malformed(where + ": byte " + std::to_string(*bad + 1) + " (0x" +
-                               kHex[b >> 4] + kHex[b & 15] + ") is not UTF-8; send text as UTF-8");
+      return Status::Malformed(where + ": byte " + std::to_string(*bad + 1) + " (" +
+                               text::ByteHex(static_cast<unsigned char>(s[*bad])) +
+                               ") is not UTF-8; send text as UTF-8");
     }
     if (f.type == Type::kChoice) {
       if (std::find(f.choices.begin(), f.choices.end(), s) == f.choices.end()) {

@@ -216,6 +216,12 @@ inline std::string Quote(std::string_view field) {
   return q;
 }
 
+// A byte as "0xHH", for messages about bytes that are not text.
+inline std::string ByteHex(unsigned char b) {
+  constexpr char kHex[] = "0123456789ABCDEF";
+  return {'0', 'x', kHex[b >> 4], kHex[b & 15]};
+}
+
 // printf-style formatting of up to four numbers, for messages.
 inline std::string Format(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
   char buf[256];

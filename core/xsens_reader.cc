@@ -82,16 +82,47 @@ std::vector<Field> SplitFields(std::string_view line, char delimiter) {
   }
 }
 
-void ReadHeaderFact(std::string_view line, Recording* rec) {
-  line.remove_prefix(line[0] == '#' ? 1 : 2);
+// The longest DeviceId or ProductCode kept: Xsens writes 8 hex digits and codes
+// such as "MTi-G-710-2A8G4"; longer text is not one, and would be printed on every
+// certificate of the device.
+constexpr std::size_t kMaxIdentityBytes = 64;
+
+// An identity fact's value: printable ASCII, at most kMaxIdentityBytes.
+Status CheckIdentity(std::string_view name, std::string_view value, std::string_view line,
+                     const std::string& source, int line_number) {
+  const std::size_t column = static_cast<std::size_t>(value.data() - line.data()) + 1;
+  if (value.size() > kMaxIdentityBytes) {
+    return Status::InvalidInput(Where(source, line_number, column) + ": " + std::string(name) +
+                                " is " + std::to_string(value.size()) + " bytes long; at most " +
+                                std::to_string(kMaxIdentityBytes) + " are accepted");
+  }
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const auto b = static_cast<unsigned char>(value[i]);
+    if (b < 0x20 || b > 0x7e) {
+      return Status::InvalidInput(Where(source, line_number, column + i) + ": " +
+                                  std::string(name) +
+                                  " holds a byte that is not printable ASCII (" +
+                                  text::ByteHex(b) + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+Status ReadHeaderFact(std::string_view whole, const std::string& source, int line_number,
+                      Recording* rec) {
+  std::string_view line = whole.substr(whole[0] == '#' ? 1 : 2);
   const std::size_t colon = line.find(':');
-  if (colon == std::string_view::npos) return;
+  if (colon == std::string_view::npos) return Status::Ok();
   const std::string key = Lower(text::Trim(line.substr(0, colon)));
   const std::string_view value = text::Trim(line.substr(colon + 1));
-  if (key == "deviceid") {
-    rec->device_id = std::string(value);
-  } else if (key == "productcode") {
-    rec->product_code = std::string(value);
+  if (key == "deviceid" || key == "productcode") {
+    const bool device = key == "deviceid";
+    if (Status s = CheckIdentity(device ? "DeviceId" : "ProductCode", value, whole, source,
+                                 line_number);
+        !s.ok()) {
+      return s;
+    }
+    (device ? rec->device_id : rec->product_code) = std::string(value);
   } else if (key == "update rate") {
     // "100.0Hz": the number before the unit.
     std::size_t n = 0;
@@ -102,6 +133,7 @@ void ReadHeaderFact(std::string_view line, Recording* rec) {
     double rate = 0;
     if (text::ParseDouble(value.substr(0, n), &rate) && rate > 0) rec->update_rate_hz = rate;
   }
+  return Status::Ok();
 }
 
 bool IsHeaderLine(std::string_view line) {
@@ -168,7 +200,9 @@ Status XsensTextReader::State::ReadLines(text::LineCursor& lines) {
     if (!lines.Next(&line)) return Status::Ok();
     if (text::Trim(line).empty()) continue;
     if (IsHeaderLine(line)) {
-      ReadHeaderFact(line, &rec);
+      if (Status s = ReadHeaderFact(line, rec.source, lines.line_number(), &rec); !s.ok()) {
+        return s;
+      }
       continue;
     }
     if (Status s = ReadColumnNames(line, lines.line_number()); !s.ok()) return s;

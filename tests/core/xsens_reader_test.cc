@@ -193,6 +193,12 @@ const Malformed kMalformed[] = {
      "f.txt:1:10: column 'Acc_X' (field 4) repeats field 1"},
     {"headerless numbers", "0.01 1 2 3\n0.02 1 2 3\n",
      "f.txt:1: no column for Acc_X"},
+    {"a product code 6000 characters long",
+     "// ProductCode: " + std::string(6000, 'M') + "\nax ay az gx gy gz\n1 2 3 4 5 6\n",
+     "f.txt:1:17: ProductCode is 6000 bytes long; at most 64 are accepted"},
+    {"a device id with a byte that is not text",
+     "//  DeviceId: 0370\x01" "1A2\nax ay az gx gy gz\n1 2 3 4 5 6\n",
+     "f.txt:1:19: DeviceId holds a byte that is not printable ASCII (0x01)"},
 };
 
 TEST(XsensReaderTest, MalformedFilesNameWhatAndWhere) {
