@@ -32,7 +32,13 @@ std::optional<std::string_view> BearerToken(std::string_view header) {
 }  // namespace
 
 Result<std::string> Auth::Check(const ApiKey* key, const std::string& secret, Scope needed) {
-  if (key == nullptr || key->revoked_at_unix_s || !SecretMatches(*key, secret)) {
+  static const ApiKey kNobody = [] {
+    ApiKey nobody;
+    nobody.secret_sha256.assign(64, '0');
+    return nobody;
+  }();
+  const bool matches = SecretMatches(key ? *key : kNobody, secret);  // hashed either way
+  if (key == nullptr || key->revoked_at_unix_s || !matches) {
     return InvalidKey("the API key is not valid: unknown, revoked, or mistyped");
   }
   if (static_cast<int>(key->scope) < static_cast<int>(needed)) {
@@ -57,9 +63,11 @@ std::optional<Result<std::string>> Auth::AuthorizeFromMemory(
     return Result<std::string>(
         InvalidKey("the API key is malformed (keys look like imk_<id>_<secret>)"));
   }
-  const std::optional<ApiKey> cached = cache_.Get(version, token->key_id);
-  if (!cached) return std::nullopt;
-  return Check(&*cached, token->secret, needed);
+  if (const std::optional<ApiKey> cached = cache_.Get(version, token->key_id)) {
+    return Check(&*cached, token->secret, needed);
+  }
+  if (unknown_.Get(version, token->key_id)) return Check(nullptr, token->secret, needed);
+  return std::nullopt;
 }
 
 Result<std::string> Auth::Authorize(std::optional<std::string_view> authorization, Scope needed,
@@ -79,7 +87,11 @@ Result<std::string> Auth::Authorize(std::optional<std::string_view> authorizatio
     if (!known) return key.status();
     return Check(&*known, token->secret, needed);
   }
-  if (*key) cache_.Put(version, token->key_id, **key);
+  if (*key) {
+    cache_.Put(version, token->key_id, **key);
+  } else {
+    unknown_.Put(version, token->key_id, true);
+  }
   return Check(key->has_value() ? &**key : nullptr, token->secret, needed);
 }
 

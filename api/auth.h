@@ -29,6 +29,9 @@ class Auth {
                                 bool get_route, std::int64_t version);
 
   // The same from the cache alone: nullopt when it would need to read the store.
+  // Key ids found unknown are cached too, and every refusal hashes the secret: an
+  // unknown id is refused through the same work as a known id with a wrong secret,
+  // so the time of a refusal does not tell which ids exist.
   std::optional<Result<std::string>> AuthorizeFromMemory(
       std::optional<std::string_view> authorization, Scope needed, bool get_route,
       std::int64_t version);
@@ -43,6 +46,9 @@ class Auth {
   KeyStore& keys_;
   const bool anonymous_read_;
   VersionedCache<ApiKey> cache_{1024};
+  // Ids the store did not have at a version; apart from cache_, so that a client
+  // sending many made-up ids evicts no real key.
+  VersionedCache<bool> unknown_{1024};
 };
 
 }  // namespace imucal

@@ -2,6 +2,7 @@
 // anonymous reads only when enabled.
 #include <gtest/gtest.h>
 
+#include "api/auth.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {
@@ -9,6 +10,25 @@ namespace {
 
 using imucal::testing::ServiceTest;
 using imucal::testing::SimulatedRunFiles;
+
+// The service's store, counting the key lookups that reach it.
+class CountingKeys : public KeyStore {
+ public:
+  explicit CountingKeys(Store& store) : store_(store) {}
+  Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override {
+    ++finds;
+    return store_.FindKey(key_id);
+  }
+  Status AddKey(const ApiKey& key) override { return store_.AddKey(key); }
+  Result<std::vector<ApiKey>> ListKeys() override { return store_.ListKeys(); }
+  Status RevokeKey(const std::string& key_id, double now_unix_s) override {
+    return store_.RevokeKey(key_id, now_unix_s);
+  }
+  int finds = 0;
+
+ private:
+  Store& store_;
+};
 
 TEST_F(ServiceTest, NoKeyIs401WithWwwAuthenticate) {
   StartService();
@@ -61,6 +81,38 @@ TEST_F(ServiceTest, RevokedKeysStopWorking) {
   httplib::Result r = Get("/v1/devices", reader_);
   EXPECT_EQ(r->status, 401);
   EXPECT_NE(Json(r)["detail"].get<std::string>().find("revoked"), std::string::npos);
+}
+
+// A refused key with an unknown id costs a store read only the first time at a
+// version, as a known id with a wrong secret costs none: the refusals take the
+// same work, and their time does not tell which ids exist.
+TEST_F(ServiceTest, AnUnknownKeyIdIsReadFromTheStoreOncePerVersion) {
+  StartService();
+  Store& store = service_->store();
+  CountingKeys keys(store);
+  imucal::Auth auth(keys, false);
+  const std::string secret(64, 'a');
+  const std::string unknown = "Bearer imk_0123456789ab_" + secret;
+  const std::int64_t version = *store.ChangeVersion();
+  for (int i = 0; i < 3; ++i) {
+    Result<std::string> r = auth.Authorize(unknown, Scope::kRead, true, version);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().code(), StatusCode::kUnauthenticated);
+  }
+  EXPECT_EQ(keys.finds, 1);
+  const std::optional<Result<std::string>> from_memory =
+      auth.AuthorizeFromMemory(unknown, Scope::kRead, true, version);
+  ASSERT_TRUE(from_memory.has_value());
+  EXPECT_EQ(from_memory->status().code(), StatusCode::kUnauthenticated);
+  // Once a key with that id exists, the store is asked again and the key works.
+  ASSERT_TRUE(store.AddKey({.key_id = "0123456789ab", .name = "later", .scope = Scope::kRead,
+                            .secret_sha256 = Sha256Hex(secret), .created_at_unix_s = 1.8e9,
+                            .revoked_at_unix_s = std::nullopt})
+                  .ok());
+  Result<std::string> later = auth.Authorize(unknown, Scope::kRead, true, *store.ChangeVersion());
+  ASSERT_TRUE(later.ok()) << later.status().message();
+  EXPECT_EQ(*later, "0123456789ab");
+  EXPECT_EQ(keys.finds, 2);
 }
 
 TEST_F(ServiceTest, AnonymousReadsOnlyWhenEnabled) {
