@@ -107,6 +107,13 @@ std::string Metrics::Render(std::uint64_t db_write_waits, std::uint64_t lookup_c
                 "imucal_http_requests_waiting %zu\n",
                 server.open_connections, server.waiting_for_worker);
   out += line;
+  std::snprintf(line, sizeof line,
+                "# HELP imucal_log_lines_dropped_total Log lines dropped because stderr was "
+                "not read fast enough.\n"
+                "# TYPE imucal_log_lines_dropped_total counter\n"
+                "imucal_log_lines_dropped_total %llu\n",
+                static_cast<unsigned long long>(server.log_lines_dropped));
+  out += line;
   return out;
 }
 

@@ -16,9 +16,11 @@
 namespace imucal {
 
 // What the HTTP server reports of itself, at the moment of a scrape.
+// What the server around the API reports (server/service.cc).
 struct ServerGauges {
   std::size_t open_connections = 0;
   std::size_t waiting_for_worker = 0;  // requests received, no worker free yet
+  std::uint64_t log_lines_dropped = 0;  // a counter: since the process started
 };
 
 class Metrics {

@@ -47,7 +47,8 @@ Service::Service(Store& store, const ServiceConfig& config)
                               .server_gauges =
                                   [this] {
                                     return ServerGauges{server_.OpenConnections(),
-                                                        server_.WaitingForWorker()};
+                                                        server_.WaitingForWorker(),
+                                                        StderrWriter::Get().Dropped()};
                                   },
                               .request_timed_out = &EventServer::RequestTimedOut,
                               .stopping = [this] { return server_.Stopping(); }}),

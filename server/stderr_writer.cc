@@ -1,9 +1,16 @@
 // The stderr writer's thread.
 #include "server/stderr_writer.h"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+
+#include "api/log.h"
 
 namespace imucal {
 
@@ -12,27 +19,65 @@ StderrWriter& StderrWriter::Get() {
   return writer;
 }
 
-StderrWriter::StderrWriter() : thread_([this] { Run(); }) {}
+StderrWriter::StderrWriter() {
+  struct stat st {};
+  if (::fstat(STDERR_FILENO, &st) == 0 && S_ISFIFO(st.st_mode)) {
+    // A description of the pipe of its own, so that O_NONBLOCK touches no other
+    // process's (the shell's, the container runtime's).
+    const int fd = ::open("/proc/self/fd/2", O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd >= 0) fd_ = fd;
+  }
+  socket_ = fd_ == STDERR_FILENO && ::fstat(STDERR_FILENO, &st) == 0 && S_ISSOCK(st.st_mode);
+  thread_ = std::thread([this] { Run(); });
+}
 
 StderrWriter::~StderrWriter() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
+    stop_deadline_ = std::chrono::steady_clock::now() + kStopTime;
   }
   queued_.notify_one();
   thread_.join();
+  if (fd_ != STDERR_FILENO) ::close(fd_);
 }
 
 void StderrWriter::Append(std::string_view lines) {
   bool wake = false;
   {
-    std::unique_lock<std::mutex> lock(mutex_);
-    room_.wait(lock, [this] { return queue_.size() < kMaxQueuedBytes; });
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (queue_.size() + lines.size() > kMaxQueuedBytes) {
+      dropped_.fetch_add(std::max<std::size_t>(1, std::count(lines.begin(), lines.end(), '\n')),
+                         std::memory_order_relaxed);
+      return;
+    }
     wake = queue_.empty();
     queue_ += lines;
     wake = wake || queue_.size() >= kWriteBytes;
   }
   if (wake) queued_.notify_one();
+}
+
+bool StderrWriter::Write(std::string_view text) {
+  while (!text.empty()) {
+    const ssize_t n = socket_ ? ::send(fd_, text.data(), text.size(), MSG_DONTWAIT | MSG_NOSIGNAL)
+                              : ::write(fd_, text.data(), text.size());
+    if (n > 0) {
+      text.remove_prefix(static_cast<std::size_t>(n));
+    } else if (n < 0 && errno == EINTR) {
+      continue;
+    } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stopping_ && std::chrono::steady_clock::now() > stop_deadline_) return false;
+      }
+      pollfd p{fd_, POLLOUT, 0};
+      ::poll(&p, 1, 100);
+    } else {
+      return false;  // stderr closed
+    }
+  }
+  return true;
 }
 
 void StderrWriter::Run() {
@@ -47,14 +92,18 @@ void StderrWriter::Run() {
                        [this] { return stopping_ || queue_.size() >= kWriteBytes; });
       text.swap(queue_);
     }
-    room_.notify_all();
-    for (std::size_t written = 0; written < text.size();) {
-      const ssize_t n = ::write(STDERR_FILENO, text.data() + written, text.size() - written);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;  // stderr closed: the lines are dropped
-      written += static_cast<std::size_t>(n);
-    }
+    const bool written = Write(text);
     text.clear();
+    if (!written) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopping_) return;  // past the deadline: what is left is dropped
+      continue;
+    }
+    if (const std::uint64_t dropped = Dropped(); dropped > reported_) {
+      Log(LogLevel::kWarning, "log lines dropped: stderr was not read fast enough",
+          {{"dropped", dropped - reported_}, {"dropped_total", dropped}});
+      reported_ = dropped;
+    }
   }
 }
 

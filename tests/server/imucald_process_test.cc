@@ -1,5 +1,6 @@
 // The imucald and imucal binaries as an operator and a lab use them: keys made on
 // the command line, `imucald serve` in its own process, `imucal upload`, SIGTERM.
+#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -241,6 +242,67 @@ TEST_F(ImucaldProcessTest, EveryLineTheServerWritesIsAJsonObject) {
   }
   EXPECT_EQ(lines, 6);  // serving, three requests, stopping, stopped
   EXPECT_EQ(messages, (std::set<std::string>{"serving", "stopping", "stopped"}));
+}
+
+// A log consumer that stops reading: stderr is a pipe nobody reads for a while.
+// Requests are still answered, the lines that did not fit are counted and later
+// said, and SIGTERM stops the server while the pipe is full again.
+TEST_F(ImucaldProcessTest, AStderrNobodyReadsHoldsNoRequestAndNoStop) {
+  int log_pipe[2];
+  ASSERT_EQ(::pipe(log_pipe), 0);
+  port_ = UnusedPort();
+  const std::string listen = "127.0.0.1:" + std::to_string(port_);
+  server_ = ::fork();
+  ASSERT_GE(server_, 0);
+  if (server_ == 0) {
+    ::dup2(log_pipe[1], STDERR_FILENO);
+    ::close(log_pipe[0]);
+    ::close(log_pipe[1]);
+    ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(log_pipe[1]);
+  httplib::Client client("127.0.0.1", port_);
+  client.set_read_timeout(5, 0);
+  for (int i = 0; i < 500 && !client.Get("/livez"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  // Each 404 of a long path makes an access-log line of about 8 KB: 2,500 are more
+  // than the pipe (64 KB) and the writer's queue (16 MB) hold.
+  const std::string path = "/" + std::string(8000, 'x');
+  const auto fill = [&] {
+    for (int i = 0; i < 2500; ++i) {
+      httplib::Result r = client.Get(path);
+      ASSERT_TRUE(r) << "request " << i << " was not answered";
+      ASSERT_EQ(r->status, 404);
+    }
+  };
+  ASSERT_NO_FATAL_FAILURE(fill());
+  httplib::Result metrics = client.Get("/metrics");
+  ASSERT_TRUE(metrics);
+  const std::regex dropped_metric("\nimucal_log_lines_dropped_total ([0-9]+)\n");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(metrics->body, m, dropped_metric)) << metrics->body;
+  EXPECT_GT(std::stoi(m[1]), 0);
+  // Once the pipe is read again, a warning says how many lines were lost.
+  std::string log;
+  char buffer[1 << 16];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (log.find("log lines dropped") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    pollfd p{log_pipe[0], POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    const ssize_t n = ::read(log_pipe[0], buffer, sizeof buffer);
+    if (n <= 0) break;
+    log.append(buffer, static_cast<std::size_t>(n));
+  }
+  EXPECT_NE(log.find("\"message\":\"log lines dropped: stderr was not read fast enough\""),
+            std::string::npos);
+  // Full again, and nobody reads: the stop is not held.
+  ASSERT_NO_FATAL_FAILURE(fill());
+  EXPECT_EQ(StopServer(std::chrono::seconds(10)), 0);
+  ::close(log_pipe[0]);
 }
 
 TEST_F(ImucaldProcessTest, AnUploadNobodyTookIsSentAgainUntilItIsStored) {

@@ -67,6 +67,8 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
   ASSERT_NE(m.find(open), std::string::npos) << m;
   EXPECT_GE(std::stoul(m.substr(m.find(open) + open.size())), 4u) << m;
   EXPECT_NE(m.find("\nimucal_http_requests_waiting 0\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("\n# TYPE imucal_log_lines_dropped_total counter\nimucal_log_lines_dropped_total "),
+            std::string::npos) << m;
 }
 
 TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
