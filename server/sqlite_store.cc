@@ -3,14 +3,17 @@
 
 #include <sqlite3.h>
 
+#include <sys/stat.h>
 #include <sys/statvfs.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
-#include <filesystem>
 #include <cstdio>
-#include <thread>
+#include <cstring>
+#include <filesystem>
 #include <string>
+#include <thread>
 
 #include "api/rfc3339.h"
 #include "server/embedded.h"
@@ -276,14 +279,22 @@ Result<std::unique_ptr<SqliteStore>> SqliteStore::Open(const SqliteOptions& opti
       if (Status s = Migrate(db, options.path); !s.ok()) return fail(s);
     }
   }
+  struct stat file {};
+  if (::stat(options.path.c_str(), &file) != 0) {
+    return fail(Status::Internal(options.path + ": cannot read the database file's identity: " +
+                                 std::strerror(errno)));
+  }
   return std::unique_ptr<SqliteStore>(
-      new SqliteStore(options, std::move(connections)));
+      new SqliteStore(options, std::move(connections), file.st_dev, file.st_ino));
 }
 
-SqliteStore::SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections)
+SqliteStore::SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections,
+                         dev_t file_dev, ino_t file_ino)
     : idle_(connections.begin(), connections.end() - kVersionReaders),
       all_(std::move(connections)),
-      options_(options) {
+      options_(options),
+      file_dev_(file_dev),
+      file_ino_(file_ino) {
   for (sqlite3* db : all_) sqlite3_busy_handler(db, &SqliteStore::OnBusy, this);
   for (int i = 0; i < kVersionReaders; ++i) {
     VersionReader& r = version_readers_[i];
@@ -340,6 +351,7 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
     compressed.push_back(std::move(zlib.value()));
   }
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -501,6 +513,7 @@ Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -529,6 +542,7 @@ Result<std::int64_t> SqliteStore::AddProfileVersion(const std::string& subject,
                                                     const std::string& document_json,
                                                     const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -568,6 +582,7 @@ Result<std::vector<ProfileVersion>> SqliteStore::ProfileVersions(const std::stri
 Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
                            const std::string& reason, const std::string& actor) {
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -641,7 +656,24 @@ Result<std::int64_t> SqliteStore::ChangeVersion() {
   return change_version_.load();
 }
 
+Status SqliteStore::CheckFile() const {
+  struct stat now {};
+  if (::stat(options_.path.c_str(), &now) != 0) {
+    return Status::Unavailable(options_.path +
+                               ": the database file is gone (deleted or moved while imucald "
+                               "ran); nothing more is stored: put it back, or restore a backup, "
+                               "and restart imucald");
+  }
+  if (now.st_dev != file_dev_ || now.st_ino != file_ino_) {
+    return Status::Unavailable(options_.path +
+                               ": another file took the database file's place while imucald "
+                               "ran; nothing more is stored: restart imucald to serve it");
+  }
+  return Status::Ok();
+}
+
 Status SqliteStore::CheckReady() {
+  if (Status s = CheckFile(); !s.ok()) return s;
   {
     Connection c = Acquire();
     Statement s(c.get(), "PRAGMA user_version");
@@ -667,6 +699,7 @@ Status SqliteStore::CheckReady() {
 
 Status SqliteStore::AddKey(const ApiKey& key) {
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   Statement s(c.get(), "INSERT INTO api_keys (key_id, name, scope, secret_sha256, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
@@ -698,6 +731,7 @@ Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
 
 Status SqliteStore::RevokeKey(const std::string& key_id, double now_unix_s) {
   std::lock_guard<std::mutex> writer(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
   Connection c = Acquire();
   Statement s(c.get(), "UPDATE api_keys SET revoked_at = ? WHERE key_id = ? AND revoked_at IS NULL");
   s.Bind(1, now_unix_s).Bind(2, key_id);

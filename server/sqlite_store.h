@@ -2,6 +2,8 @@
 // pool of connections, schema migrations applied at open.
 #pragma once
 
+#include <sys/types.h>
+
 #include <array>
 #include <atomic>
 #include <condition_variable>
@@ -62,7 +64,8 @@ class SqliteStore : public Store, public TableRows {
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
   // PRAGMA data_version, read on one of a few connections kept for it.
   Result<std::int64_t> ChangeVersion() override;
-  // The schema version, and the free space of the database's file system.
+  // That the file at the path is still the database opened, the schema version,
+  // and the free space of the database's file system.
   Status CheckReady() override;
   std::uint64_t WriteWaits() const override { return busy_waits_; }
 
@@ -88,7 +91,12 @@ class SqliteStore : public Store, public TableRows {
 
  private:
   class Connection;  // a pooled sqlite3*, returned to the pool when released
-  SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections);
+  SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections, dev_t file_dev,
+              ino_t file_ino);
+  // kUnavailable when the file at options_.path is not the one opened (deleted,
+  // moved or replaced while the store ran): what is written would be lost. Every
+  // write checks it first.
+  Status CheckFile() const;
   Connection Acquire();
   void Return(sqlite3* db);
   static int OnBusy(void* store, int attempt);
@@ -103,6 +111,8 @@ class SqliteStore : public Store, public TableRows {
   std::vector<sqlite3*> idle_;
   std::vector<sqlite3*> all_;
   const SqliteOptions options_;
+  const dev_t file_dev_;  // the database file's identity when it was opened
+  const ino_t file_ino_;
   std::atomic<std::uint64_t> busy_waits_{0};
 
   // Connections that only read PRAGMA data_version, which changes on a connection

@@ -86,6 +86,7 @@ if(IMUCAL_SERVICE)
     server/observability_test.cc
     server/service_test.cc
     server/store_copy_test.cc
+    server/store_gone_test.cc
     server/store_test.cc
   )
   target_link_libraries(server_tests PRIVATE imucal_server GTest::gtest_main)
@@ -114,7 +115,7 @@ if(IMUCAL_SERVICE)
   set_tests_properties(postgresql_start PROPERTIES FIXTURES_SETUP postgresql LABELS postgres)
   set_tests_properties(postgresql_stop PROPERTIES FIXTURES_CLEANUP postgresql LABELS postgres)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "postgresql."
-    TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*:LabRecordsTest.*"
+    TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*:LabRecordsTest.*:StoreGoneTest.*"
     PROPERTIES FIXTURES_REQUIRED postgresql LABELS postgres
                ENVIRONMENT "IMUCAL_TEST_POSTGRES=${IMUCAL_TEST_PG_DIR}/uri")
 

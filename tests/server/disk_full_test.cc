@@ -46,17 +46,6 @@ class DiskFullTest : public ServiceTest {
     while (filler.write(block.data(), block.size())) filler.flush();
   }
 
-  // /readyz's status once it has changed to `status`, or what it last said within
-  // 5 s (the answer is kept for a second).
-  int ReadyzBecomes(int status) {
-    int last = 0;
-    for (int i = 0; i < 50 && last != status; ++i) {
-      last = Client().Get("/readyz")->status;
-      if (last != status) std::this_thread::sleep_for(100ms);
-    }
-    return last;
-  }
-
   std::filesystem::path disk_;
   bool mounted_ = false;
 };

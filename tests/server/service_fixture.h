@@ -170,6 +170,17 @@ class ServiceTest : public ::testing::Test {
     return Client().Post(path.c_str(), Auth(key), body, "application/json");
   }
 
+  // /readyz's status once it has changed to `status`, or what it last said within
+  // 5 s (the answer is kept for a second).
+  int ReadyzBecomes(int status) {
+    int last = 0;
+    for (int i = 0; i < 50 && last != status; ++i) {
+      last = Client().Get("/readyz")->status;
+      if (last != status) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return last;
+  }
+
   // -1, and a failure, when the store cannot count.
   std::int64_t StoredRuns() {
     Result<TableCounts> counts = service_->store().Counts();
