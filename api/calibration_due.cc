@@ -23,7 +23,7 @@ bool IsCalibrationStatus(std::string_view status) {
   return status == "failed" || status == "overdue" || status == "uncalibrated" || status == "current";
 }
 
-Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, double now_unix_s) {
+Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   CalibrationDue due;
   Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, kKind);
   if (!current.ok()) return current.status();
@@ -42,22 +42,22 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device, doubl
   if (!latest.ok()) return latest.status();
   // Unreleased, the latest run is the current one unless another is released.
   const bool latest_is_current = *latest && *current && (*latest)->run_id == (*current)->run_id;
-  if ((*latest && !(*latest)->released &&
+  due.failed =
+      (*latest && !(*latest)->released &&
        Failed(latest_is_current ? current_doc : ParseWithoutDetail((*latest)->calibration_json),
               "as_found")) ||
-      Failed(current_doc, "as_left")) {
-    due.status = "failed";
-  } else if (due.due_at_unix_s && *due.due_at_unix_s < now_unix_s) {
-    due.status = "overdue";
-  } else if (!due.calibrated_at_unix_s) {
-    due.status = "uncalibrated";
-  } else {
-    due.status = "current";
-  }
+      Failed(current_doc, "as_left");
   return due;
 }
 
-json DueJson(const CalibrationDue& due) {
+std::string_view CalibrationDue::StatusAt(double now_unix_s) const {
+  if (failed) return "failed";
+  if (due_at_unix_s && *due_at_unix_s < now_unix_s) return "overdue";
+  if (!calibrated_at_unix_s) return "uncalibrated";
+  return "current";
+}
+
+json DueJson(const CalibrationDue& due, double now_unix_s) {
   const auto time = [](const std::optional<double>& t) {
     return t ? json(FormatRfc3339(*t)) : json(nullptr);
   };
@@ -65,7 +65,7 @@ json DueJson(const CalibrationDue& due) {
           {"calibration_interval_days",
            due.interval_days ? json(*due.interval_days) : json(nullptr)},
           {"due_at", time(due.due_at_unix_s)},
-          {"calibration_status", due.status}};
+          {"calibration_status", due.StatusAt(now_unix_s)}};
 }
 
 }  // namespace imucal

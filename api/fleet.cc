@@ -1,10 +1,9 @@
 #include "api/fleet.h"
 
 #include <optional>
-#include <vector>
 
-#include "api/calibration_due.h"
 #include "api/drift.h"
+#include "api/json_text.h"
 #include "api/rfc3339.h"
 #include "core/parallel.h"
 
@@ -13,12 +12,40 @@ namespace {
 
 using nlohmann::json;
 
-// One device's entry: what the device list shows of it.
-Result<json> Entry(Store& store, const DeviceRecord& d, double now_unix_s) {
-  Result<CalibrationDue> due = DeviceDue(store, d, now_unix_s);
+Result<FleetDevice> ReadDevice(Store& store, DeviceRecord record) {
+  Result<CalibrationDue> due = DeviceDue(store, record);
   if (!due.ok()) return due.status();
-  Result<std::size_t> flags = CountDriftFlags(store, d.serial);
+  Result<std::size_t> flags = CountDriftFlags(store, record.serial);
   if (!flags.ok()) return flags.status();
+  return FleetDevice{std::move(record), std::move(*due), *flags};
+}
+
+Result<std::vector<FleetDevice>> ReadFleet(Store& store) {
+  std::vector<DeviceRecord> records;
+  std::optional<std::string> after;
+  for (;;) {
+    constexpr int kPage = 500;
+    Result<std::vector<DeviceRecord>> page = store.ListDevices(kPage, after);
+    if (!page.ok()) return page.status();
+    const bool full = static_cast<int>(page->size()) == kPage;
+    for (DeviceRecord& d : *page) records.push_back(std::move(d));
+    if (!full) break;
+    after = records.back().serial;
+  }
+  // Devices are independent, and the stores read on several connections at once.
+  std::vector<std::optional<Result<FleetDevice>>> read(records.size());
+  ParallelFor(records.size(), [&](std::size_t i) { read[i] = ReadDevice(store, std::move(records[i])); });
+  std::vector<FleetDevice> devices;
+  devices.reserve(read.size());
+  for (std::optional<Result<FleetDevice>>& d : read) {
+    if (!d->ok()) return d->status();
+    devices.push_back(std::move(d->value()));
+  }
+  return devices;
+}
+
+json Entry(const FleetDevice& device, double now_unix_s) {
+  const DeviceRecord& d = device.record;
   json released = json::object();
   for (const auto& [kind, run_id] : d.released_runs) released[kind] = std::to_string(run_id);
   json latest = nullptr;
@@ -28,39 +55,44 @@ Result<json> Entry(Store& store, const DeviceRecord& d, double now_unix_s) {
               {"mode", d.latest->mode},
               {"recorded_at", FormatRfc3339(d.latest->recorded_at_unix_s)}};
   }
-  json device = {{"serial", d.serial},
-                 {"runs", d.runs},
-                 {"latest_run", latest},
-                 {"released_runs", released},
-                 {"flags", *flags}};
-  device.update(DueJson(*due));
-  return device;
+  json entry = {{"serial", d.serial},
+                {"runs", d.runs},
+                {"latest_run", latest},
+                {"released_runs", released},
+                {"flags", device.drift_flags}};
+  entry.update(DueJson(device.due, now_unix_s));
+  return entry;
 }
 
 }  // namespace
 
-Result<json> ComposeFleet(Store& store, double now_unix_s) {
-  std::vector<DeviceRecord> devices;
-  std::optional<std::string> after;
-  for (;;) {
-    constexpr int kPage = 500;
-    Result<std::vector<DeviceRecord>> page = store.ListDevices(kPage, after);
-    if (!page.ok()) return page.status();
-    const bool full = static_cast<int>(page->size()) == kPage;
-    for (DeviceRecord& d : *page) devices.push_back(std::move(d));
-    if (!full) break;
-    after = devices.back().serial;
-  }
-  // Devices are independent, and the stores read on several connections at once.
-  std::vector<std::optional<Result<json>>> entries(devices.size());
-  ParallelFor(devices.size(), [&](std::size_t i) { entries[i] = Entry(store, devices[i], now_unix_s); });
+Result<std::shared_ptr<const std::vector<FleetDevice>>> FleetViews::Devices(std::int64_t version) {
+  if (auto devices = devices_.Get(version, "")) return *devices;
+  std::lock_guard<std::mutex> lock(read_mutex_);
+  if (auto devices = devices_.Get(version, "")) return *devices;  // read while this waited
+  reads_.fetch_add(1, std::memory_order_relaxed);
+  Result<std::vector<FleetDevice>> read = ReadFleet(store_);
+  if (!read.ok()) return read.status();
+  auto devices = std::make_shared<const std::vector<FleetDevice>>(std::move(read.value()));
+  devices_.Put(version, "", devices);
+  return devices;
+}
+
+Result<std::shared_ptr<const std::string>> FleetViews::Body(std::int64_t version,
+                                                            double now_unix_s) {
+  const std::string minute = std::to_string(static_cast<std::int64_t>(now_unix_s / 60));
+  if (auto body = bodies_.Get(version, minute)) return *body;
+  std::lock_guard<std::mutex> lock(body_mutex_);
+  if (auto body = bodies_.Get(version, minute)) return *body;
+  Result<std::shared_ptr<const std::vector<FleetDevice>>> devices = Devices(version);
+  if (!devices.ok()) return devices.status();
   json list = json::array();
-  for (std::optional<Result<json>>& entry : entries) {
-    if (!entry->ok()) return entry->status();
-    list.push_back(std::move(entry->value()));
-  }
+  for (const FleetDevice& d : **devices) list.push_back(Entry(d, now_unix_s));
   const std::size_t count = list.size();
-  return json{{"devices", std::move(list)}, {"count", count}};
+  auto body = std::make_shared<const std::string>(
+      Dump(json{{"devices", std::move(list)}, {"count", count}}));
+  bodies_.Put(version, minute, body);
+  return body;
 }
 
 }  // namespace imucal

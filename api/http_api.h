@@ -83,7 +83,7 @@ class HttpApi {
   ApiOptions options_;
   Metrics metrics_;
   Lookups lookups_;
-  VersionedCache<std::shared_ptr<const std::string>> fleet_{1};
+  FleetViews fleet_{store_};
   Readiness readiness_;
   Auth auth_;
   ApiContext context_;

@@ -42,8 +42,7 @@ void Metrics::RecordCalibrationFailure() {
   ++calibration_failures_;
 }
 
-std::string Metrics::Render(std::uint64_t db_write_waits, std::uint64_t lookup_cache_evictions,
-                            const ServerGauges& server) const {
+std::string Metrics::Render(const PartCounters& parts, const ServerGauges& server) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out;
   char line[512];
@@ -89,14 +88,19 @@ std::string Metrics::Render(std::uint64_t db_write_waits, std::uint64_t lookup_c
                 static_cast<unsigned long long>(uploads_created_),
                 static_cast<unsigned long long>(uploads_duplicate_),
                 static_cast<unsigned long long>(calibration_failures_),
-                static_cast<unsigned long long>(db_write_waits));
+                static_cast<unsigned long long>(parts.db_write_waits));
   out += line;
   std::snprintf(line, sizeof line,
                 "# HELP imucal_lookup_cache_evictions_total Lookups evicted from the cache "
                 "(current or last known) to make room for another device's.\n"
                 "# TYPE imucal_lookup_cache_evictions_total counter\n"
-                "imucal_lookup_cache_evictions_total %llu\n",
-                static_cast<unsigned long long>(lookup_cache_evictions));
+                "imucal_lookup_cache_evictions_total %llu\n"
+                "# HELP imucal_fleet_reads_total Times the fleet was read from the store for "
+                "its views (GET /v1/fleet, filtered device lists): once per change at most.\n"
+                "# TYPE imucal_fleet_reads_total counter\n"
+                "imucal_fleet_reads_total %llu\n",
+                static_cast<unsigned long long>(parts.lookup_cache_evictions),
+                static_cast<unsigned long long>(parts.fleet_reads));
   out += line;
   std::snprintf(line, sizeof line,
                 "# HELP imucal_http_open_connections Client connections open now.\n"

@@ -16,6 +16,13 @@
 namespace imucal {
 
 // What the HTTP server reports of itself, at the moment of a scrape.
+// What the API's parts count: the store, the lookup cache, the fleet's views.
+struct PartCounters {
+  std::uint64_t db_write_waits = 0;
+  std::uint64_t lookup_cache_evictions = 0;
+  std::uint64_t fleet_reads = 0;
+};
+
 // What the server around the API reports (server/service.cc).
 struct ServerGauges {
   std::size_t open_connections = 0;
@@ -32,8 +39,7 @@ class Metrics {
   void RecordUpload(bool created);
   void RecordCalibrationFailure();
 
-  std::string Render(std::uint64_t db_write_waits, std::uint64_t lookup_cache_evictions,
-                     const ServerGauges& server) const;
+  std::string Render(const PartCounters& parts, const ServerGauges& server) const;
 
  private:
   // From 50 µs: a lookup answered from memory takes about 0.1 ms.

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "api/auth.h"
+#include "api/fleet.h"
 #include "api/http_head.h"
 #include "api/lookup.h"
 #include "api/metrics.h"
@@ -60,9 +61,9 @@ struct ApiContext {
   Metrics& metrics;
   Lookups& lookups;
   Readiness& readiness;
-  // GET /v1/fleet's body, kept while the store does not change, for a minute at
-  // most (a fleet of 1000 devices takes more than a second to compose).
-  VersionedCache<std::shared_ptr<const std::string>>& fleet;
+  // The fleet, read once per store version (a fleet of 1000 devices takes more
+  // than a second to read), and GET /v1/fleet's body.
+  FleetViews& fleet;
   double Now() const;
 };
 

@@ -50,13 +50,10 @@ struct DeviceFilter {
   std::optional<double> due_before_unix_s;
   std::optional<std::string> status;
   bool any() const { return due_before_unix_s || status; }
-  bool Matches(const json& device) const {
-    if (status && device["calibration_status"] != *status) return false;
-    if (due_before_unix_s) {
-      const json& due = device["due_at"];
-      if (!due.is_string()) return false;
-      Result<double> at = ParseRfc3339(due.get<std::string>());
-      if (!at.ok() || !(*at < *due_before_unix_s)) return false;
+  bool Matches(const CalibrationDue& due, double now_unix_s) const {
+    if (status && due.StatusAt(now_unix_s) != *status) return false;
+    if (due_before_unix_s && !(due.due_at_unix_s && *due.due_at_unix_s < *due_before_unix_s)) {
+      return false;
     }
     return true;
   }
@@ -80,12 +77,35 @@ Result<DeviceFilter> ReadDeviceFilter(const QueryParams& query) {
 }
 
 // The device's JSON with where its calibration stands (api/calibration_due.h).
-Result<json> DeviceWithDue(ApiContext& c, const DeviceRecord& d, double now) {
-  Result<CalibrationDue> due = DeviceDue(c.store, d, now);
-  if (!due.ok()) return due.status();
+json DeviceWithDue(const DeviceRecord& d, const CalibrationDue& due, double now) {
   json device = DeviceJson(d);
-  device.update(DueJson(*due));
+  device.update(DueJson(due, now));
   return device;
+}
+
+// A page of the devices that match `filter`, from the fleet at the request's
+// version: no store read when another request read it at that version.
+Reply FilteredDevices(ApiContext& c, const Call& call, const PageRequest& page,
+                      const DeviceFilter& filter) {
+  Result<std::shared_ptr<const std::vector<FleetDevice>>> fleet = c.fleet.Devices(call.version);
+  if (!fleet.ok()) return Problem(fleet.status());
+  const std::vector<FleetDevice>& devices = **fleet;
+  const double now = c.Now();
+  auto it = devices.begin();
+  if (page.cursor) {
+    it = std::upper_bound(devices.begin(), devices.end(), *page.cursor,
+                          [](const std::string& serial, const FleetDevice& d) {
+                            return serial < d.record.serial;
+                          });
+  }
+  json list = json::array();
+  std::optional<std::string> last_read;
+  for (; it != devices.end() && list.size() < static_cast<std::size_t>(page.limit); ++it) {
+    last_read = it->record.serial;
+    if (filter.Matches(it->due, now)) list.push_back(DeviceWithDue(it->record, it->due, now));
+  }
+  const bool more = it != devices.end();
+  return Reply::Json({{"devices", list}, {"next_cursor", more ? json(*last_read) : json(nullptr)}});
 }
 
 }  // namespace
@@ -113,43 +133,25 @@ Reply ListDevices(ApiContext& c, const Call& call) {
   if (!page.ok()) return Problem(page.status());
   Result<DeviceFilter> filter = ReadDeviceFilter(call.query);
   if (!filter.ok()) return Problem(filter.status());
+  // A filtered page holds `limit` matches, and its cursor is the last serial read.
+  if (filter->any()) return FilteredDevices(c, call, *page, *filter);
+  Result<std::vector<DeviceRecord>> devices = c.store.ListDevices(page->limit, page->cursor);
+  if (!devices.ok()) return Problem(devices.status());
   const double now = c.Now();
-  // A filtered list reads on through the devices until its page is full: a page
-  // holds `limit` matches, and its cursor is the last serial read.
-  const std::size_t limit = static_cast<std::size_t>(page->limit);
-  const int batch = filter->any() ? std::max(page->limit, 200) : page->limit;
   json list = json::array();
-  std::optional<std::string> after = page->cursor;
-  bool more = true;
-  while (more && list.size() < limit) {
-    Result<std::vector<DeviceRecord>> devices = c.store.ListDevices(batch, after);
-    if (!devices.ok()) return Problem(devices.status());
-    more = static_cast<int>(devices->size()) == batch;
-    for (const DeviceRecord& d : *devices) {
-      if (list.size() == limit) {  // devices left unread
-        more = true;
-        break;
-      }
-      Result<json> device = DeviceWithDue(c, d, now);
-      if (!device.ok()) return Problem(device.status());
-      after = d.serial;
-      if (filter->Matches(*device)) list.push_back(std::move(device.value()));
-    }
+  for (const DeviceRecord& d : *devices) {
+    Result<CalibrationDue> due = DeviceDue(c.store, d);
+    if (!due.ok()) return Problem(due.status());
+    list.push_back(DeviceWithDue(d, *due, now));
   }
-  return Reply::Json({{"devices", list}, {"next_cursor", more ? json(*after) : json(nullptr)}});
+  const bool more = static_cast<int>(devices->size()) == page->limit;
+  return Reply::Json(
+      {{"devices", list}, {"next_cursor", more ? json(devices->back().serial) : json(nullptr)}});
 }
 
 Reply Fleet(ApiContext& c, const Call& call) {
-  // Kept for the minute as well: a due date passes without the store changing.
-  const double now = c.Now();
-  const std::string minute = std::to_string(static_cast<std::int64_t>(now / 60));
-  std::optional<std::shared_ptr<const std::string>> body = c.fleet.Get(call.version, minute);
-  if (!body) {
-    Result<json> fleet = ComposeFleet(c.store, now);
-    if (!fleet.ok()) return Problem(fleet.status());
-    body = std::make_shared<const std::string>(Dump(*fleet));
-    c.fleet.Put(call.version, minute, *body);
-  }
+  Result<std::shared_ptr<const std::string>> body = c.fleet.Body(call.version, c.Now());
+  if (!body.ok()) return Problem(body.status());
   return Reply::Content(**body, "application/json");
 }
 
@@ -159,9 +161,9 @@ Reply GetDevice(ApiContext& c, const Call& call) {
   Result<std::optional<DeviceRecord>> d = c.store.GetDevice(*serial);
   if (!d.ok()) return Problem(d.status());
   if (!*d) return Problem(Status::NotFound("no device " + *serial + " (it has no uploaded run)"));
-  Result<json> device = DeviceWithDue(c, **d, c.Now());
-  if (!device.ok()) return Problem(device.status());
-  return Reply::Json(*device);
+  Result<CalibrationDue> due = DeviceDue(c.store, **d);
+  if (!due.ok()) return Problem(due.status());
+  return Reply::Json(DeviceWithDue(**d, *due, c.Now()));
 }
 
 Reply CurrentCalibration(ApiContext& c, const Call& call) {

@@ -43,7 +43,10 @@ std::optional<Reply> ReadyzFromMemory(ApiContext& c, const Call&) {
 
 Reply MetricsText(ApiContext& c, const Call&) {
   const ServerGauges server = c.options.server_gauges ? c.options.server_gauges() : ServerGauges{};
-  return Reply::Content(c.metrics.Render(c.store.WriteWaits(), c.lookups.Evictions(), server),
+  const PartCounters parts{.db_write_waits = c.store.WriteWaits(),
+                           .lookup_cache_evictions = c.lookups.Evictions(),
+                           .fleet_reads = c.fleet.Reads()};
+  return Reply::Content(c.metrics.Render(parts, server),
                         "text/plain; version=0.0.4");
 }
 

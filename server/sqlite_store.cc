@@ -631,6 +631,16 @@ Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {
   return std::optional<ApiKey>(std::move(k));
 }
 
+Result<bool> SqliteStore::VersionReader::Changed() {
+  const int rc = sqlite3_step(stmt);
+  const std::int64_t now = sqlite3_column_int64(stmt, 0);
+  sqlite3_reset(stmt);
+  if (rc != SQLITE_ROW) return SqlError(db, "reading the data version");
+  const bool changed = now != data_version;
+  data_version = now;
+  return changed;
+}
+
 Result<std::int64_t> SqliteStore::ChangeVersion() {
   // A free reader, else the first, waited for.
   VersionReader* r = nullptr;
@@ -644,16 +654,19 @@ Result<std::int64_t> SqliteStore::ChangeVersion() {
     r = &version_readers_.front();
     r->mutex.lock();
   }
-  std::lock_guard<std::mutex> lock(r->mutex, std::adopt_lock);
-  const int rc = sqlite3_step(r->stmt);
-  const std::int64_t data_version = sqlite3_column_int64(r->stmt, 0);
-  sqlite3_reset(r->stmt);
-  if (rc != SQLITE_ROW) return SqlError(r->db, "reading the data version");
-  if (data_version != r->data_version) {
-    r->data_version = data_version;
-    return ++change_version_;
+  {
+    std::lock_guard<std::mutex> lock(r->mutex, std::adopt_lock);
+    Result<bool> changed = r->Changed();
+    if (!changed.ok()) return changed.status();
+    if (!*changed) return change_version_.load();
+    if (r == &version_readers_.front()) return ++change_version_;
   }
-  return change_version_.load();
+  // Seen by another reader: the first one counts it, unless it did already.
+  VersionReader& counter = version_readers_.front();
+  std::lock_guard<std::mutex> lock(counter.mutex);
+  Result<bool> changed = counter.Changed();
+  if (!changed.ok()) return changed.status();
+  return *changed ? ++change_version_ : change_version_.load();
 }
 
 Status SqliteStore::CheckFile() const {

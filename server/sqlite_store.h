@@ -116,15 +116,18 @@ class SqliteStore : public Store, public TableRows {
   std::atomic<std::uint64_t> busy_waits_{0};
 
   // Connections that only read PRAGMA data_version, which changes on a connection
-  // when any other connection commits; change_version_ counts the changes they see.
-  // Several, so that concurrent requests do not queue for one: each reader's first
-  // look after a commit counts it (a commit may count more than once, which only
-  // empties the caches more often; it is never missed).
+  // when any other connection commits; change_version_ counts the changes the
+  // first one sees. Several, so that concurrent requests do not queue for one
+  // while nothing changes; a reader that sees a change has the first one look
+  // too. So every commit before a call is counted in what it returns, and once:
+  // a version passes only when the store changed (caches such as the fleet's,
+  // costly to fill, are not emptied for nothing).
   struct VersionReader {
     std::mutex mutex;
     sqlite3* db = nullptr;
     sqlite3_stmt* stmt = nullptr;
     std::int64_t data_version = -1;
+    Result<bool> Changed();  // whether data_version changed since the last look; mutex held
   };
   static constexpr int kVersionReaders = 4;
   std::array<VersionReader, kVersionReaders> version_readers_;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <set>
+#include <thread>
 
 #include "api/certificate.h"
 #include "tests/server/service_fixture.h"
@@ -227,6 +228,56 @@ TEST_F(LabRecordsTest, DueDatesAndTheFleetsFilters) {
   EXPECT_EQ(Get("/v1/devices?due_before=next-week", reader_)->status, 400);
 }
 
+// The fleet's views are read from the store once per change, however many ask at
+// once: four dashboards loading /v1/fleet and four filtered lists together read it
+// once (imucal_fleet_reads_total), and all say the same.
+TEST_F(LabRecordsTest, TheFleetIsReadOncePerChangeHoweverManyAsk) {
+  const auto upload = [&](const std::string& serial) {
+    json positions = json::array();
+    for (int axis = 0; axis < 3; ++axis) {
+      for (double sign : {1.0, -1.0}) {
+        json a = {0.01, -0.02, 0.03};
+        a[axis] = sign * 9.8127;
+        positions.push_back({{"accel_mean", a}, {"gyro_mean", {1e-3, -2e-3, 5e-4}},
+                             {"accel_std", {0.006, 0.006, 0.006}},
+                             {"gyro_std", {0.0017, 0.0017, 0.0017}}, {"samples", 2000}});
+      }
+    }
+    httplib::Result r = PostJson("/v1/devices/" + serial + "/runs",
+                                 json{{"positions", positions}}.dump(), writer_);
+    ASSERT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  };
+  for (int i = 0; i < 12; ++i) ASSERT_NO_FATAL_FAILURE(upload("FLEET-" + std::to_string(10 + i)));
+  const auto reads = [&] {
+    const std::string m = Get("/metrics", "")->body;
+    const std::size_t at = m.find("\nimucal_fleet_reads_total ");
+    EXPECT_NE(at, std::string::npos) << m;
+    return at == std::string::npos ? -1 : std::stoi(m.substr(at + 26));
+  };
+  const auto ask_together = [&] {
+    std::vector<std::thread> clients;
+    std::vector<json> answers(8);
+    for (int i = 0; i < 8; ++i) {
+      clients.emplace_back([&, i] {
+        answers[i] = Json(Get(i % 2 ? "/v1/devices?status=uncalibrated&limit=100" : "/v1/fleet",
+                              reader_));
+      });
+    }
+    for (std::thread& t : clients) t.join();
+    return answers;
+  };
+  const int before = reads();
+  for (const json& answer : ask_together()) {
+    EXPECT_EQ(answer["devices"].size(), 12u) << answer.dump().substr(0, 200);
+  }
+  EXPECT_EQ(reads(), before + 1);
+  ask_together();
+  EXPECT_EQ(reads(), before + 1);  // nothing changed: nothing read
+  ASSERT_NO_FATAL_FAILURE(upload("FLEET-99"));
+  for (const json& answer : ask_together()) EXPECT_EQ(answer["devices"].size(), 13u);
+  EXPECT_EQ(reads(), before + 2);
+}
+
 // Every value the certificate states, as the run's JSON holds it, printed the
 // certificate's way (CertificateValue: to the decimals of its expanded
 // uncertainty where it has one).
@@ -440,14 +491,21 @@ TEST_F(LabRecordsTest, AllanRunsJudgeTheirNoiseTermsAgainstTheProfilesLimits) {
 }
 
 // Names as labs write them: a rig in Chinese, an operator of 128 "é", a product
-// code of 6,000 characters with no space. Each is wrapped between whole
-// characters (cairo refuses a string cut inside one and then draws nothing), and
-// a text part that is not UTF-8 is refused at upload, saying where.
+// code of 64 characters (the longest accepted) with no space. Each is wrapped
+// between whole characters (cairo refuses a string cut inside one and then draws
+// nothing); a text part that is not UTF-8, and a product code of 6,000
+// characters, are refused at upload, saying where.
 TEST_F(LabRecordsTest, CertificatesDrawAnyNameBetweenWholeCharacters) {
   std::string rig, name;
   for (int i = 0; i < 70; ++i) rig += "\xE6\xB5\x8B";  // 测
   for (int i = 0; i < 128; ++i) name += "\xC3\xA9";     // é
-  const std::string product(6000, 'P');
+  const RunFiles long_code =
+      Exports(RandomErrorModel(ImuGrade::kMems, 80), 81, "UTF-1", std::string(6000, 'P'));
+  httplib::Result too_long = Upload("UTF-1", long_code);
+  ASSERT_EQ(too_long->status, 422) << too_long->body;
+  EXPECT_NE(too_long->body.find(":18: ProductCode is 6000 bytes long; at most 64 are accepted"),
+            std::string::npos) << too_long->body;
+  const std::string product(64, 'P');
   const RunFiles files = Exports(RandomErrorModel(ImuGrade::kMems, 80), 81, "UTF-1", product);
   httplib::Result bad = Upload("UTF-1", files, {{"operator", "Ana \xFF"}, {"rig", rig}});
   ASSERT_EQ(bad->status, 400) << bad->body;
@@ -475,7 +533,7 @@ TEST_F(LabRecordsTest, CertificatesDrawAnyNameBetweenWholeCharacters) {
   };
   EXPECT_GE(count("\xE6\xB5\x8B"), 70u) << text;
   EXPECT_GE(count("\xC3\xA9"), 128u) << text;
-  EXPECT_GE(count("P"), 6000u);
+  EXPECT_GE(count("P"), 64u);
   EXPECT_EQ(text.find("\xEF\xBF\xBD"), std::string::npos) << "a character was cut";
 }
 
