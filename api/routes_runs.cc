@@ -209,7 +209,10 @@ Reply Reject(ApiContext& c, const Call& call) {
 }
 
 // A run's uploaded recording, each channel before and after the seed's outlier
-// filter (the report's Figure 1), at most kMaxPoints samples per channel.
+// filter (the report's Figure 1), at most kMaxPoints samples per channel. The
+// recording is read from the store three times in pieces (the filter's three
+// passes: its mean, its spread, then the verdicts), and never held whole: what a
+// request holds is the points it answers with.
 Reply RunSamples(ApiContext& c, const Call& call) {
   Result<StoredRun> run = NamedRun(c, call);
   if (!run.ok()) return Problem(run.status());
@@ -225,40 +228,76 @@ Reply RunSamples(ApiContext& c, const Call& call) {
     return Problem(Status::InvalidInput("samples are shown for Xsens recordings; run " + id_text +
                                         " is a " + run->kind + " run of other files"));
   }
-  Result<std::optional<std::string>> content = c.store.RawFileContent(run->device, run->run_id, file);
-  if (!content.ok()) return Problem(content.status());
-  if (!*content) return Problem(Status::NotFound("run " + id_text + " has no recording " + text::Quote(file)));
   const json options = json::parse(run->inputs_json)["options"];
   InputUnits units;
   // The units the run was computed with (stored, so valid).
   if (Result<AccelUnit> a = ParseAccelUnit(options.value("accel_unit", "m/s2")); a.ok()) units.accel = *a;
   if (Result<GyroUnit> g = ParseGyroUnit(options.value("gyro_unit", "rad/s")); g.ok()) units.gyro = *g;
   const double threshold = options.value("outlier_threshold", 2.5);
-  Result<Recording> recording = ReadXsensText(**content, file, units, {.time = ReadColumns::Time::kSkip});
-  if (!recording.ok()) return Problem(Status::Internal(recording.status().message()));
+  // One pass: every row of the recording, in order, to `rows`.
+  const auto pass = [&](const std::function<void(const Recording& rows)>& rows) -> Status {
+    XsensTextReader reader(file, units, {.time = ReadColumns::Time::kSkip});
+    Result<bool> found = c.store.ReadRawFile(run->device, run->run_id, file, [&](std::string_view piece) {
+      if (Status s = reader.Add(piece); !s.ok()) return Status::Internal(s.message());  // stored valid
+      rows(reader.TakeRows());
+      return Status::Ok();
+    });
+    if (!found.ok()) return found.status();
+    if (!*found) return Status::NotFound("run " + id_text + " has no recording " + text::Quote(file));
+    Result<Recording> rest = reader.Finish();
+    if (!rest.ok()) return Status::Internal(rest.status().message());
+    rows(*rest);
+    return Status::Ok();
+  };
+  std::vector<ZScorePasses> filters(kChannelCount, ZScorePasses(threshold));
+  std::size_t n = 0;
+  bool temperatures = true;  // every row has one
+  Status read = pass([&](const Recording& rows) {
+    for (int ch = 0; ch < kChannelCount; ++ch) {
+      for (double v : rows.channels[ch]) filters[ch].AddToMean(v);
+    }
+    n += rows.size();
+    temperatures = temperatures && rows.temperature_c.size() == rows.size();
+  });
+  if (!read.ok()) return Problem(read);
   constexpr std::size_t kMaxPoints = 20000;
-  const std::size_t n = recording->size();
   const std::size_t stride = (n + kMaxPoints - 1) / kMaxPoints;
+  std::vector<std::vector<double>> points(kChannelCount);
+  std::vector<double> temperature_points;
+  std::size_t row = 0;
+  read = pass([&](const Recording& rows) {
+    for (int ch = 0; ch < kChannelCount; ++ch) {
+      for (double v : rows.channels[ch]) filters[ch].AddToSpread(v);
+    }
+    for (std::size_t i = (stride - row % stride) % stride; i < rows.size(); i += stride) {
+      for (int ch = 0; ch < kChannelCount; ++ch) points[ch].push_back(rows.channels[ch][i]);
+      if (temperatures) temperature_points.push_back(rows.temperature_c[i]);
+    }
+    row += rows.size();
+  });
+  if (!read.ok()) return Problem(read);
+  for (ZScorePasses& f : filters) f.EndSpread();
+  std::vector<std::size_t> dropped(kChannelCount, 0);
+  read = pass([&](const Recording& rows) {
+    for (int ch = 0; ch < kChannelCount; ++ch) {
+      for (double v : rows.channels[ch]) dropped[ch] += !std::isnan(v) && !filters[ch].Kept(v);
+    }
+  });
+  if (!read.ok()) return Problem(read);
   json channels = json::object();
   for (int ch = 0; ch < kChannelCount; ++ch) {
-    std::vector<std::uint8_t> kept;
-    double mean = 0;
-    const std::size_t dropped = ZScoreFilter(recording->channels[ch], threshold, &kept, &mean);
     json values = json::array(), keep = json::array();
-    for (std::size_t i = 0; i < n; i += stride) {
-      const double v = recording->channels[ch][i];
+    for (double v : points[ch]) {
       values.push_back(std::isfinite(v) ? json(v) : json(nullptr));
-      keep.push_back(kept[i] != 0);
+      keep.push_back(filters[ch].Kept(v));
     }
-    channels[kChannelNames[ch]] = {{"unit", ch < 3 ? "m/s2" : "rad/s"}, {"outliers", dropped},
+    const double mean = filters[ch].count() > 0 ? filters[ch].mean() : 0.0;
+    channels[kChannelNames[ch]] = {{"unit", ch < 3 ? "m/s2" : "rad/s"}, {"outliers", dropped[ch]},
                                    {"mean", mean},  {"values", values},
                                    {"kept", keep}};
   }
   json temperature = nullptr;  // the file's Temperature column, when it has one
-  if (recording->temperature_c.size() == n) {
-    temperature = json::array();
-    for (std::size_t i = 0; i < n; i += stride) temperature.push_back(recording->temperature_c[i]);
-  }
+  if (temperatures) temperature = temperature_points;
   return Reply::Json({{"run_id", id_text}, {"file", file}, {"samples", n}, {"stride", stride},
                       {"threshold", threshold}, {"channels", channels}, {"temperature_c", temperature}});
 }

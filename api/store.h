@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <functional>
 #include <string_view>
 #include <vector>
 
@@ -182,11 +183,14 @@ class Store : public KeyStore {
   virtual Status Reject(const std::string& device, std::int64_t run_id,
                         const std::string& reason, const std::string& actor) = 0;
 
-  // The content of a run's uploaded file called `name`; nullopt when the run has
-  // no such file.
-  virtual Result<std::optional<std::string>> RawFileContent(const std::string& device,
-                                                            std::int64_t run_id,
-                                                            const std::string& name) = 0;
+  // Reads a run's uploaded file called `name`, handing its content to `piece` in
+  // order, in pieces of at most 256 KiB: the stored (compressed) bytes are read a
+  // MiB at a time and inflated as they come, so no copy of the whole file is held.
+  // False when the run has no such file. An error from `piece` ends the read and
+  // is returned.
+  using PieceSink = std::function<Status(std::string_view piece)>;
+  virtual Result<bool> ReadRawFile(const std::string& device, std::int64_t run_id,
+                                   const std::string& name, const PieceSink& piece) = 0;
 
   // A number that grows whenever anything stored changes, through this process or
   // another (`imucald keys revoke` on the same database): what the API's caches

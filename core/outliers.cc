@@ -8,31 +8,19 @@ namespace imucal {
 std::size_t ZScoreFilter(const std::vector<double>& x, double threshold,
                          std::vector<std::uint8_t>* kept, double* mean_out) {
   kept->assign(x.size(), 0);
-  double sum = 0;
-  std::size_t n = 0;
-  for (double v : x) {
-    if (!std::isnan(v)) {
-      sum += v;
-      ++n;
-    }
-  }
-  if (n == 0) return 0;
-  const double mean = sum / n;
-  if (mean_out != nullptr) *mean_out = mean;
-  double ss = 0;
-  for (double v : x) {
-    if (!std::isnan(v)) ss += (v - mean) * (v - mean);
-  }
-  const double sigma = std::sqrt(ss / n);
-  const double limit = threshold * sigma;
-  const bool filter = threshold > 0 && sigma > 0;
+  ZScorePasses z(threshold);
+  for (double v : x) z.AddToMean(v);
+  if (z.count() == 0) return 0;
+  if (mean_out != nullptr) *mean_out = z.mean();
+  for (double v : x) z.AddToSpread(v);
+  z.EndSpread();
   std::size_t dropped = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (std::isnan(x[i])) continue;
-    if (filter && std::abs(x[i] - mean) > limit) {
-      ++dropped;
-    } else {
+    if (z.Kept(x[i])) {
       (*kept)[i] = 1;
+    } else {
+      ++dropped;
     }
   }
   return dropped;

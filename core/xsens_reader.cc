@@ -187,8 +187,19 @@ struct XsensTextReader::State {
   bool ticks = false;              // the time is SampleTimeFine's
   std::vector<double> tick_values;
   std::vector<double>* target[kRoleCount] = {};
+  std::size_t taken = 0;  // rows moved out by TakeRows
 
   Status ReadLines(text::LineCursor& lines);
+  void ToSI(Recording& r) const {
+    const double accel_si = imucal::ToSI(units.accel);
+    const double gyro_si = imucal::ToSI(units.gyro);
+    for (int c = 0; c < kChannelCount; ++c) {
+      const double k = c < 3 ? accel_si : gyro_si;
+      if (k != 1.0) {
+        for (double& v : r.channels[c]) v *= k;
+      }
+    }
+  }
   Status ReadColumnNames(std::string_view line, int line_number);
   template <char kDelimiter>
   Status ReadRows(text::LineCursor& lines);
@@ -377,7 +388,7 @@ Result<Recording> XsensTextReader::Finish() {
     return Status::InvalidInput(source + ": no column-name line and no data (the file is " +
                                 (s.pieces.started() ? "only header lines" : "empty") + ")");
   }
-  if (rec.size() == 0) {
+  if (rec.size() + s.taken == 0) {
     return Status::InvalidInput(Where(source, s.column_line) +
                                 ": no data rows after the column-name line");
   }
@@ -393,15 +404,18 @@ Result<Recording> XsensTextReader::Finish() {
   rec.time_missing = missing(rec.time_s);
   if (rec.time_missing > 0) rec.time_s.clear();
   for (int c = 0; c < kChannelCount; ++c) rec.missing[c] = missing(rec.channels[c]);
-  const double accel_si = ToSI(s.units.accel);
-  const double gyro_si = ToSI(s.units.gyro);
-  for (int c = 0; c < kChannelCount; ++c) {
-    const double k = c < 3 ? accel_si : gyro_si;
-    if (k != 1.0) {
-      for (double& v : rec.channels[c]) v *= k;
-    }
-  }
+  s.ToSI(rec);
   return std::move(rec);
+}
+
+Recording XsensTextReader::TakeRows() {
+  State& s = *state_;
+  Recording taken;
+  s.taken += s.rec.size();
+  for (int c = 0; c < kChannelCount; ++c) taken.channels[c].swap(s.rec.channels[c]);
+  taken.temperature_c.swap(s.rec.temperature_c);
+  s.ToSI(taken);
+  return taken;
 }
 
 Result<Recording> ReadXsensText(std::string_view file_text, const std::string& source,

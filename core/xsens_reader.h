@@ -53,6 +53,12 @@ class XsensTextReader {
   Status Add(std::string_view piece);
   Result<Recording> Finish();
 
+  // The channels and temperatures of the rows read so far, in SI units as Finish
+  // gives them, moved out: for a caller that reads a long text in pieces and uses
+  // each row once. Finish then holds the rows after the last take (its checks
+  // count every row). Times are not taken: read such a text with Time::kSkip.
+  Recording TakeRows();
+
  private:
   struct State;
   std::unique_ptr<State> state_;

@@ -719,24 +719,38 @@ Status PostgresStore::Reject(const std::string& device, std::int64_t run_id, con
   return Status::Ok();
 }
 
-Result<std::optional<std::string>> PostgresStore::RawFileContent(const std::string& device,
-                                                                 std::int64_t run_id,
-                                                                 const std::string& name) {
+Result<bool> PostgresStore::ReadRawFile(const std::string& device, std::int64_t run_id,
+                                        const std::string& name, const PieceSink& piece) {
   Result<Connection> c = Acquire();
   if (!c.ok()) return c.status();
-  Result<ResultPtr> r = Exec(c->get(), "SELECT f.size, f.zlib FROM raw_files f JOIN runs r USING (run_id) "
+  Result<ResultPtr> r = Exec(c->get(), "SELECT f.size, octet_length(f.zlib) FROM raw_files f "
+                                       "JOIN runs r USING (run_id) "
                                        "WHERE r.device = $1 AND f.run_id = $2 AND f.name = $3",
                              Params().Add(device).Add(run_id).Add(name), "read an uploaded file");
   if (!r.ok()) return r.status();
-  if (PQntuples(r->get()) == 0) return std::optional<std::string>();
-  std::size_t length = 0;
-  unsigned char* bytes = PQunescapeBytea(reinterpret_cast<const unsigned char*>(PQgetvalue(r->get(), 0, 1)), &length);
-  if (bytes == nullptr) return Status::Internal("postgresql: cannot read a stored file's bytes");
-  const std::string zlib(reinterpret_cast<const char*>(bytes), length);
-  PQfreemem(bytes);
-  Result<std::string> content = DecompressRawFile(zlib, static_cast<std::size_t>(Int(r->get(), 0, 0)));
-  if (!content.ok()) return content.status().WithContext("run " + std::to_string(run_id));
-  return std::optional<std::string>(std::move(content.value()));
+  if (PQntuples(r->get()) == 0) return false;
+  RawFileInflater inflater(static_cast<std::size_t>(Int(r->get(), 0, 0)), piece);
+  const std::int64_t total = Int(r->get(), 0, 1);
+  // The column is stored uncompressed (STORAGE EXTERNAL), so that a part is read
+  // without the parts before it.
+  constexpr std::int64_t kPart = 1 << 20;
+  for (std::int64_t at = 0; at < total; at += kPart) {
+    Result<ResultPtr> part = Exec(c->get(), "SELECT substring(zlib FROM $1 FOR $2) FROM raw_files "
+                                            "WHERE run_id = $3 AND name = $4",
+                                  Params().Add(at + 1).Add(kPart).Add(run_id).Add(name),
+                                  "read an uploaded file");
+    if (!part.ok()) return part.status();
+    if (PQntuples(part->get()) == 0) return Status::Internal("postgresql: a stored file went away");
+    std::size_t length = 0;
+    unsigned char* bytes = PQunescapeBytea(
+        reinterpret_cast<const unsigned char*>(PQgetvalue(part->get(), 0, 0)), &length);
+    if (bytes == nullptr) return Status::Internal("postgresql: cannot read a stored file's bytes");
+    const Status added = inflater.Add(std::string_view(reinterpret_cast<const char*>(bytes), length));
+    PQfreemem(bytes);
+    if (!added.ok()) return added;
+  }
+  if (Status end = inflater.Finish(); !end.ok()) return end;
+  return true;
 }
 
 Result<std::optional<ApiKey>> PostgresStore::FindKey(const std::string& key_id) {

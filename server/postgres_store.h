@@ -62,9 +62,8 @@ class PostgresStore : public Store, public TableRows {
   Result<std::vector<ProfileVersion>> ProfileVersions(const std::string& subject) override;
   Status Reject(const std::string& device, std::int64_t run_id, const std::string& reason,
                 const std::string& actor) override;
-  Result<std::optional<std::string>> RawFileContent(const std::string& device,
-                                                    std::int64_t run_id,
-                                                    const std::string& name) override;
+  Result<bool> ReadRawFile(const std::string& device, std::int64_t run_id,
+                           const std::string& name, const PieceSink& piece) override;
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
   Status AddKey(const ApiKey& key) override;
   Result<std::vector<ApiKey>> ListKeys() override;

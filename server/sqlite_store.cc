@@ -602,19 +602,34 @@ Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
   return tx.Commit();
 }
 
-Result<std::optional<std::string>> SqliteStore::RawFileContent(const std::string& device,
-                                                              std::int64_t run_id,
-                                                              const std::string& name) {
+Result<bool> SqliteStore::ReadRawFile(const std::string& device, std::int64_t run_id,
+                                      const std::string& name, const PieceSink& piece) {
   Connection c = Acquire();
-  Statement s(c.get(), "SELECT f.size, f.zlib FROM raw_files f JOIN runs r USING (run_id) "
+  Statement s(c.get(), "SELECT f.rowid, f.size FROM raw_files f JOIN runs r USING (run_id) "
                        "WHERE r.device = ? AND f.run_id = ? AND f.name = ?");
   s.Bind(1, device).Bind(2, run_id).Bind(3, name);
   const int rc = s.Step();
-  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc == SQLITE_DONE) return false;
   if (rc != SQLITE_ROW) return s.status("reading an uploaded file");
-  Result<std::string> content = DecompressRawFile(s.Blob(1), static_cast<std::size_t>(s.Int(0)));
-  if (!content.ok()) return content.status().WithContext("run " + std::to_string(run_id));
-  return std::optional<std::string>(std::move(content.value()));
+  sqlite3_blob* opened = nullptr;
+  if (sqlite3_blob_open(c.get(), "main", "raw_files", "zlib", s.Int(0), 0, &opened) != SQLITE_OK) {
+    sqlite3_blob_close(opened);
+    return SqlError(c.get(), "reading an uploaded file");
+  }
+  const std::unique_ptr<sqlite3_blob, int (*)(sqlite3_blob*)> blob(opened, sqlite3_blob_close);
+  RawFileInflater inflater(static_cast<std::size_t>(s.Int(1)), piece);
+  const int total = sqlite3_blob_bytes(blob.get());
+  std::string part(std::min(total, 1 << 20), '\0');
+  for (int at = 0; at < total;) {
+    const int n = std::min(static_cast<int>(part.size()), total - at);
+    if (sqlite3_blob_read(blob.get(), part.data(), n, at) != SQLITE_OK) {
+      return SqlError(c.get(), "reading an uploaded file");
+    }
+    if (Status added = inflater.Add(std::string_view(part.data(), n)); !added.ok()) return added;
+    at += n;
+  }
+  if (Status end = inflater.Finish(); !end.ok()) return end;
+  return true;
 }
 
 Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {

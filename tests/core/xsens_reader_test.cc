@@ -265,6 +265,52 @@ TEST(XsensReaderTest, PiecesOfAnySizeReadAsTheWholeText) {
   }
 }
 
+// A text read in pieces whose rows are taken as they come: the taken rows, then
+// what Finish holds, are the whole text's rows, in SI units (here from g and °/s).
+TEST(XsensReaderTest, RowsTakenAsTheyAreReadAreTheWholeTextsRows) {
+  std::string text = std::string(kLongHeader) + "Acc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tTemperature\n";
+  for (int i = 0; i < 500; ++i) {
+    const std::string k = std::to_string(i);
+    text += "0.0" + k + "\t-0.1\t1.00" + k + "\t" + (i % 50 == 3 ? "NaN" : "0.5") + "\t-" + k +
+            "\t2\t25." + k + "\n";
+  }
+  const InputUnits units{.accel = AccelUnit::kG, .gyro = GyroUnit::kDegPerSecond};
+  const Result<Recording> whole = ReadXsensText(text, "f.txt", units, {.time = ReadColumns::Time::kSkip});
+  ASSERT_TRUE(whole.ok()) << whole.status().message();
+  for (std::size_t size : {7, 1000, 100000}) {
+    SCOPED_TRACE("pieces of " + std::to_string(size) + " bytes");
+    XsensTextReader reader("f.txt", units, {.time = ReadColumns::Time::kSkip});
+    Recording rows;
+    const auto append = [&rows](const Recording& taken) {
+      for (int c = 0; c < kChannelCount; ++c) {
+        rows.channels[c].insert(rows.channels[c].end(), taken.channels[c].begin(),
+                                taken.channels[c].end());
+      }
+      rows.temperature_c.insert(rows.temperature_c.end(), taken.temperature_c.begin(),
+                                taken.temperature_c.end());
+    };
+    for (std::size_t at = 0; at < text.size(); at += size) {
+      ASSERT_TRUE(reader.Add(std::string_view(text).substr(at, size)).ok());
+      append(reader.TakeRows());
+    }
+    Result<Recording> rest = reader.Finish();
+    ASSERT_TRUE(rest.ok()) << rest.status().message();  // every row taken is still a row
+    append(*rest);
+    ASSERT_EQ(rows.size(), 500u);
+    for (int c = 0; c < kChannelCount; ++c) {
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        if (std::isnan(whole->channels[c][i])) {
+          EXPECT_TRUE(std::isnan(rows.channels[c][i])) << kChannelNames[c] << " row " << i;
+        } else {
+          EXPECT_EQ(rows.channels[c][i], whole->channels[c][i]) << kChannelNames[c] << " row " << i;
+        }
+      }
+    }
+    EXPECT_EQ(rows.temperature_c, whole->temperature_c);
+  }
+  EXPECT_DOUBLE_EQ(whole->channels[2][0], 9.80665);  // 1 g
+}
+
 TEST(XsensReaderTest, ErrorsReadInPiecesNameTheSamePlace) {
   for (const Malformed& c : kMalformed) {
     SCOPED_TRACE(c.name);

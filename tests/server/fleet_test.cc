@@ -229,7 +229,8 @@ class FleetTest : public ::testing::Test {
       ASSERT_TRUE(run.ok() && *run) << u.device << " run " << u.run_id << " is not stored";
       EXPECT_FALSE((*run)->calibration_json.empty());
       for (const auto& [name, content] : u.run.files) {
-        Result<std::optional<std::string>> stored = (*store)->RawFileContent(u.device, (*run)->run_id, name);
+        Result<std::optional<std::string>> stored =
+            testing::StoredFile(**store, u.device, (*run)->run_id, name);
         ASSERT_TRUE(stored.ok() && *stored) << u.device << " " << name;
         EXPECT_EQ(**stored, content) << u.device << " " << name;
       }

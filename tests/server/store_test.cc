@@ -7,6 +7,7 @@
 #include <deque>
 #include <chrono>
 #include <filesystem>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -87,7 +88,7 @@ TEST_F(StoreTest, AnUploadIsStoredWholeWithItsFiles) {
   EXPECT_EQ(counts->raw_files, 2);
   EXPECT_EQ(counts->audit, 1);
   Result<std::optional<std::string>> file =
-      b_->RawFileContent("DEV1", inserted->run.run_id, run.raw_files[1].name);
+      testing::StoredFile(*b_, "DEV1", inserted->run.run_id, run.raw_files[1].name);
   ASSERT_TRUE(file.ok()) << file.status().message();
   ASSERT_TRUE(file->has_value());
   EXPECT_EQ(**file, run.raw_files[1].content);
@@ -95,6 +96,30 @@ TEST_F(StoreTest, AnUploadIsStoredWholeWithItsFiles) {
   ASSERT_TRUE(back.ok() && back->has_value());
   EXPECT_EQ((*back)->recorded_at_unix_s, run.recorded_at_unix_s);  // exactly
   EXPECT_EQ((*back)->content_sha256, run.content_sha256);
+}
+
+// A recording stored in several parts (about 3 MB compressed) is read back in
+// pieces of at most 256 KiB that join to what was uploaded.
+TEST_F(StoreTest, ALargeFileIsReadBackInPiecesAsItWasUploaded) {
+  NewRun run = Run("DEV1", "large");
+  std::mt19937_64 rng(7);
+  std::string& big = files_.emplace_back();
+  while (big.size() < (6u << 20)) {
+    const std::uint64_t v = rng();
+    big += std::to_string(v % 1000003) + "\t" + std::to_string(v >> 40) + "\n";
+  }
+  run.raw_files[0] = {"big.txt", big, Sha256Hex(big)};
+  Result<Store::Inserted> inserted = a_->InsertRun(run);
+  ASSERT_TRUE(inserted.ok()) << inserted.status().message();
+  Result<std::optional<std::string>> back =
+      testing::StoredFile(*b_, "DEV1", inserted->run.run_id, "big.txt");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  ASSERT_TRUE(back->has_value());
+  EXPECT_TRUE(**back == big) << "read back " << (*back)->size() << " bytes of " << big.size();
+  Result<std::optional<std::string>> none =
+      testing::StoredFile(*b_, "DEV1", inserted->run.run_id, "other.txt");
+  ASSERT_TRUE(none.ok()) << none.status().message();
+  EXPECT_FALSE(none->has_value());
 }
 
 TEST_F(StoreTest, TheSameContentIsStoredOnceWhenWritersRaceForIt) {

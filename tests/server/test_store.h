@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "api/store.h"
 #include "tests/file_helpers.h"
 
 namespace imucal::testing {
@@ -42,6 +43,24 @@ inline std::string NewPostgresDatabase(const std::string& base, const std::strin
   command += "' >/dev/null";
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
   return base + "/" + name;
+}
+
+// A run's uploaded file, read whole through ReadRawFile; nullopt when it has none.
+inline Result<std::optional<std::string>> StoredFile(Store& store, const std::string& device,
+                                                     std::int64_t run_id,
+                                                     const std::string& name) {
+  std::string content;
+  std::size_t pieces = 0;
+  Result<bool> found = store.ReadRawFile(device, run_id, name, [&](std::string_view piece) {
+    EXPECT_LE(piece.size(), 256u << 10);
+    ++pieces;
+    content += piece;
+    return Status::Ok();
+  });
+  if (!found.ok()) return found.status();
+  if (!*found) return std::optional<std::string>();
+  EXPECT_GE(pieces, content.size() / (256u << 10));
+  return std::optional<std::string>(std::move(content));
 }
 
 // The --db of the current test: `dir`/imucal.db, or a new PostgreSQL database.
