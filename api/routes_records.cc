@@ -85,30 +85,50 @@ Reply AddDeviceProfile(ApiContext& c, const Call& call) {
 Reply Certificate(ApiContext& c, const Call& call) {
   Result<StoredRun> run = NamedRun(c, call);
   if (!run.ok()) return Problem(run.status());
-  std::string released_by = "-";
-  if (run->certificate) {
-    Result<std::optional<ApiKey>> key = c.store.FindKey(run->certificate->released_by);
-    if (!key.ok()) return Problem(key.status());
-    released_by = (*key ? (*key)->name + " " : std::string()) + "(key " + run->certificate->released_by + ")";
+  const CertificateForm form = WantsHtml(call) ? CertificateForm::kHtml : CertificateForm::kPdf;
+  // An issued certificate is rendered once, at its first request, and kept: the same
+  // bytes every time. A withdrawn one (its run rejected after the release) is made
+  // on each request and answers 410 Gone, with the document that says so.
+  std::optional<std::string> document;
+  if (run->accepted && run->certificate) {
+    Result<std::optional<std::string>> kept = c.store.KeptCertificate(run->run_id, form);
+    if (!kept.ok()) return Problem(kept.status());
+    document = std::move(*kept);
   }
-  Result<CertificateContent> content = BuildCertificate(*run, released_by);
-  if (!content.ok()) return Problem(content.status());
-  // A withdrawn certificate (its run rejected after the release) answers 410 Gone,
-  // with the document that says so.
+  if (!document) {
+    std::string released_by = "-";
+    if (run->certificate) {
+      Result<std::optional<ApiKey>> key = c.store.FindKey(run->certificate->released_by);
+      if (!key.ok()) return Problem(key.status());
+      released_by = (*key ? (*key)->name + " " : std::string()) + "(key " +
+                    run->certificate->released_by + ")";
+    }
+    Result<CertificateContent> content = BuildCertificate(*run, released_by);
+    if (!content.ok()) return Problem(content.status());
+    Result<std::string> made = form == CertificateForm::kHtml ? CertificateHtml(*content)
+                                                                : CertificatePdf(*content);
+    if (!made.ok()) return Problem(made.status());
+    if (run->accepted) {
+      made = c.store.KeepCertificate(run->run_id, form, *made);
+      if (!made.ok()) return Problem(made.status());
+    }
+    document = std::move(*made);
+  }
   const int status = run->accepted ? 200 : 410;
-  if (WantsHtml(call)) {
+  if (form == CertificateForm::kHtml) {
     // It is text from uploads: no script, nothing loaded, no framing but by the
     // dashboard (same origin), whatever it says.
-    return std::move(Reply{status, "text/html; charset=utf-8", CertificateHtml(*content), {}}
+    return std::move(Reply{status, "text/html; charset=utf-8", std::move(*document), {}}
                          .Header("Content-Security-Policy",
                                  "default-src 'none'; style-src 'unsafe-inline'; "
                                  "frame-ancestors 'self'; base-uri 'none'; form-action 'none'"));
   }
-  Result<std::string> pdf = CertificatePdf(*content);
-  if (!pdf.ok()) return Problem(pdf.status());
-  return std::move(Reply{status, "application/pdf", std::move(pdf.value()), {}}
+  return std::move(Reply{status, "application/pdf", std::move(*document), {}}
                        .Header("Content-Disposition",
-                               "inline; filename=\"" + content->number + ".pdf\""));
+                               "inline; filename=\"" +
+                                   (run->certificate ? CertificateNumber(run->certificate->number)
+                                                     : std::string("certificate")) +
+                                   ".pdf\""));
 }
 
 }  // namespace imucal::routes

@@ -37,6 +37,8 @@ struct PositionRecord {  // one pose of a six-position run
   std::string statistics_json;
 };
 
+enum class CertificateForm { kPdf, kHtml };
+
 struct RawFile {  // an uploaded recording, kept so a run can be recomputed
   std::string name;
   std::string_view content;  // the request's bytes, not a copy: must outlive InsertRun
@@ -191,6 +193,16 @@ class Store : public KeyStore {
   using PieceSink = std::function<Status(std::string_view piece)>;
   virtual Result<bool> ReadRawFile(const std::string& device, std::int64_t run_id,
                                    const std::string& name, const PieceSink& piece) = 0;
+
+  // A released run's certificate in `form` as it was first served, kept so that it
+  // is served as the same bytes every time (it is a record); nullopt before that.
+  virtual Result<std::optional<std::string>> KeptCertificate(std::int64_t run_id,
+                                                            CertificateForm form) = 0;
+  // Keeps `document` unless one is kept already, and returns what is kept: when two
+  // requests race, the first one kept is every request's. kNotFound when the run
+  // has no certificate number.
+  virtual Result<std::string> KeepCertificate(std::int64_t run_id, CertificateForm form,
+                                              const std::string& document) = 0;
 
   // A number that grows whenever anything stored changes, through this process or
   // another (`imucald keys revoke` on the same database): what the API's caches

@@ -753,6 +753,51 @@ Result<bool> PostgresStore::ReadRawFile(const std::string& device, std::int64_t 
   return true;
 }
 
+Result<std::optional<std::string>> PostgresStore::KeptCertificate(std::int64_t run_id,
+                                                                  CertificateForm form) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  const std::string sql = std::string("SELECT ") + CertificateColumn(form) +
+                          " FROM certificates WHERE run_id = $1";
+  Result<ResultPtr> r = Exec(c->get(), sql.c_str(), Params().Add(run_id), "read a kept certificate");
+  if (!r.ok()) return r.status();
+  if (PQntuples(r->get()) == 0 || IsNull(r->get(), 0, 0)) return std::optional<std::string>();
+  if (form == CertificateForm::kHtml) return std::optional<std::string>(Text(r->get(), 0, 0));
+  std::size_t length = 0;
+  unsigned char* bytes =
+      PQunescapeBytea(reinterpret_cast<const unsigned char*>(PQgetvalue(r->get(), 0, 0)), &length);
+  if (bytes == nullptr) return Status::Internal("postgresql: cannot read a kept certificate's bytes");
+  std::string document(reinterpret_cast<const char*>(bytes), length);
+  PQfreemem(bytes);
+  return std::optional<std::string>(std::move(document));
+}
+
+Result<std::string> PostgresStore::KeepCertificate(std::int64_t run_id, CertificateForm form,
+                                                   const std::string& document) {
+  {
+    Result<Connection> c = Acquire();
+    if (!c.ok()) return c.status();
+    const std::string column = CertificateColumn(form);
+    const std::string sql = "UPDATE certificates SET " + column + " = $1 WHERE run_id = $2 AND " +
+                            column + " IS NULL";
+    Params params;
+    if (form == CertificateForm::kPdf) {
+      params.AddBinary(document);
+    } else {
+      params.Add(document);
+    }
+    if (Status s = ExecStatus(c->get(), sql.c_str(), params.Add(run_id), "keep a certificate");
+        !s.ok()) {
+      return s;
+    }
+  }
+  Changed();
+  Result<std::optional<std::string>> kept = KeptCertificate(run_id, form);
+  if (!kept.ok()) return kept.status();
+  if (!*kept) return Status::NotFound("run " + std::to_string(run_id) + " has no certificate number");
+  return std::move(**kept);
+}
+
 Result<std::optional<ApiKey>> PostgresStore::FindKey(const std::string& key_id) {
   Result<Connection> c = Acquire();
   if (!c.ok()) return c.status();

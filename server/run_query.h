@@ -1,9 +1,12 @@
-// The query that reads stored runs, the same SQL on both engines: the columns in
-// the order each store's row reader (ReadRun) takes them, and their joins.
+// The SQL both engines share: the query that reads stored runs (the columns in the
+// order each store's row reader, ReadRun, takes them, and their joins), and the
+// columns that keep certificates.
 #pragma once
 
 #include <string>
 #include <string_view>
+
+#include "api/store.h"
 
 namespace imucal {
 
@@ -19,6 +22,11 @@ inline std::string RunQuery(std::string_view where_and_order) {
       "LEFT JOIN certificates k ON k.run_id = r.run_id ";
   q.append(where_and_order);
   return q;
+}
+
+// The certificates column that keeps a released run's certificate in `form`.
+inline const char* CertificateColumn(CertificateForm form) {
+  return form == CertificateForm::kPdf ? "pdf" : "html";
 }
 
 }  // namespace imucal

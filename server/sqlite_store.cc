@@ -632,6 +632,39 @@ Result<bool> SqliteStore::ReadRawFile(const std::string& device, std::int64_t ru
   return true;
 }
 
+Result<std::optional<std::string>> SqliteStore::KeptCertificate(std::int64_t run_id,
+                                                                CertificateForm form) {
+  Connection c = Acquire();
+  const std::string sql = std::string("SELECT ") + CertificateColumn(form) +
+                          " FROM certificates WHERE run_id = ?";
+  Statement s(c.get(), sql.c_str());
+  s.Bind(1, run_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc != SQLITE_ROW) return s.status("reading a kept certificate");
+  if (s.IsNull(0)) return std::optional<std::string>();
+  return std::optional<std::string>(s.Blob(0));
+}
+
+Result<std::string> SqliteStore::KeepCertificate(std::int64_t run_id, CertificateForm form,
+                                                 const std::string& document) {
+  {
+    std::lock_guard<std::mutex> writer(write_mutex_);
+    if (Status s = CheckFile(); !s.ok()) return s;
+    Connection c = Acquire();
+    const std::string column = CertificateColumn(form);
+    const std::string sql = "UPDATE certificates SET " + column + " = ? WHERE run_id = ? AND " +
+                            column + " IS NULL";
+    Statement s(c.get(), sql.c_str());
+    s.BindBlob(1, document).Bind(2, run_id);
+    if (s.Step() != SQLITE_DONE) return s.status("keeping a certificate");
+  }
+  Result<std::optional<std::string>> kept = KeptCertificate(run_id, form);
+  if (!kept.ok()) return kept.status();
+  if (!*kept) return Status::NotFound("run " + std::to_string(run_id) + " has no certificate number");
+  return std::move(**kept);
+}
+
 Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {
   Connection c = Acquire();
   Statement s(c.get(), "SELECT key_id, name, scope, secret_sha256, created_at, revoked_at "

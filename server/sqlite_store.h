@@ -60,6 +60,10 @@ class SqliteStore : public Store, public TableRows {
                 const std::string& actor) override;
   Result<bool> ReadRawFile(const std::string& device, std::int64_t run_id,
                            const std::string& name, const PieceSink& piece) override;
+  Result<std::optional<std::string>> KeptCertificate(std::int64_t run_id,
+                                                    CertificateForm form) override;
+  Result<std::string> KeepCertificate(std::int64_t run_id, CertificateForm form,
+                                      const std::string& document) override;
   Result<std::optional<ApiKey>> FindKey(const std::string& key_id) override;
   // PRAGMA data_version, read on one of a few connections kept for it.
   Result<std::int64_t> ChangeVersion() override;

@@ -131,7 +131,7 @@ const std::vector<TableSpec>& StoreTables() {
        "subject, version"},
       {"certificates",
        {{"number", Type::kInteger}, {"run_id", Type::kInteger}, {"issued_at", Type::kReal},
-        {"released_by", Type::kText}},
+        {"released_by", Type::kText}, {"pdf", Type::kBlob}, {"html", Type::kText}},
        "number"},
   };
   return tables;

@@ -572,6 +572,32 @@ TEST_F(LabRecordsTest, ACertificateIsWithdrawnWhenItsRunIsRejected) {
       << "the reason comes first";
 }
 
+// An issued certificate is a record: rendered at its first request and kept, it is
+// the same bytes at every request, a second later (cairo dates each PDF it makes)
+// and after a restart, in both forms.
+TEST_F(LabRecordsTest, ACertificateIsTheSameBytesAtEveryRequest) {
+  const json run = UploadOk("KEPT-1", Exports(RandomErrorModel(ImuGrade::kMems, 95), 96, "KEPT-1"),
+                            "2026-11-05T08:00:00Z");
+  ASSERT_NO_FATAL_FAILURE(Release(run));
+  const std::string path = "/v1/devices/KEPT-1/runs/" + run["run_id"].get<std::string>() +
+                           "/certificate";
+  const auto pdf = [&] { return Get(path, reader_)->body; };
+  const auto html = [&] {
+    return Client().Get(path.c_str(), {{"Authorization", "Bearer " + reader_}, {"Accept", "text/html"}})
+        ->body;
+  };
+  const std::string first_pdf = pdf(), first_html = html();
+  ASSERT_EQ(first_pdf.substr(0, 5), "%PDF-");
+  ASSERT_NE(first_pdf.find("/CreationDate"), std::string::npos) << "the PDF is dated";
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  EXPECT_TRUE(pdf() == first_pdf);
+  EXPECT_EQ(html(), first_html);
+  StopService();
+  StartService();
+  EXPECT_TRUE(pdf() == first_pdf);
+  EXPECT_EQ(html(), first_html);
+}
+
 TEST_F(LabRecordsTest, CertificateNumbersAreUniqueAndKeptByTheirRuns) {
   const ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 70);
   const json a1 = UploadOk("NUM-A", Exports(imu, 71, "NUM-A"), "2026-10-01T00:00:00Z");

@@ -66,7 +66,11 @@ TEST_F(MigrationTest, AVersionOneDatabaseIsMigratedForwardWithItsData) {
   ASSERT_TRUE(profiles.ok()) << profiles.status().message();
   EXPECT_TRUE(profiles->empty());
   EXPECT_FALSE((*run)->certificate.has_value());
-  EXPECT_EQ(SqliteStore::SchemaVersion(), 4);
+  // Migration 5's columns: nothing kept for a run without a certificate.
+  Result<std::optional<std::string>> kept = (*store)->KeptCertificate(1, CertificateForm::kPdf);
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  EXPECT_FALSE(kept->has_value());
+  EXPECT_EQ(SqliteStore::SchemaVersion(), 5);
 }
 
 TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
@@ -74,7 +78,7 @@ TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
   Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 1, 1000});
   ASSERT_FALSE(store.ok());
   EXPECT_NE(store.status().message().find("the database has schema version 99, newer than this "
-                                          "imucald knows (4)"),
+                                          "imucald knows (5)"),
             std::string::npos)
       << store.status().message();
 }

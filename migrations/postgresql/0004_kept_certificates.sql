@@ -1,0 +1,3 @@
+-- A released run's certificate as first served, in both forms: a record, served as
+-- the same bytes every time.
+ALTER TABLE certificates ADD COLUMN pdf bytea, ADD COLUMN html text;
