@@ -32,8 +32,8 @@ constexpr std::chrono::seconds kDrainRefusedTime{30};
 // A connection's input buffer: it grows to the longest head allowed while one
 // arrives, and shrinks back to this once everything in it is consumed.
 constexpr std::size_t kInputBytes = 16u << 10;
-// Closed connections after which a sweep returns free heap pages to the system.
-constexpr std::size_t kTrimAfterClosed = 256;
+// How often a sweep returns the heap's free pages to the system (malloc_trim).
+constexpr std::chrono::seconds kTrimEvery{10};
 
 struct EventServer::Connection {
   int fd = -1;
@@ -676,24 +676,27 @@ void EventServer::CloseLocked(Shard& shard, Connection& c) {
   ::close(c.fd);
   shard.connections.erase(&c);  // frees c
   --open_connections_;
-  ++closed_since_trim_;
 }
 
 void EventServer::Sweep(Shard& shard) {
   const auto now = Clock::now();
-  std::lock_guard<std::mutex> lock(shard.mutex);
-  std::vector<Connection*> expired;
-  for (const auto& [c, owned] : shard.connections) {
-    // A busy connection is its worker's: none of its other fields may be read here.
-    if (c->busy) continue;
-    const Clock::duration allowed = c->draining ? c->drain_time : options_.keep_alive_timeout;
-    if (now - c->idle_since > allowed) expired.push_back(c);
+  {
+    std::lock_guard<std::mutex> lock(shard.mutex);
+    std::vector<Connection*> expired;
+    for (const auto& [c, owned] : shard.connections) {
+      // A busy connection is its worker's: none of its other fields may be read here.
+      if (c->busy) continue;
+      const Clock::duration allowed = c->draining ? c->drain_time : options_.keep_alive_timeout;
+      if (now - c->idle_since > allowed) expired.push_back(c);
+    }
+    for (Connection* c : expired) CloseLocked(shard, *c);
   }
-  for (Connection* c : expired) CloseLocked(shard, *c);
-  // glibc keeps freed chunks for reuse; after a burst of connections that would
-  // be their buffers' peak for good.
-  if (closed_since_trim_ >= kTrimAfterClosed) {
-    closed_since_trim_ = 0;
+  // glibc keeps freed chunks for reuse: after a burst (connections' buffers, a
+  // fleet read, parsed uploads) that would be its peak for good.
+  const std::int64_t now_s =
+      std::chrono::duration_cast<std::chrono::seconds>(now.time_since_epoch()).count();
+  std::int64_t last = last_trim_s_;
+  if (now_s - last >= kTrimEvery.count() && last_trim_s_.compare_exchange_strong(last, now_s)) {
     ::malloc_trim(0);
   }
 }

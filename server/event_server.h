@@ -139,8 +139,8 @@ class EventServer {
   void Return(Connection& c);  // back into its shard's epoll set
   void HandToWorker(Connection& c);
   void Close(Connection& c);
-  // Idle, unfinished and drained connections past their time; then, once many
-  // have closed, the freed heap goes back to the system (malloc_trim).
+  // Idle, unfinished and drained connections past their time; then, every 10 s,
+  // the heap's free pages go back to the system (malloc_trim).
   void Sweep(Shard& shard);
   void CloseLocked(Shard& shard, Connection& c);  // shard.mutex held
 
@@ -154,7 +154,7 @@ class EventServer {
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t next_shard_ = 0;  // the accept loop's round robin
   std::atomic<std::size_t> open_connections_{0};
-  std::atomic<std::size_t> closed_since_trim_{0};
+  std::atomic<std::int64_t> last_trim_s_{0};  // steady clock, seconds
   std::mutex work_mutex_;       // guards work_
   std::deque<Connection*> work_;  // connections with a request for a worker
   std::condition_variable work_ready_;
