@@ -159,6 +159,9 @@ bench: build bench-deps test-deps
 	bench/multipos.sh $(BUILD_DIR)
 	bench/layouts.sh $(BUILD_DIR)
 	bench/fleet.sh $(BUILD_DIR)
+	bench/flood.sh $(BUILD_DIR)
+	bench/samples.sh $(BUILD_DIR)
+	bench/refusals.sh $(BUILD_DIR)/server/imucald
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -21,7 +21,8 @@ round() {
   taskset -c 0 "$imucald" serve --db "$work/s.db" --listen "127.0.0.1:$port" 2>/dev/null &
   pid=$!
   for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
-  IMUCAL_KEY=$key "$build/cli/imucal" upload --server "http://127.0.0.1:$port" "$work"/run/*.txt >/dev/null
+  IMUCAL_KEY=$key "$build/cli/imucal" upload --server "http://127.0.0.1:$port" --latitude-deg 52.239 \
+    "$work"/run/*.txt >/dev/null
   taskset -c 1 wrk -t1 -c32 -d10s --latency -H "Authorization: Bearer $key" \
     "http://127.0.0.1:$port/v1/devices/SIM00001/calibration" >"$work/wrk.txt"
   local rps p99
