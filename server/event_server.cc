@@ -403,12 +403,11 @@ std::size_t EventServer::WaitingForWorker() {
 }
 
 void EventServer::Accept(int fd) {
-  auto owned = std::make_unique<Connection>();
-  Connection& c = *owned;
-  c.fd = fd;
+  std::string remote_ip;
+  int remote_port = -1;
   sockaddr_storage a{};
   socklen_t size = sizeof a;
-  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, c.remote_ip, c.remote_port);
+  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &size) == 0) Address(a, remote_ip, remote_port);
   if (open_connections_ >= options_.max_connections) {
     // Answered without waiting for the request: the send buffer of a new socket
     // takes a short reply whole. What the client sent already is read first, so
@@ -416,7 +415,7 @@ void EventServer::Accept(int fd) {
     const Reply reply = handlers_.refuse(
         Status::Unavailable("the server has " + std::to_string(options_.max_connections) +
                             " connections open, its limit; try again in a second"),
-        nullptr, c.remote_ip, Clock::now());
+        nullptr, remote_ip, Clock::now());
     const std::string bytes = Serialize(reply, false, true, options_);
     char unread[4096];
     while (::recv(fd, unread, sizeof unread, MSG_DONTWAIT) > 0) {
@@ -427,6 +426,11 @@ void EventServer::Accept(int fd) {
     ::close(fd);
     return;
   }
+  auto owned = std::make_unique<Connection>();
+  Connection& c = *owned;
+  c.fd = fd;
+  c.remote_ip = std::move(remote_ip);
+  c.remote_port = remote_port;
   int yes = 1;
   ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);  // small responses, no delay
   size = sizeof a;

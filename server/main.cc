@@ -59,6 +59,9 @@ int Serve(const std::vector<std::string>& args) {
   // large free, after which such buffers stay in the arenas.
   mallopt(M_ARENA_MAX, 2);
   mallopt(M_MMAP_THRESHOLD, 256 << 10);
+  // A log reader that goes away must not end the service: writes to its pipe then
+  // fail with EPIPE, and the lines are dropped (sockets are written with MSG_NOSIGNAL).
+  ::signal(SIGPIPE, SIG_IGN);
   // Every line serve writes is a JSON object, written by a thread of its own.
   SetLogSink([](std::string_view line) { StderrWriter::Get().Append(line); });
   const auto failed = [](const Status& s, int code) {

@@ -305,6 +305,43 @@ TEST_F(ImucaldProcessTest, AStderrNobodyReadsHoldsNoRequestAndNoStop) {
   ::close(log_pipe[0]);
 }
 
+// A log reader that goes away (its end of the pipe closed) ends nothing: the
+// writes to stderr fail and their lines are dropped, the requests are answered.
+TEST_F(ImucaldProcessTest, AStderrWhoseReaderLeftEndsNothing) {
+  int log_pipe[2];
+  ASSERT_EQ(::pipe(log_pipe), 0);
+  port_ = UnusedPort();
+  const std::string listen = "127.0.0.1:" + std::to_string(port_);
+  server_ = ::fork();
+  ASSERT_GE(server_, 0);
+  if (server_ == 0) {
+    ::signal(SIGPIPE, SIG_DFL);  // as a shell starts it (this process ignores SIGPIPE)
+    ::dup2(log_pipe[1], STDERR_FILENO);
+    ::close(log_pipe[0]);
+    ::close(log_pipe[1]);
+    ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(log_pipe[1]);
+  httplib::Client client("127.0.0.1", port_);
+  client.set_read_timeout(5, 0);
+  bool up = false;
+  for (int i = 0; i < 500 && !up; ++i) {
+    up = static_cast<bool>(client.Get("/livez"));
+    if (!up) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(up);
+  ::close(log_pipe[0]);
+  for (int i = 0; i < 50; ++i) {
+    httplib::Result r = client.Get("/livez");
+    ASSERT_TRUE(r) << "request " << i << " was not answered";
+    EXPECT_EQ(r->status, 200);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // each line written on its own
+  }
+  EXPECT_EQ(StopServer(), 0);
+}
+
 TEST_F(ImucaldProcessTest, AnUploadNobodyTookIsSentAgainUntilItIsStored) {
   const Output key = Run(std::string(IMUCALD) + " keys add --db " + db_ + " --scope write");
   ASSERT_EQ(key.exit_code, 0) << key.err;
