@@ -78,3 +78,5 @@ together list "/v1/devices?status=failed&limit=100"
 echo "then four more at the same version:"
 together list "/v1/devices?status=failed&limit=100"
 echo "imucald: $(rss); $(curl -s "http://127.0.0.1:$port/metrics" | grep '^imucal_fleet_reads_total')"
+sleep 12  # imucald returns the heap's free pages to the system every 10 s
+echo "imucald 12 s later: $(rss)"
