@@ -254,6 +254,16 @@ Reply HttpApi::Refusal(const Status& refusal, const RequestHead* head, std::stri
 void HttpApi::Decorate(Reply& reply, const std::string& request_id) {
   reply.Header("X-Request-Id", request_id);
   reply.Header("X-Content-Type-Options", "nosniff");
+  // What cpp-httplib gzips for a client that accepts it (its
+  // can_compress_content_type): a shared cache must key such answers, and the
+  // 304s that stand for them, on Accept-Encoding.
+  const std::string_view type = std::string_view(reply.content_type).substr(
+      0, reply.content_type.find(';'));
+  if (reply.status == kHttpNotModified ||
+      (type.starts_with("text/") && type != "text/event-stream") || type == "application/json" ||
+      type == "application/javascript" || type == "application/xml" || type == "image/svg+xml") {
+    reply.AddVary("Accept-Encoding");
+  }
 }
 
 void HttpApi::Record(const std::string& request_id, std::string_view method, std::string_view path,

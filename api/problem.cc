@@ -78,6 +78,17 @@ Reply& Reply::Header(std::string name, std::string value) {
   return *this;
 }
 
+Reply& Reply::AddVary(std::string_view field) {
+  for (auto& [name, value] : headers) {
+    if (name == "Vary") {
+      value += ", ";
+      value += field;
+      return *this;
+    }
+  }
+  return Header("Vary", std::string(field));
+}
+
 std::string_view Reply::HeaderValue(std::string_view name) const {
   for (const auto& [n, v] : headers) {
     if (n == name) return v;

@@ -33,6 +33,8 @@ struct Reply {
   static Reply Content(std::string body, std::string content_type);         // 200
   static Reply NotModified();                                               // 304, no body
   Reply& Header(std::string name, std::string value);
+  // Adds `field` to the reply's Vary (one Vary field, its names comma-separated).
+  Reply& AddVary(std::string_view field);
   // The value of a header this reply carries, or "" (names as written here).
   std::string_view HeaderValue(std::string_view name) const;
 };

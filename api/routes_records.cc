@@ -119,11 +119,13 @@ Reply Certificate(ApiContext& c, const Call& call) {
     // It is text from uploads: no script, nothing loaded, no framing but by the
     // dashboard (same origin), whatever it says.
     return std::move(Reply{status, "text/html; charset=utf-8", std::move(*document), {}}
+                         .AddVary("Accept")
                          .Header("Content-Security-Policy",
                                  "default-src 'none'; style-src 'unsafe-inline'; "
                                  "frame-ancestors 'self'; base-uri 'none'; form-action 'none'"));
   }
   return std::move(Reply{status, "application/pdf", std::move(*document), {}}
+                       .AddVary("Accept")
                        .Header("Content-Disposition",
                                "inline; filename=\"" +
                                    (run->certificate ? CertificateNumber(run->certificate->number)

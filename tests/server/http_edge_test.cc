@@ -320,6 +320,44 @@ TEST_F(HttpEdgeTest, ANotModifiedHasNoContentLengthFromMemoryOrFromAWorker) {
 // The API serves whole representations: a Range (and If-Range), well-formed or
 // not, changes no answer, from a worker (the first lookup after an upload, a
 // device's runs) or from memory (the lookup once cached).
+// What a shared cache must key on: Accept-Encoding for every answer the server
+// may gzip (and the 304s that stand for them), from memory or not; Accept where
+// the representation is negotiated (the certificate, PDF or HTML). Problem
+// documents are never compressed, and say nothing.
+TEST_F(HttpEdgeTest, AnswersSayWhatTheyVaryOn) {
+  StartService();
+  httplib::Result uploaded = Upload("SIM00001", SimulatedRunFiles(1));
+  ASSERT_EQ(uploaded->status, 201) << uploaded->body;
+  const std::string run = "/v1/devices/SIM00001/runs/" + Json(uploaded)["run_id"].get<std::string>();
+  ASSERT_EQ(PostJson(run + "/release", "", admin_)->status, 200);
+  const auto get = [&](const std::string& path, httplib::Headers headers) {
+    headers.emplace("Authorization", "Bearer " + reader_);
+    headers.emplace("Accept-Encoding", "gzip");
+    httplib::Result r = Client().Get(path.c_str(), headers);
+    EXPECT_TRUE(r) << path;
+    return r;
+  };
+  const std::string lookup = "/v1/devices/SIM00001/calibration";
+  for (int i = 0; i < 2; ++i) {  // composed by a worker, then answered from memory
+    httplib::Result r = get(lookup, {});
+    EXPECT_EQ(r->status, 200);
+    EXPECT_EQ(r->get_header_value("Vary"), "Accept-Encoding") << "request " << i;
+    if (i == 1) {
+      httplib::Result same = get(lookup, {{"If-None-Match", r->get_header_value("ETag")}});
+      EXPECT_EQ(same->status, 304);
+      EXPECT_EQ(same->get_header_value("Vary"), "Accept-Encoding");
+    }
+  }
+  EXPECT_EQ(get("/v1/fleet", {})->get_header_value("Vary"), "Accept-Encoding");
+  EXPECT_EQ(get(run + "/certificate", {})->get_header_value("Vary"), "Accept");
+  httplib::Result html = get(run + "/certificate", {{"Accept", "text/html"}});
+  EXPECT_EQ(html->status, 200);
+  EXPECT_EQ(html->get_header_value("Vary"), "Accept, Accept-Encoding");
+  httplib::Result missing = get("/v1/devices/NOPE/calibration", {});
+  EXPECT_EQ(missing->status, 404);
+  EXPECT_FALSE(missing->has_header("Vary"));
+}
+
 TEST_F(HttpEdgeTest, RangeHeadersAreIgnoredOnEveryRoute) {
   StartService();
   ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(1))->status, 201);
