@@ -85,6 +85,35 @@ class ImucaldProcessTest : public ::testing::Test {
     FAIL() << "imucald did not start: " << Slurp(log);
   }
 
+  // Starts `imucald serve` on a free port with its stderr a pipe, whose read end
+  // goes to *read_end, as a shell would (SIGPIPE at its default: this process
+  // ignores it), and waits until it answers.
+  void StartServerLoggingToPipe(int* read_end) {
+    int log_pipe[2];
+    ASSERT_EQ(::pipe(log_pipe), 0);
+    port_ = UnusedPort();
+    const std::string listen = "127.0.0.1:" + std::to_string(port_);
+    server_ = ::fork();
+    ASSERT_GE(server_, 0);
+    if (server_ == 0) {
+      ::signal(SIGPIPE, SIG_DFL);
+      ::dup2(log_pipe[1], STDERR_FILENO);
+      ::close(log_pipe[0]);
+      ::close(log_pipe[1]);
+      ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
+              static_cast<char*>(nullptr));
+      std::_Exit(127);
+    }
+    ::close(log_pipe[1]);
+    *read_end = log_pipe[0];
+    httplib::Client client("127.0.0.1", port_);
+    for (int i = 0; i < 500; ++i) {
+      if (client.Get("/livez")) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    FAIL() << "imucald did not answer /livez";
+  }
+
   // Sends SIGTERM and returns the exit code, or -1 when the server has not exited
   // within `bound` (then it is killed): a hang detector, not a measure (bench/load.sh
   // measures how long a stop takes).
@@ -248,26 +277,10 @@ TEST_F(ImucaldProcessTest, EveryLineTheServerWritesIsAJsonObject) {
 // Requests are still answered, the lines that did not fit are counted and later
 // said, and SIGTERM stops the server while the pipe is full again.
 TEST_F(ImucaldProcessTest, AStderrNobodyReadsHoldsNoRequestAndNoStop) {
-  int log_pipe[2];
-  ASSERT_EQ(::pipe(log_pipe), 0);
-  port_ = UnusedPort();
-  const std::string listen = "127.0.0.1:" + std::to_string(port_);
-  server_ = ::fork();
-  ASSERT_GE(server_, 0);
-  if (server_ == 0) {
-    ::dup2(log_pipe[1], STDERR_FILENO);
-    ::close(log_pipe[0]);
-    ::close(log_pipe[1]);
-    ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
-  ::close(log_pipe[1]);
+  int log_pipe = -1;
+  ASSERT_NO_FATAL_FAILURE(StartServerLoggingToPipe(&log_pipe));
   httplib::Client client("127.0.0.1", port_);
   client.set_read_timeout(5, 0);
-  for (int i = 0; i < 500 && !client.Get("/livez"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
   // Each 404 of a long path makes an access-log line of about 8 KB: 2,500 are more
   // than the pipe (64 KB) and the writer's queue (16 MB) hold.
   const std::string path = "/" + std::string(8000, 'x');
@@ -291,9 +304,9 @@ TEST_F(ImucaldProcessTest, AStderrNobodyReadsHoldsNoRequestAndNoStop) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (log.find("log lines dropped") == std::string::npos &&
          std::chrono::steady_clock::now() < deadline) {
-    pollfd p{log_pipe[0], POLLIN, 0};
+    pollfd p{log_pipe, POLLIN, 0};
     if (::poll(&p, 1, 100) <= 0) continue;
-    const ssize_t n = ::read(log_pipe[0], buffer, sizeof buffer);
+    const ssize_t n = ::read(log_pipe, buffer, sizeof buffer);
     if (n <= 0) break;
     log.append(buffer, static_cast<std::size_t>(n));
   }
@@ -302,37 +315,17 @@ TEST_F(ImucaldProcessTest, AStderrNobodyReadsHoldsNoRequestAndNoStop) {
   // Full again, and nobody reads: the stop is not held.
   ASSERT_NO_FATAL_FAILURE(fill());
   EXPECT_EQ(StopServer(std::chrono::seconds(10)), 0);
-  ::close(log_pipe[0]);
+  ::close(log_pipe);
 }
 
 // A log reader that goes away (its end of the pipe closed) ends nothing: the
 // writes to stderr fail and their lines are dropped, the requests are answered.
 TEST_F(ImucaldProcessTest, AStderrWhoseReaderLeftEndsNothing) {
-  int log_pipe[2];
-  ASSERT_EQ(::pipe(log_pipe), 0);
-  port_ = UnusedPort();
-  const std::string listen = "127.0.0.1:" + std::to_string(port_);
-  server_ = ::fork();
-  ASSERT_GE(server_, 0);
-  if (server_ == 0) {
-    ::signal(SIGPIPE, SIG_DFL);  // as a shell starts it (this process ignores SIGPIPE)
-    ::dup2(log_pipe[1], STDERR_FILENO);
-    ::close(log_pipe[0]);
-    ::close(log_pipe[1]);
-    ::execl(IMUCALD, IMUCALD, "serve", "--db", db_.c_str(), "--listen", listen.c_str(),
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
-  ::close(log_pipe[1]);
+  int log_pipe = -1;
+  ASSERT_NO_FATAL_FAILURE(StartServerLoggingToPipe(&log_pipe));
   httplib::Client client("127.0.0.1", port_);
   client.set_read_timeout(5, 0);
-  bool up = false;
-  for (int i = 0; i < 500 && !up; ++i) {
-    up = static_cast<bool>(client.Get("/livez"));
-    if (!up) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_TRUE(up);
-  ::close(log_pipe[0]);
+  ::close(log_pipe);
   for (int i = 0; i < 50; ++i) {
     httplib::Result r = client.Get("/livez");
     ASSERT_TRUE(r) << "request " << i << " was not answered";
