@@ -350,8 +350,8 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
     if (!zlib.ok()) return zlib.status();
     compressed.push_back(std::move(zlib.value()));
   }
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -512,8 +512,8 @@ Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
 
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
                             const std::string& actor) {
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -541,8 +541,8 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
 Result<std::int64_t> SqliteStore::AddProfileVersion(const std::string& subject,
                                                     const std::string& document_json,
                                                     const std::string& actor) {
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -581,8 +581,8 @@ Result<std::vector<ProfileVersion>> SqliteStore::ProfileVersions(const std::stri
 
 Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
                            const std::string& reason, const std::string& actor) {
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   sqlite3* db = c.get();
   WriteTransaction tx(db);
@@ -649,8 +649,8 @@ Result<std::optional<std::string>> SqliteStore::KeptCertificate(std::int64_t run
 Result<std::string> SqliteStore::KeepCertificate(std::int64_t run_id, CertificateForm form,
                                                  const std::string& document) {
   {
-    std::lock_guard<std::mutex> writer(write_mutex_);
-    if (Status s = CheckFile(); !s.ok()) return s;
+    Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+    if (!writer.ok()) return writer.status();
     Connection c = Acquire();
     const std::string column = CertificateColumn(form);
     const std::string sql = "UPDATE certificates SET " + column + " = ? WHERE run_id = ? AND " +
@@ -717,6 +717,12 @@ Result<std::int64_t> SqliteStore::ChangeVersion() {
   return *changed ? ++change_version_ : change_version_.load();
 }
 
+Result<std::unique_lock<std::mutex>> SqliteStore::LockForWrite() {
+  std::unique_lock<std::mutex> lock(write_mutex_);
+  if (Status s = CheckFile(); !s.ok()) return s;
+  return lock;
+}
+
 Status SqliteStore::CheckFile() const {
   struct stat now {};
   if (::stat(options_.path.c_str(), &now) != 0) {
@@ -759,8 +765,8 @@ Status SqliteStore::CheckReady() {
 }
 
 Status SqliteStore::AddKey(const ApiKey& key) {
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   Statement s(c.get(), "INSERT INTO api_keys (key_id, name, scope, secret_sha256, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
@@ -791,8 +797,8 @@ Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
 }
 
 Status SqliteStore::RevokeKey(const std::string& key_id, double now_unix_s) {
-  std::lock_guard<std::mutex> writer(write_mutex_);
-  if (Status s = CheckFile(); !s.ok()) return s;
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
   Connection c = Acquire();
   Statement s(c.get(), "UPDATE api_keys SET revoked_at = ? WHERE key_id = ? AND revoked_at IS NULL");
   s.Bind(1, now_unix_s).Bind(2, key_id);

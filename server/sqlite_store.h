@@ -97,9 +97,10 @@ class SqliteStore : public Store, public TableRows {
   SqliteStore(const SqliteOptions& options, std::vector<sqlite3*> connections, dev_t file_dev,
               ino_t file_ino);
   // kUnavailable when the file at options_.path is not the one opened (deleted,
-  // moved or replaced while the store ran): what is written would be lost. Every
-  // write checks it first.
+  // moved or replaced while the store ran): what is written would be lost.
   Status CheckFile() const;
+  // The write lock (write_mutex_), once CheckFile holds: how every write begins.
+  Result<std::unique_lock<std::mutex>> LockForWrite();
   Connection Acquire();
   void Return(sqlite3* db);
   static int OnBusy(void* store, int attempt);
