@@ -11,8 +11,10 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -107,6 +109,17 @@ class FleetTest : public ::testing::Test {
       if (pid > 0) {
         ::kill(pid, SIGKILL);
         ::waitpid(pid, nullptr, 0);
+      }
+    }
+    // A failure says what the replicas logged of it: a 500's cause is only there.
+    if (HasFailure()) {
+      for (int i = 0; i < 2; ++i) {
+        std::istringstream log(Slurp((dir_ / ("replica" + std::to_string(i) + ".log")).string()));
+        for (std::string line; std::getline(log, line);) {
+          if (line.find("\"level\":\"error\"") != std::string::npos) {
+            std::cerr << "replica " << i << ": " << line << "\n";
+          }
+        }
       }
     }
     Postgres("stop");
