@@ -96,6 +96,12 @@ Status StatementError(PGconn* conn, const PGresult* r, const std::string& what) 
   const std::string sqlstate = state ? state : "";
   const std::string message = Message(r ? PQresultErrorMessage(r) : PQerrorMessage(conn));
   if (sqlstate == "23505") return Status::Conflict(what + ": " + message);
+  // No SQLSTATE: libpq's own error, the server never answered ("could not send
+  // data to server", "server closed the connection unexpectedly" before the
+  // connection is marked bad): the connection failed, as above.
+  if (sqlstate.empty()) {
+    return Status::Unavailable("the database is unavailable (" + what + "): " + message);
+  }
   // query_canceled (a statement timeout), serialization or deadlock, too many
   // connections, the server shutting down, insufficient resources.
   if (sqlstate == "57014" || sqlstate == "40001" || sqlstate == "40P01" ||
