@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -34,13 +36,21 @@ std::string Span(const Recording& rec, std::size_t begin, std::size_t end) {
   return Format("samples %.0f-%.0f", double(begin + 1), double(end));
 }
 
+constexpr std::size_t kWalkBatches = 64;  // the finest batches of the bias-walk estimate
+
 // What one pass over a filtered channel gathers: the kept samples' count and
 // moments (shifted by a value near their mean, for precision) over each of
-// kBatches consecutive batches. Motion windows are pairs of batches.
+// kBatches consecutive batches (motion windows are pairs of them), the same sums
+// over kWalkBatches batches, and the squares of successive kept samples'
+// differences (white noise, which a walk hardly touches from sample to sample).
 struct ChannelPass {
   double shift = 0;
   std::array<std::size_t, kBatches> n{};
   std::array<double, kBatches> s1{}, s2{};
+  std::array<std::size_t, kWalkBatches> walk_n{};
+  std::array<double, kWalkBatches> walk_s1{};
+  std::size_t differences = 0;
+  double difference_ss = 0;
 
   ChannelPass(const std::vector<double>& x, const std::vector<std::uint8_t>& kept, double shift_)
       : shift(shift_) {
@@ -50,6 +60,18 @@ struct ChannelPass {
         n[b] += kept[i];
         s1[b] += d;
         s2[b] += d * d;
+      }
+    }
+    for (std::size_t b = 0; b < kWalkBatches; ++b) {
+      for (std::size_t i = x.size() * b / kWalkBatches; i < x.size() * (b + 1) / kWalkBatches;
+           ++i) {
+        if (!kept[i]) continue;
+        ++walk_n[b];
+        walk_s1[b] += x[i] - shift;
+        if (i > 0 && kept[i - 1]) {
+          ++differences;
+          difference_ss += (x[i] - x[i - 1]) * (x[i] - x[i - 1]);
+        }
       }
     }
   }
@@ -96,6 +118,65 @@ double StdError(const ChannelPass& pass, double sample_std) {
   return std::sqrt(std::max(0.0, (ss - batches * bm * bm) / (batches - 1)) / batches);
 }
 
+// K² of a bias random walk (σ²(τ) = σ_w²/n + K²τ/3, IEEE Std 952 Annex C): at
+// 64, 32, 16, 8, 4 and 2 batches of length τ, the Allan variance of the batch
+// means less what the white noise σ_w² (from successive samples) gives them,
+// times 3/τ; the levels weighted by their inverse variance, 2σ⁴(τ)/pairs scaled to
+// K², with σ²(τ) from the model (iterated from K² = 0, so that no level's own
+// scatter weights it); and the same with the white noise's weights alone, with
+// its standard deviation. nullopt for a recording too short for 10 samples a batch.
+std::optional<BiasWalkEstimate> EstimateWalk(const ChannelPass& pass, std::size_t rows,
+                                         double duration_s) {
+  if (rows < kWalkBatches * 10 || pass.differences < 2) return std::nullopt;
+  const double white = pass.difference_ss / (2.0 * pass.differences);
+  struct Level {
+    double tau_s, k2, pairs, white_part;
+  };
+  std::vector<Level> levels;
+  for (std::size_t batches = kWalkBatches; batches >= 2; batches /= 2) {
+    const std::size_t group = kWalkBatches / batches;
+    double excess = 0, pairs = 0, white_part = 0;
+    double previous_mean = 0;
+    std::size_t previous_n = 0;
+    for (std::size_t b = 0; b < batches; ++b) {
+      std::size_t n = 0;
+      double s1 = 0;
+      for (std::size_t g = b * group; g < (b + 1) * group; ++g) {
+        n += pass.walk_n[g];
+        s1 += pass.walk_s1[g];
+      }
+      if (n > 0 && previous_n > 0) {
+        const double d = s1 / n - previous_mean;
+        const double white_of_pair = white * (1.0 / n + 1.0 / previous_n) / 2;
+        excess += d * d / 2 - white_of_pair;
+        white_part += white_of_pair;
+        ++pairs;
+      }
+      if (n > 0) previous_mean = s1 / n;
+      previous_n = n;
+    }
+    if (pairs == 0) continue;
+    const double tau_s = duration_s / batches;
+    levels.push_back({tau_s, 3 * (excess / pairs) / tau_s, pairs, white_part / pairs});
+  }
+  if (levels.empty()) return std::nullopt;
+  const auto combine = [&](double k2_model) {
+    double sum = 0, weights = 0;
+    for (const Level& l : levels) {
+      const double model = l.white_part + std::max(k2_model, 0.0) * l.tau_s / 3;
+      const double w = l.pairs * l.tau_s * l.tau_s / (18 * model * model);  // 1/var of l.k2
+      sum += w * l.k2;
+      weights += w;
+    }
+    return std::pair<double, double>{sum / weights, 1 / std::sqrt(weights)};
+  };
+  BiasWalkEstimate e;
+  std::tie(e.k2_test, e.k2_test_sd) = combine(0);
+  e.k2 = e.k2_test;
+  for (int iteration = 0; iteration < 2; ++iteration) e.k2 = combine(e.k2).first;
+  return e;
+}
+
 }  // namespace
 
 Eigen::Vector3d PositionSummary::accel_mean() const {
@@ -116,6 +197,13 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
   summary.device_id = rec.device_id;
   summary.product_code = rec.product_code;
   summary.rows = rec.size();
+  std::optional<double> rate_hz = rec.update_rate_hz;
+  if (rec.time_s.size() > 1 && rec.time_s.back() > rec.time_s.front()) {
+    const double span = rec.time_s.back() - rec.time_s.front();
+    summary.start_s = rec.time_s.front();
+    rate_hz = (rec.size() - 1) / span;
+  }
+  if (rate_hz && *rate_hz > 0) summary.duration_s = rec.size() / *rate_hz;
   std::array<std::vector<std::uint8_t>, kChannelCount> kept;
   std::vector<ChannelPass> passes;
   passes.reserve(kChannelCount);
@@ -140,6 +228,9 @@ Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOpt
     s.std = std::sqrt(std::max(0.0, ChannelPass::Sum(pass.s2) - n * d * d) / (n - 1));
     s.samples = n;
     s.std_error = StdError(pass, *s.std);
+    if (summary.duration_s) {
+      s.bias_walk = EstimateWalk(pass, rec.size(), *summary.duration_s);
+    }
   }
 
   // Static-pose checks, window by window.
@@ -237,9 +328,8 @@ Result<std::vector<PositionSummary>> SummarizeRecordings(std::size_t count, cons
                                                          const SummaryOptions& options) {
   std::vector<std::optional<Result<PositionSummary>>> results(count);
   ParallelFor(count, [&](std::size_t i) {
-    // The sample times are not read: a pose's statistics do not use them (messages
-    // give times from the header's update rate).
-    Result<Recording> recording = read(i, {.time = ReadColumns::Time::kSkip});
+    // The sample times place the pose in the test (PositionSummary::start_s).
+    Result<Recording> recording = read(i, {.time = ReadColumns::Time::kRead});
     if (!recording.ok()) {
       results[i] = recording.status();
       return;

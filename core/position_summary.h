@@ -19,6 +19,14 @@
 
 namespace imucal {
 
+// Estimates that may be below zero, so that the poses of a test pool without bias.
+struct BiasWalkEstimate {
+  double k2 = 0;  // the levels weighted as the fitted model says
+  // Weighted as white noise alone says: no bias when there is no walk, and the
+  // standard deviation it then has. What tells a walk from none.
+  double k2_test = 0, k2_test_sd = 0;
+};
+
 struct ChannelSummary {
   double mean = 0;                     // SI: m/s² or rad/s
   std::optional<double> std;           // sample standard deviation of the kept samples
@@ -26,6 +34,10 @@ struct ChannelSummary {
   std::size_t outliers_removed = 0;
   std::size_t missing = 0;             // samples the file did not have (empty or NaN)
   std::optional<double> std_error;     // standard error of the mean
+  // A bias random walk's K², (unit)²/s: how fast the bias's variance grows, from
+  // the recording's Allan variance at batch lengths T/64 to T/2 less its white
+  // noise. Missing without a sample rate or for fewer than 640 samples.
+  std::optional<BiasWalkEstimate> bias_walk;
 };
 
 // One pose: computed from a Recording, or sent by a lab that already averages
@@ -38,6 +50,11 @@ struct PositionSummary {
   std::size_t rows = 0;              // samples in the file (0 for client summaries)
   std::array<ChannelSummary, kChannelCount> channels;
   std::optional<double> temperature_c;  // mean of the file's temperature, when it has one
+  // When the recording gives them: the first sample's time on the file's clock
+  // (SampleTimeFine or a time column, seconds), and the recording's length (from
+  // its times or its update rate).
+  std::optional<double> start_s;
+  std::optional<double> duration_s;
 
   Eigen::Vector3d accel_mean() const;
   Eigen::Vector3d gyro_mean() const;
@@ -57,7 +74,9 @@ struct SummaryOptions {
 // between windows of the recording, or |f| spread too much. The standard error of
 // each mean is by non-overlapping batch means (20 batches in sample order), which
 // stays honest when slow bias drift makes samples correlated; σ/√n when fewer
-// than 200 samples are kept.
+// than 200 samples are kept. Each channel's bias walk is estimated beside it
+// (ChannelSummary::bias_walk) for the uncertainty of a test whose poses
+// were recorded minutes apart.
 Result<PositionSummary> SummarizePosition(const Recording& recording,
                                           const SummaryOptions& options);
 

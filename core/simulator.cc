@@ -2,8 +2,10 @@
 // sessions) of an IMU with a known error model.
 #include "core/simulator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -106,6 +108,14 @@ class BiasInstability {
   double decay_[kProcesses] = {}, drive_[kProcesses] = {}, state_[kProcesses] = {};
 };
 
+// A test recorded as one session: the bias walk goes on from one recording to
+// the next, and the recordings share one clock (SampleTimeFine counts on).
+struct Session {
+  double clock_s = 0;  // the next recording's first sample time
+  Eigen::Vector3d walk[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Vector3d last_mean[2];  // the walk's mean over the last recording
+};
+
 // Biases that do not change but as the error model says.
 struct NoBiasChange {
   std::array<Eigen::Vector3d, 2> operator()(double) const {
@@ -115,11 +125,12 @@ struct NoBiasChange {
 
 // One recording in the MT Manager layout (PacketCounter, SampleTimeFine, Acc,
 // FreeAcc, Gyr, Mag, Euler) of `n` samples, the body moving as motion(t) says, the
-// biases changed by bias_change(t) (accelerometer, gyroscope) besides.
+// biases changed by bias_change(t) (accelerometer, gyroscope) besides. Without a
+// session each recording's walk starts from zero on a clock of its own.
 template <typename MotionAt, typename BiasAt = NoBiasChange>
 XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate_hz,
                   std::size_t n, const std::string& device_id, std::mt19937_64& rng,
-                  const MotionAt& motion, const BiasAt& bias_change = {}) {
+                  Session* session, const MotionAt& motion, const BiasAt& bias_change = {}) {
   const double lat = earth.latitude_deg * kRadPerDeg;
   const Eigen::Vector3d gravity_n(0, 0, earth.gravity_m_s2);  // specific force at rest, ENU
   const Eigen::Vector3d earth_rate_n(0, kEarthRate_rad_s * std::cos(lat),
@@ -150,8 +161,16 @@ XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate
     cols[c].decimals = c < 2 ? 0 : 6;
     cols[c].values.resize(n);
   }
-  const double tick0 = std::floor(unit(rng) * 1e8);
+  // A clock of its own starts within a second of power-on (drawn always, so that
+  // the samples stay as they were).
+  double tick0 = std::floor(unit(rng) * 1e4);
   Eigen::Vector3d drift[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Vector3d drift_sum[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  if (session) {
+    tick0 = std::round(session->clock_s * 1e4);
+    drift[0] = session->walk[0];
+    drift[1] = session->walk[1];
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const Motion m = motion(i * dt);
     const std::array<Eigen::Vector3d, 2> change = bias_change(i * dt);
@@ -160,6 +179,7 @@ XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate
     Eigen::Vector3d u[2];
     for (int s = 0; s < 2; ++s) {
       for (int a = 0; a < 3; ++a) drift[s][a] += walk[s] * normal(rng);
+      drift_sum[s] += drift[s];
       u[s] = gain[s] * truth[s] + bias[s] + change[s] + drift[s];
       for (int a = 0; a < 3; ++a) {
         u[s][a] += sigma[s] * normal(rng) + flicker[3 * s + a].Next(normal, rng);
@@ -180,6 +200,13 @@ XsensTable Record(const ImuErrorModel& imu, const EarthAtRig& earth, double rate
                             mag_b.x() + 1e-3 * normal(rng), mag_b.y() + 1e-3 * normal(rng),
                             mag_b.z() + 1e-3 * normal(rng), roll, pitch, yaw};
     for (int c = 0; c < 17; ++c) cols[c].values[i] = row[c];
+  }
+  if (session) {
+    for (int s = 0; s < 2; ++s) {
+      session->walk[s] = drift[s];
+      session->last_mean[s] = drift_sum[s] / double(n);
+    }
+    session->clock_s += n * dt;
   }
   XsensTable table;
   table.device_id = device_id;
@@ -220,11 +247,19 @@ std::vector<SimulatedPose> SimulateSixPosition(const ImuErrorModel& imu,
   const EarthAtRig earth{sim.latitude_deg, sim.gravity_m_s2.value_or(
                                                NormalGravity(sim.latitude_deg, sim.height_m))};
   const std::size_t n = static_cast<std::size_t>(std::llround(sim.seconds * sim.rate_hz));
-  std::vector<SimulatedPose> poses;
-  for (int index = 0; index < 6; ++index) {
+  std::array<int, 6> order = {0, 1, 2, 3, 4, 5};
+  std::optional<Session> session;
+  std::mt19937_64 session_rng(sim.seed * 1000003 + 991);
+  if (sim.session_gap_s) {
+    session.emplace();
+    session->clock_s = std::floor(std::uniform_real_distribution<double>(0, 1e4)(session_rng));
+    std::shuffle(order.begin(), order.end(), session_rng);
+  }
+  std::vector<SimulatedPose> poses(6);
+  for (int index : order) {
     std::mt19937_64 rng(sim.seed * 1000003 + index);
     std::uniform_real_distribution<double> angle(0, 2 * kPi);
-    SimulatedPose pose;
+    SimulatedPose& pose = poses[index];
     pose.orientation = Orientation::FromIndex(index);
     const double heading = angle(rng);
     double tilt = sim.tilt_deg * kRadPerDeg, azimuth = angle(rng);
@@ -241,16 +276,26 @@ std::vector<SimulatedPose> SimulateSixPosition(const ImuErrorModel& imu,
                                                            sim.thermal.gyro.Change(*sim.temperature_c)}
                           : std::array<Eigen::Vector3d, 2>{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
     pose.table = Record(
-        imu, earth, sim.rate_hz, n, sim.device_id, rng,
+        imu, earth, sim.rate_hz, n, sim.device_id, rng, session ? &*session : nullptr,
         [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; },
         [&](double) { return change; });
+    if (session) {
+      pose.accel_walk_mean_m_s2 = session->last_mean[0];
+      pose.gyro_walk_mean_rad_s = session->last_mean[1];
+      // The cube is turned to the next pose while the walk goes on.
+      std::normal_distribution<double> normal(0, std::sqrt(*sim.session_gap_s));
+      for (int a = 0; a < 3; ++a) {
+        session->walk[0][a] += imu.accel_bias_walk * normal(session_rng);
+        session->walk[1][a] += imu.gyro_bias_walk * normal(session_rng);
+      }
+      session->clock_s += *sim.session_gap_s;
+    }
     if (sim.temperature_c) {
       std::normal_distribution<double> noise(0, 0.05);
       XsensColumn reading{"Temperature", std::vector<double>(n), 4};
       for (double& t : reading.values) t = *sim.temperature_c + noise(rng);
       pose.table.columns.insert(pose.table.columns.begin() + 2, std::move(reading));
     }
-    poses.push_back(std::move(pose));
   }
   return poses;
 }
@@ -261,7 +306,7 @@ XsensTable SimulateStatic(const ImuErrorModel& imu, const StaticSimulation& sim)
   const Eigen::Matrix3d c_nb = PoseAttitude(sim.up, 0.3, 0, 0);
   return Record(imu, earth, sim.rate_hz,
                 static_cast<std::size_t>(std::llround(sim.seconds * sim.rate_hz)), sim.device_id,
-                rng, [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; });
+                rng, nullptr, [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; });
 }
 
 std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
@@ -295,7 +340,7 @@ std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
       SimulatedRateStep step{up, rate_deg_s, {}};
       step.table = Record(
           imu, earth, sim.rate_hz, static_cast<std::size_t>(std::llround(seconds * sim.rate_hz)),
-          sim.device_id, rng, [&](double t) {
+          sim.device_id, rng, nullptr, [&](double t) {
             const Eigen::Matrix3d turn =
                 Eigen::AngleAxisd(rate_rad_s * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
             return Motion{turn * c_nb0, rate_rad_s * up_body};
@@ -417,7 +462,7 @@ XsensTable SimulateThermal(const ImuErrorModel& imu, const ThermalSimulation& si
   };
   const std::size_t n = static_cast<std::size_t>(std::llround(sim.seconds * sim.rate_hz));
   XsensTable table = Record(
-      imu, earth, sim.rate_hz, n, sim.device_id, rng,
+      imu, earth, sim.rate_hz, n, sim.device_id, rng, nullptr,
       [&](double) { return Motion{c_nb, Eigen::Vector3d::Zero()}; },
       [&](double t) {
         const double tc = temperature(t);

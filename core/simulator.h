@@ -69,11 +69,20 @@ struct SixPositionSimulation {
   // (0.05 °C noise) and the biases move by `thermal`'s Δb at it.
   std::optional<double> temperature_c;
   ThermalTruth thermal;
+  // The test as one session, seconds between poses: the poses are recorded in a
+  // random order, the bias walk goes on from pose to pose (and through the gaps),
+  // and SampleTimeFine is one clock. Absent: each pose's walk starts from zero on a
+  // clock of its own.
+  std::optional<double> session_gap_s;
 };
 
 struct SimulatedPose {
   Orientation orientation;
   XsensTable table;  // MT Manager layout: PacketCounter, SampleTimeFine, Acc, FreeAcc, Gyr, Mag, Euler
+  // The bias walk's mean over this pose's samples (zero but in a session): the
+  // test's true bias is the model's plus the poses' mean of these.
+  Eigen::Vector3d accel_walk_mean_m_s2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_walk_mean_rad_s = Eigen::Vector3d::Zero();
 };
 
 // Six static poses (+x, -x, +y, -y, +z, -z up), each at a random heading.

@@ -1,6 +1,7 @@
 #include "core/uncertainty.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 
@@ -92,10 +93,14 @@ UncertaintyContribution Fixture(const SixPositionCalibration& cal, const Uncerta
                    in.fixture_deg);
   c.accelerometer = FromX(var.cwiseSqrt());
   // Up and down means: a tilt toward north lets in the horizontal Earth rate.
+  // The scale factor, their difference over 2Ω sin φ.
   const double horizontal_rate =
       kEarthRate_rad_s * std::cos(cal.latitude_deg * kRadPerDeg);
   c.gyroscope.bias = Eigen::Vector3d::Constant(horizontal_rate * theta / std::sqrt(2.0));
-  if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = Eigen::Vector3d::Zero();
+  if (cal.gyroscope.scale_factor) {
+    c.gyroscope.scale_factor = Eigen::Vector3d::Constant(
+        horizontal_rate * theta / (std::sqrt(2.0) * std::abs(cal.earth_rate_up_rad_s)));
+  }
   return c;
 }
 
@@ -139,6 +144,182 @@ UncertaintyContribution Temperature(const SixPositionCalibration& cal,
     const double up = dT[2 * i], down = dT[2 * i + 1];
     c.gyroscope.bias[i] = kg * std::abs((up + down) / 2);
     scale[i] = kg * std::abs(up - down) / two_rate;
+  }
+  if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = scale;
+  return c;
+}
+
+// The walk's means over the poses, their covariance per unit K²: for Brownian
+// motion Cov(W(s), W(t)) = min(s, t), so two poses' means covary by the earlier
+// one's mid time and a pose's mean varies by its start + length/3 (times from the
+// first pose's start; the estimates' coefficients sum to zero, so the origin does
+// not matter).
+using PoseMatrix = Eigen::Matrix<double, 6, 6>;
+using PoseVector = Eigen::Matrix<double, 6, 1>;
+PoseMatrix WalkCovariance(const PoseVector& start, const PoseVector& length) {
+  PoseMatrix c;
+  for (int p = 0; p < 6; ++p) {
+    for (int q = 0; q < 6; ++q) {
+      const int earlier = start[p] <= start[q] ? p : q;
+      c(p, q) = p == q ? start[p] + length[p] / 3 : start[earlier] + length[earlier] / 2;
+    }
+  }
+  return c;
+}
+
+// The poses' placements the drift is judged on: the one their clock gives, or
+// every order of six back-to-back poses (the largest value is taken).
+struct PosePlacements {
+  std::vector<PoseMatrix> covariances;
+  std::string basis;
+};
+
+PosePlacements Placements(const SixPositionCalibration& cal, const PoseVector& length) {
+  PoseVector start;
+  bool timed = true;
+  for (int p = 0; p < 6; ++p) {
+    const std::optional<double>& t = cal.positions[p].summary.start_s;
+    timed = timed && t.has_value();
+    if (t) start[p] = *t;
+  }
+  if (timed) {
+    std::array<int, 6> order = {0, 1, 2, 3, 4, 5};
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return start[a] < start[b]; });
+    for (int i = 1; i < 6; ++i) {
+      // Overlapping recordings are not on one clock, nor are six poses an hour apart.
+      const double end = start[order[i - 1]] + length[order[i - 1]];
+      if (start[order[i]] < end - 1e-6 * length[order[i - 1]] ||
+          start[order[i]] > end + kMaxPoseGap_s) {
+        timed = false;
+      }
+    }
+    const double span = start[order[5]] + length[order[5]] - start[order[0]];
+    if (timed) {
+      return {{WalkCovariance(start.array() - start[order[0]], length)},
+              Format("the poses placed by their clock: recorded over %.0f s", span)};
+    }
+  }
+  PosePlacements all;
+  std::array<int, 6> order = {0, 1, 2, 3, 4, 5};
+  do {
+    double t = 0;
+    for (int p : order) {
+      start[p] = t;
+      t += length[p] + kUntimedPoseGap_s;
+    }
+    all.covariances.push_back(WalkCovariance(start, length));
+  } while (std::next_permutation(order.begin(), order.end()));
+  all.basis = Format("the poses' times unknown (not one clock, or more than %.0f s apart): the "
+                     "order of six poses %.0f s apart that drifts most",
+                     kMaxPoseGap_s, kUntimedPoseGap_s);
+  return all;
+}
+
+constexpr double kWalkDetection = 3;
+
+UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
+                                   const Eigen::Matrix<double, 6, 4>& W) {
+  UncertaintyContribution c;
+  c.source = "in_run_drift";
+  c.accelerometer.emplace();
+  if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = Eigen::Vector3d::Zero();
+  using ChannelVector = Eigen::Matrix<double, kChannelCount, 1>;
+  ChannelVector k2 = ChannelVector::Zero(), test = ChannelVector::Zero(),
+                test_variance = ChannelVector::Zero();
+  PoseVector length;
+  for (int p = 0; p < 6; ++p) {
+    const PositionSummary& s = cal.positions[p].summary;
+    for (int ch = 0; ch < kChannelCount; ++ch) {
+      const std::optional<BiasWalkEstimate>& walk = s.channels[ch].bias_walk;
+      if (!s.duration_s || !walk) {
+        c.evaluated = false;
+        c.basis = "not evaluated: " + s.file + " gives no bias walk (a summary sent without "
+                  "samples, or a recording without a sample rate)";
+        return c;
+      }
+      k2[ch] += walk->k2 / 6;
+      test[ch] += walk->k2_test / 6;
+      test_variance[ch] += std::pow(walk->k2_test_sd / 6, 2);
+    }
+    length[p] = *s.duration_s;
+  }
+  // Pooled first (each pose's estimate may be below zero); a walk is counted
+  // where the test estimate stands out of the white noise by kWalkDetection of its
+  // standard deviations (0.13 % of tests without a walk count one).
+  std::string undetected;
+  for (int ch = 0; ch < kChannelCount; ++ch) {
+    if (test[ch] > kWalkDetection * std::sqrt(test_variance[ch]) && k2[ch] > 0) continue;
+    k2[ch] = 0;
+    undetected += std::string(undetected.empty() ? "" : ", ") + kChannelNames[ch];
+  }
+  const PosePlacements placements = Placements(cal, length);
+  const auto drift = [&](int channel, const PoseVector& coefficients) {
+    double most = 0;
+    for (const PoseMatrix& cov : placements.covariances) {
+      most = std::max(most, coefficients.dot(cov * coefficients));
+    }
+    return std::sqrt(k2[channel] * most);
+  };
+  // The truth is the mean bias over the test's samples.
+  const PoseVector truth = length / length.sum();
+  Eigen::Matrix<double, 3, 4> accel;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 4; ++j) accel(i, j) = drift(i, W.col(j) - (j == 3 ? truth : PoseVector::Zero()));
+  }
+  c.accelerometer = FromX(accel);
+  const double r = cal.earth_rate_up_rad_s;
+  for (int k = 0; k < 3; ++k) {
+    PoseVector pair = PoseVector::Zero();
+    pair[2 * k] = pair[2 * k + 1] = 0.5;
+    c.gyroscope.bias[k] = drift(3 + k, pair - truth);
+    if (c.gyroscope.scale_factor) {
+      PoseVector split = PoseVector::Zero();
+      split[2 * k] = 1 / (2 * r);
+      split[2 * k + 1] = -1 / (2 * r);
+      (*c.gyroscope.scale_factor)[k] = drift(3 + k, split);
+    }
+  }
+  const auto walk = [&](int first) {
+    return Format("%.2g, %.2g, %.2g", std::sqrt(k2[first]), std::sqrt(k2[first + 1]),
+                  std::sqrt(k2[first + 2]));
+  };
+  c.basis = "bias random walk from the poses' Allan variance (batches T/64 to T/2, pooled): "
+            "accelerometer " + walk(0) + " m/s2/rt(s), gyroscope " + walk(3) +
+            " rad/s/rt(s)" +
+            (undetected.empty() ? "" : Format(" (0 where no walk stands %.0f sigma out of the white "
+                                              "noise: ",
+                                              kWalkDetection) +
+                                           undetected + ")") +
+            "; the bias is the test's mean; " + placements.basis;
+  return c;
+}
+
+// Six poses cannot estimate the gyroscope's misalignment m_kj; with axis k up
+// or down the other axes read the horizontal Earth rate h, and the up/down mean
+// keeps Σ_j m_kj (h_j⁺ + h_j⁻)/2, the scale factor Σ_j m_kj (h_j⁺ − h_j⁻)/(2Ω sin φ).
+UncertaintyContribution GyroMisalignment(const SixPositionCalibration& cal,
+                                         const UncertaintyInputs& in) {
+  const double u_m = in.gyro_misalignment_mrad * 1e-3 / std::sqrt(3.0);
+  const double horizontal = kEarthRate_rad_s * std::cos(cal.latitude_deg * kRadPerDeg);
+  std::array<Eigen::Vector3d, 6> h;
+  for (int p = 0; p < 6; ++p) {
+    h[p] = cal.positions[p].summary.gyro_mean() - cal.gyroscope.bias;
+    h[p][cal.positions[p].orientation.axis] = 0;
+    // Noise can make the reading larger than the Earth rate can be.
+    if (h[p].norm() > horizontal) h[p] *= horizontal / h[p].norm();
+  }
+  UncertaintyContribution c;
+  c.source = "gyro_misalignment";
+  c.basis = Format("gyroscope misalignment within +-%.3g mrad (rectangular), which six poses "
+                   "cannot estimate, times the horizontal Earth rate (at most %.3g rad/s) the "
+                   "other axes read in each pose",
+                   in.gyro_misalignment_mrad, horizontal);
+  Eigen::Vector3d scale;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d sum = (h[2 * k] + h[2 * k + 1]) / 2;
+    const Eigen::Vector3d split = (h[2 * k] - h[2 * k + 1]) / (2 * cal.earth_rate_up_rad_s);
+    c.gyroscope.bias[k] = u_m * sum.norm();
+    scale[k] = u_m * split.norm();
   }
   if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = scale;
   return c;
@@ -346,9 +527,14 @@ Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& c
     return Status::InvalidInput(
         Format("gravity uncertainty %g m/s2 is not within 0..0.1", *in.gravity_m_s2));
   }
+  if (!(in.gyro_misalignment_mrad >= 0 && in.gyro_misalignment_mrad <= 50)) {
+    return Status::InvalidInput(Format("gyroscope misalignment bound %g mrad is not within 0..50",
+                                       in.gyro_misalignment_mrad));
+  }
   const Eigen::Matrix<double, 6, 4> W = Weights(cal);
   UncertaintyBudget b;
-  b.contributions = {Noise(cal), Gravity(cal, in), Fixture(cal, in, W), Temperature(cal, in, W)};
+  b.contributions = {Noise(cal),          Gravity(cal, in),       Fixture(cal, in, W),
+                     Temperature(cal, in, W), InRunDrift(cal, W), GyroMisalignment(cal, in)};
   b.accelerometer.emplace();
   if (cal.gyroscope.scale_factor) b.gyroscope.scale_factor = Eigen::Vector3d::Zero();
   Combine(&b);

@@ -35,6 +35,10 @@ struct UncertaintyInputs {
   // the poses' temperatures they give the temperature contribution.
   std::optional<double> accel_bias_tempco_m_s2_per_c;
   std::optional<double> gyro_bias_tempco_rad_s_per_c;
+  // Six-position: bound of the gyroscope's misalignment (each off-diagonal of M,
+  // rectangular), which six poses cannot estimate; a datasheet's alignment and
+  // non-orthogonality, about 0.1 deg for a factory-calibrated MEMS IMU. mrad.
+  double gyro_misalignment_mrad = 2;
 };
 
 // Normal gravity (WGS-84) misses the local anomaly and any error in the height:
@@ -55,7 +59,8 @@ struct GyroUncertainty {
 };
 
 struct UncertaintyContribution {
-  // "noise", "gravity", "fixture", "temperature", "reference_rate"
+  // "noise", "gravity", "fixture", "temperature", "reference_rate", "in_run_drift",
+  // "gyro_misalignment"
   std::string source;
   std::string basis;   // what was assumed, in words
   bool evaluated = true;  // false: listed with the reason, counted as zero
@@ -76,9 +81,23 @@ struct UncertaintyBudget {
 // about a horizontal axis a (δu = g θ (I + M) e_a), a bias that follows the pose's
 // temperature away from the run's mean. Gravity scales I + M by 1/g. The
 // gyroscope's bias is the up/down mean, where the Earth rate cancels; a tilt lets
-// in Ω cos φ θ. kInvalidInput for a seed-mode calibration (it reproduces the
-// report, which states none) and for poses without standard errors (summaries
-// sent without std and samples): no budget can be stated then.
+// in Ω cos φ θ. Two more follow from the bias being the test's mean bias:
+// - in_run_drift: a bias random walk (each pose's K², pooled per channel) moves
+//   the poses' means apart; an estimate c·ū then errs by Σ c_p d_p, d_p the walk's
+//   mean over pose p less its mean over the test, whose variance K² cᵀCc follows
+//   from when the poses were recorded (Brownian means: C_pq = the earlier pose's
+//   mid time, C_pp = its start + T/3). The poses' own clock places them when the
+//   six share one (SampleTimeFine counts on between recordings: no two overlap,
+//   none starts more than kMaxPoseGap_s after the one before); else the order of
+//   six poses kUntimedPoseGap_s apart that gives the largest value.
+// - gyro_misalignment: the up/down mean of axis k keeps Σ_j m_kj (h_j⁺ + h_j⁻)/2,
+//   h the horizontal Earth rate the other axes read in those poses (measured, and
+//   at most Ω cos φ); m within ±gyro_misalignment_mrad.
+// kInvalidInput for a seed-mode calibration (it reproduces the report, which
+// states none) and for poses without standard errors (summaries sent without std
+// and samples): no budget can be stated then.
+inline constexpr double kUntimedPoseGap_s = 60;
+inline constexpr double kMaxPoseGap_s = 3600;
 Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& calibration,
                                                  const UncertaintyInputs& inputs);
 

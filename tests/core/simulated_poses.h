@@ -19,9 +19,13 @@ inline PositionSummary SummarizeTable(const XsensTable& table, const std::string
                                       const SummaryOptions& options = {}) {
   Recording rec;
   rec.source = name;
+  rec.update_rate_hz = table.update_rate_hz;
   for (const XsensColumn& col : table.columns) {
     for (int c = 0; c < kChannelCount; ++c) {
       if (col.name == kChannelNames[c]) rec.channels[c] = col.values;
+    }
+    if (col.name == "SampleTimeFine") {  // 10 kHz ticks, as the reader takes them
+      for (double tick : col.values) rec.time_s.push_back(tick * 1e-4);
     }
   }
   Result<PositionSummary> s = SummarizePosition(rec, options);

@@ -399,7 +399,11 @@ TEST(SixPositionTest, RefusesOptionsOutOfRange) {
 TEST(SixPositionTest, SummariesWithoutStdErrorsCalibrateButCannotJudgeTheGyroScale) {
   std::vector<PositionSummary> poses = CleanRun().poses;
   for (PositionSummary& p : poses) {
-    for (ChannelSummary& c : p.channels) c = ChannelSummary{c.mean, {}, {}, 0, 0, {}};
+    for (ChannelSummary& c : p.channels) {
+      ChannelSummary mean_only;
+      mean_only.mean = c.mean;
+      c = mean_only;
+    }
   }
   Result<SixPositionCalibration> cal = CalibrateSixPosition(poses, {});
   ASSERT_TRUE(cal.ok()) << cal.status().message();

@@ -1,6 +1,7 @@
-// The six-position uncertainty budget against the errors it claims to cover:
-// coverage of the known truth over simulated runs, and a Monte Carlo propagation
-// of the same input distributions through the estimator (JCGM 101:2008).
+// The six-position uncertainty budget's parts: a Monte Carlo propagation of the
+// noise, gravity and fixture distributions through the estimator (JCGM 101:2008),
+// the temperature contribution, and the cases without a budget. Its coverage of
+// simulated truth is six_position_coverage_test.cc.
 #include "core/uncertainty.h"
 
 #include <cmath>
@@ -15,8 +16,6 @@
 
 namespace imucal {
 namespace {
-
-using testing::Coverage;
 
 constexpr double kFixtureDeg = 0.05;
 
@@ -55,34 +54,6 @@ Simulated SimulatedRun(std::uint64_t seed) {
   EXPECT_TRUE(budget.ok()) << budget.status().message();
   if (budget.ok()) out.budget = *budget;
   return out;
-}
-
-// JCGM 100 §6.2: with k = 2 the interval covers about 95 % of the truth. Over
-// 400 runs each group has 1200 or more cases, so the window 93–97 % is about 2.5
-// binomial standard deviations either side of 95.45 %.
-TEST(UncertaintyTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedRuns) {
-  Coverage bias, scale, misalignment, gyro_bias;
-  for (std::uint64_t seed = 1; seed <= 400; ++seed) {
-    const Simulated s = SimulatedRun(seed);
-    const AccelUncertainty& u = *s.budget.accelerometer;
-    for (int i = 0; i < 3; ++i) {
-      bias.Add(s.cal.accelerometer.bias[i] - s.imu.accel_bias_m_s2[i], u.bias[i]);
-      scale.Add(s.cal.accelerometer.scale_factor[i] - s.imu.accel_m(i, i), u.scale_factor[i]);
-      gyro_bias.Add(s.cal.gyroscope.bias[i] - s.imu.gyro_bias_rad_s[i], s.budget.gyroscope.bias[i]);
-      for (int j = 0; j < 3; ++j) {
-        if (i == j) continue;
-        misalignment.Add(s.cal.accelerometer.misalignment(i, j) - s.imu.accel_m(i, j),
-                         u.misalignment(i, j));
-      }
-    }
-  }
-  for (const auto& [name, c] : {std::pair<const char*, Coverage>{"accelerometer bias", bias},
-                                {"accelerometer scale factor", scale},
-                                {"accelerometer misalignment", misalignment},
-                                {"gyroscope bias", gyro_bias}}) {
-    EXPECT_GE(c.fraction(), 0.93) << name << ": " << c.inside << " of " << c.total;
-    EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
-  }
 }
 
 // JCGM 101 §7: draw the inputs from their distributions (each pose mean from
@@ -130,7 +101,17 @@ TEST(UncertaintyTest, MonteCarloPropagationAgreesWithTheBudget) {
   const auto sd = [&](double s1, double s2) {
     return std::sqrt((s2 - s1 * s1 / kDraws) / (kDraws - 1));
   };
-  const AccelUncertainty& u = *s.budget.accelerometer;
+  // What the draws propagate: the budget's noise, gravity and fixture parts.
+  AccelUncertainty u;
+  for (const UncertaintyContribution& c : s.budget.contributions) {
+    if (c.source != "noise" && c.source != "gravity" && c.source != "fixture") continue;
+    u.bias += c.accelerometer->bias.cwiseAbs2();
+    u.scale_factor += c.accelerometer->scale_factor.cwiseAbs2();
+    u.misalignment += c.accelerometer->misalignment.cwiseAbs2();
+  }
+  u.bias = u.bias.cwiseSqrt();
+  u.scale_factor = u.scale_factor.cwiseSqrt();
+  u.misalignment = u.misalignment.cwiseSqrt();
   for (int i = 0; i < 3; ++i) {
     // 20000 draws estimate a standard deviation to 0.5 %; 3 % allows for that.
     EXPECT_NEAR(sd(sum(i, 3), sum2(i, 3)) / u.bias[i], 1, 0.03) << "bias " << i;
