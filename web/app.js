@@ -577,6 +577,7 @@ function uploadView() {
     ['rig', 'Rig and reference equipment (for the certificate)', ''],
     ['fixture_uncertainty_deg', 'Fixture (or rate-table mounting) orientation uncertainty (degrees, 1σ per axis; default 0.05)', '0.05'],
     ['reference_rate_uncertainty_ppm', 'Rate-table reference rate uncertainty (ppm, 1σ; default 57.7, ±0.01 % rectangular)', '57.7'],
+    ['gyro_misalignment_mrad', 'Six-position: bound of the gyroscope misalignment (mrad; default 2, a datasheet\'s alignment)', '2'],
     ['notes', 'Notes', '']];
   const texts = TEXTS.map(([n, , placeholder]) => h('input', { id: n, name: n, placeholder }));
   const manifest = h('textarea', { id: 'manifest', name: 'manifest', rows: 3, cols: 60,

@@ -38,6 +38,7 @@ class SixPosition final : public RunKind {
         // The lab's statements for the uncertainty budget (core/uncertainty.h).
         kinds::FixtureUncertaintyField(),
         {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber, .min = 0, .max = 0.1},
+        {.name = "gyro_misalignment_mrad", .type = FieldSpec::Type::kNumber, .min = 0, .max = 50},
     };
     return fields;
   }
@@ -83,6 +84,10 @@ class SixPosition final : public RunKind {
     if (const std::optional<double> gravity = in.fields.Number("gravity_uncertainty_m_s2")) {
       uncertainty.gravity_m_s2 = *gravity;
       out.options["gravity_uncertainty_m_s2"] = *gravity;
+    }
+    if (const std::optional<double> bound = in.fields.Number("gyro_misalignment_mrad")) {
+      uncertainty.gyro_misalignment_mrad = *bound;
+      out.options["gyro_misalignment_mrad"] = *bound;
     }
     if (options.mode == Mode::kStandard) {
       Result<LabContext> lab = kinds::ReadLabContext(in, product_code);

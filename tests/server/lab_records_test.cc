@@ -3,6 +3,7 @@
 // dates and the fleet's filters, and certificates read back with poppler-utils.
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -368,6 +369,40 @@ constexpr const char* kGyroProfile =
     R"({"owner": "Gyro lab", "decision_rule": "guarded",
         "tolerances": {"gyroscope": {"bias_rad_s": 0.01, "scale_factor": 0.005,
                                      "misalignment_rad": 0.005}}})";
+
+// A six-position upload's budget over the wire: the in-run drift and the
+// gyroscope misalignment listed with their bases, the misalignment's bound taken
+// from the form (its contribution scales with it) and kept with the run's
+// options, and a bound out of range refused with the field named.
+TEST_F(LabRecordsTest, SixPositionBudgetsStateTheDriftAndTheGyroMisalignmentBound) {
+  const RunFiles files = Exports(RandomErrorModel(ImuGrade::kMems, 12), 12, "SIM00012");
+  const auto misalignment = [&](const std::string& bound, const std::string& recorded_at) {
+    std::vector<std::pair<std::string, std::string>> fields = {{"recorded_at", recorded_at}};
+    if (!bound.empty()) fields.push_back({"gyro_misalignment_mrad", bound});
+    httplib::Result r = Upload("SIM00012", files, fields);
+    EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+    const json run = r ? Json(r) : json();
+    std::map<std::string, json> by_source;
+    for (const json& c : run["uncertainty"]["budget"]) by_source[c["source"]] = c;
+    EXPECT_TRUE(by_source.count("in_run_drift")) << run["uncertainty"].dump();
+    EXPECT_NE(by_source["in_run_drift"]["basis"].get<std::string>().find("bias random walk"),
+              std::string::npos);
+    return std::pair<json, json>{run, by_source["gyro_misalignment"]};
+  };
+  const auto [default_run, by_default] = misalignment("", "2026-02-01T00:00:00Z");
+  EXPECT_NE(by_default["basis"].get<std::string>().find("+-2 mrad"), std::string::npos)
+      << by_default.dump();
+  const auto [wide_run, wide] = misalignment("5", "2026-02-02T00:00:00Z");
+  EXPECT_EQ(wide_run["inputs"]["options"]["gyro_misalignment_mrad"], 5) << wide_run["inputs"].dump();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(wide["gyroscope"]["bias"][k].get<double>(),
+                2.5 * by_default["gyroscope"]["bias"][k].get<double>(), 1e-15);
+  }
+  httplib::Result bad = Upload("SIM00012", files, {{"gyro_misalignment_mrad", "60"}});
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 422);
+  EXPECT_NE(bad->body.find("gyro_misalignment_mrad"), std::string::npos) << bad->body;
+}
 
 // A device calibrated in six positions and on a rate table, both released, and
 // tested on the table again after its x scale factor moved by 1 %: as found (with
