@@ -319,6 +319,8 @@ std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
     rates.push_back(-r);
   }
   std::vector<SimulatedRateStep> steps;
+  std::optional<Session> session;
+  if (sim.continuous_walk) session.emplace();
   for (int axis = 0; axis < 3; ++axis) {
     const Orientation up{axis, 1};
     double tilt = 0, azimuth = 0;
@@ -340,11 +342,12 @@ std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
       SimulatedRateStep step{up, rate_deg_s, {}};
       step.table = Record(
           imu, earth, sim.rate_hz, static_cast<std::size_t>(std::llround(seconds * sim.rate_hz)),
-          sim.device_id, rng, nullptr, [&](double t) {
+          sim.device_id, rng, session ? &*session : nullptr, [&](double t) {
             const Eigen::Matrix3d turn =
                 Eigen::AngleAxisd(rate_rad_s * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
             return Motion{turn * c_nb0, rate_rad_s * up_body};
           });
+      if (session) step.gyro_walk_mean_rad_s = session->last_mean[1];
       steps.push_back(std::move(step));
     }
   }

@@ -113,6 +113,9 @@ struct RateTableSimulation {
   // normal angle of this deviation about each perpendicular (drawn per axis).
   double rate_error = 0;
   double mount_tilt_sd_deg = 0;
+  // The session as one recording's time: the bias walk goes on from step to step
+  // (steps back to back). Otherwise each step's walk starts from zero.
+  bool continuous_walk = false;
   std::uint64_t seed = 1;
   std::string device_id = "SIM00001";
 };
@@ -120,6 +123,7 @@ struct SimulatedRateStep {
   Orientation axis;   // up along the table axis
   double rate_deg_s;  // commanded, counterclockwise seen from above
   XsensTable table;
+  Eigen::Vector3d gyro_walk_mean_rad_s = Eigen::Vector3d::Zero();  // as SimulatedPose's
 };
 std::vector<SimulatedRateStep> SimulateRateTable(const ImuErrorModel& imu,
                                                  const RateTableSimulation& sim);

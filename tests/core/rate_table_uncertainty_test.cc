@@ -3,6 +3,8 @@
 // are off as the budget assumes, and a Monte Carlo propagation of the same input
 // distributions through the estimator (JCGM 101:2008).
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -40,10 +42,14 @@ UncertaintyInputs Inputs() {
 
 // A MEMS IMU on a table whose rates are off by N(0, kReferencePpm) and whose three
 // mountings are tilted by N(0, kMountingDeg) about each perpendicular.
-Session SimulatedSession(std::uint64_t seed) {
+// With `walk`, the gyroscope's bias walks at that K (rad/s/√s) through the
+// whole session, and the truth is the bias's mean over the turning steps.
+Session SimulatedSession(std::uint64_t seed, std::optional<double> walk = std::nullopt) {
   Session out;
   out.imu = RandomErrorModel(ImuGrade::kMems, seed);
+  if (walk) out.imu.gyro_bias_walk = *walk;
   RateTableSimulation sim;
+  sim.continuous_walk = walk.has_value();
   sim.static_step = false;
   sim.seconds = 24;
   sim.rate_hz = 50;
@@ -52,6 +58,9 @@ Session SimulatedSession(std::uint64_t seed) {
   std::mt19937_64 rng(seed + 13);
   sim.rate_error = std::normal_distribution<double>(0, kReferencePpm * 1e-6)(rng);
   const std::vector<SimulatedRateStep> session = SimulateRateTable(out.imu, sim);
+  for (const SimulatedRateStep& step : session) {
+    out.imu.gyro_bias_rad_s += step.gyro_walk_mean_rad_s / double(session.size());
+  }
   for (std::size_t i = 0; i < session.size(); ++i) {
     out.steps.push_back({testing::SummarizeTable(session[i].table, "step" + std::to_string(i),
                                                  RateStepSummaryOptions({})),
@@ -71,10 +80,12 @@ Session SimulatedSession(std::uint64_t seed) {
 // window 93–97 % is about 2.8 and 3.9 binomial standard deviations either side of
 // 95.45 %. The noise alone, which the fit's standard errors state, leaves the
 // reference's and the mountings' errors out: it must cover far less.
-TEST(RateTableUncertaintyTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessions) {
+class RateTableCoverageTest : public ::testing::TestWithParam<std::optional<double>> {};
+
+TEST_P(RateTableCoverageTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessions) {
   Coverage bias, scale, misalignment, scale_noise_only, misalignment_noise_only;
   for (std::uint64_t seed = 1; seed <= 300; ++seed) {
-    const Session s = SimulatedSession(seed);
+    const Session s = SimulatedSession(seed, GetParam());
     ASSERT_TRUE(s.cal.full && s.budget.gyroscope.scale_factor) << "seed " << seed;
     const RateTableCalibration::Full& f = *s.cal.full;
     const GyroUncertainty& u = s.budget.gyroscope;
@@ -95,11 +106,27 @@ TEST(RateTableUncertaintyTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSess
                                 {"scale factor", scale},
                                 {"misalignment", misalignment}}) {
     EXPECT_GE(c.fraction(), 0.93) << name << ": " << c.inside << " of " << c.total;
-    EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+    // A walk through the session is stated through the Birge ratios, which scale
+    // every parameter alike: the bias's and scale factor's budgets then overstate
+    // (about 100 % and 99 % covered; issue 29 is open on it). Only the lower
+    // bound is held there.
+    if (!GetParam()) EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
   }
-  EXPECT_LT(scale_noise_only.fraction(), 0.8) << scale_noise_only.inside;
-  EXPECT_LT(misalignment_noise_only.fraction(), 0.8) << misalignment_noise_only.inside;
+  if (!GetParam()) {
+    EXPECT_LT(scale_noise_only.fraction(), 0.8) << scale_noise_only.inside;
+    EXPECT_LT(misalignment_noise_only.fraction(), 0.8) << misalignment_noise_only.inside;
+  }
+  std::printf("bias %.1f %%, scale factor %.1f %%, misalignment %.1f %% within U\n",
+              100 * bias.fraction(), 100 * scale.fraction(), 100 * misalignment.fraction());
 }
+
+// Each step's walk from zero (the grade's 3e-6 rad/s/√s), and issue 29's MEMS walk
+// of 3e-5 rad/s/√s going on through the whole session.
+INSTANTIATE_TEST_SUITE_P(Walks, RateTableCoverageTest,
+                         ::testing::Values(std::nullopt, std::optional<double>(3e-5)),
+                         [](const auto& info) {
+                           return std::string(info.param ? "ContinuingWalk" : "WalkPerStep");
+                         });
 
 // JCGM 101 §7: each step's means from N(mean, its standard error), one relative
 // error of every rate from N(0, u_r), each mounting's tilt about each perpendicular
