@@ -314,14 +314,14 @@ UncertaintyContribution GyroMisalignment(const SixPositionCalibration& cal,
                    "cannot estimate, times the horizontal Earth rate (at most %.3g rad/s) the "
                    "other axes read in each pose",
                    in.gyro_misalignment_mrad, horizontal);
-  Eigen::Vector3d scale;
+  if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = Eigen::Vector3d::Zero();
   for (int k = 0; k < 3; ++k) {
-    const Eigen::Vector3d sum = (h[2 * k] + h[2 * k + 1]) / 2;
-    const Eigen::Vector3d split = (h[2 * k] - h[2 * k + 1]) / (2 * cal.earth_rate_up_rad_s);
-    c.gyroscope.bias[k] = u_m * sum.norm();
-    scale[k] = u_m * split.norm();
+    c.gyroscope.bias[k] = u_m * ((h[2 * k] + h[2 * k + 1]) / 2).norm();
+    if (c.gyroscope.scale_factor) {  // reported only where Ω sin φ is far from zero
+      (*c.gyroscope.scale_factor)[k] =
+          u_m * ((h[2 * k] - h[2 * k + 1]) / (2 * cal.earth_rate_up_rad_s)).norm();
+    }
   }
-  if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = scale;
   return c;
 }
 
