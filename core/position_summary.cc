@@ -124,11 +124,13 @@ double StdError(const ChannelPass& pass, double sample_std) {
 // times 3/τ; the levels weighted by their inverse variance, 2σ⁴(τ)/pairs scaled to
 // K², with σ²(τ) from the model (iterated from K² = 0, so that no level's own
 // scatter weights it); and the same with the white noise's weights alone, with
-// its standard deviation. nullopt for a recording too short for 10 samples a batch.
+// its standard deviation. nullopt for a recording too short for 10 samples a
+// batch, or one whose samples never change.
 std::optional<BiasWalkEstimate> EstimateWalk(const ChannelPass& pass, std::size_t rows,
                                          double duration_s) {
   if (rows < kWalkBatches * 10 || pass.differences < 2) return std::nullopt;
   const double white = pass.difference_ss / (2.0 * pass.differences);
+  if (!(white > 0)) return std::nullopt;  // a channel that never changes: nothing to weigh by
   struct Level {
     double tau_s, k2, pairs, white_part;
   };
