@@ -36,7 +36,8 @@ struct ChannelSummary {
   std::optional<double> std_error;     // standard error of the mean
   // A bias random walk's K², (unit)²/s: how fast the bias's variance grows, from
   // the recording's Allan variance at batch lengths T/64 to T/2 less its white
-  // noise. Missing without a sample rate or for fewer than 640 samples.
+  // noise. Missing without a sample rate, for fewer than 640 samples, or for
+  // samples that never change.
   std::optional<BiasWalkEstimate> bias_walk;
 };
 

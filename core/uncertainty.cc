@@ -193,8 +193,8 @@ PosePlacements Placements(const SixPositionCalibration& cal, const PoseVector& l
         timed = false;
       }
     }
-    const double span = start[order[5]] + length[order[5]] - start[order[0]];
     if (timed) {
+      const double span = start[order[5]] + length[order[5]] - start[order[0]];
       return {{WalkCovariance(start.array() - start[order[0]], length)},
               Format("the poses placed by their clock: recorded over %.0f s", span)};
     }
@@ -245,7 +245,8 @@ UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
   }
   // Pooled first (each pose's estimate may be below zero); a walk is counted
   // where the test estimate stands out of the white noise by kWalkDetection of its
-  // standard deviations (0.13 % of tests without a walk count one).
+  // standard deviations (as computed; its real spread is about 1.15 times that, so
+  // about 2 % of channels without a walk count one in six_position_coverage_test).
   std::string undetected;
   for (int ch = 0; ch < kChannelCount; ++ch) {
     if (test[ch] > kWalkDetection * std::sqrt(test_variance[ch]) && k2[ch] > 0) continue;
