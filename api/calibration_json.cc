@@ -199,8 +199,7 @@ json TedaldiJson(const TedaldiTriad& t, const std::string& unit, const char* si_
 
 }  // namespace
 
-json ToJson(const MultiPositionCalibration& cal, const std::string& accel_unit,
-            const std::string& gyro_unit) {
+json ToJson(const MultiPositionCalibration& cal) {
   json intervals = json::array();
   for (const StaticInterval& s : cal.intervals) {
     intervals.push_back({{"start_s", s.start_s},
@@ -217,8 +216,8 @@ json ToJson(const MultiPositionCalibration& cal, const std::string& accel_unit,
           {"threshold_multiple", cal.threshold_multiple},
           {"init_variance_norm", cal.init_variance_norm},
           {"distinct_orientations", cal.distinct_orientations},
-          {"accelerometer", TedaldiJson(cal.accelerometer, accel_unit, "m/s2", false)},
-          {"gyroscope", TedaldiJson(cal.gyroscope, gyro_unit, "rad/s", true)},
+          {"accelerometer", TedaldiJson(cal.accelerometer, cal.accel_unit(), "m/s2", false)},
+          {"gyroscope", TedaldiJson(cal.gyroscope, cal.gyro_unit(), "rad/s", true)},
           {"intervals", intervals}};
 }
 

@@ -23,8 +23,7 @@ nlohmann::json ToJson(const SixPositionCalibration& calibration);
 // reading's unit per SI unit) and correction {matrix C = T K, offset b}, plus the
 // paper's own parameters under `tedaldi` {t, k, b, angles}, and the intervals.
 // `accel_unit` and `gyro_unit` name the readings' units ("counts", "m/s2", ...).
-nlohmann::json ToJson(const MultiPositionCalibration& calibration, const std::string& accel_unit,
-                      const std::string& gyro_unit);
+nlohmann::json ToJson(const MultiPositionCalibration& calibration);
 
 // differences[] {from_run, to_run, accelerometer {bias, scale_factor}, gyroscope {...}}
 // and repeatability {accelerometer {bias_std, scale_factor_std, ...}, gyroscope {...}}.

@@ -14,12 +14,6 @@ namespace {
 using nlohmann::json;
 using Type = FieldSpec::Type;
 
-std::string Shortest(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
 std::string Names(const std::vector<const FieldSpec*>& specs) {
   std::string list;
   for (const FieldSpec* f : specs) list += (list.empty() ? "" : ", ") + std::string(f->name);
@@ -28,13 +22,22 @@ std::string Names(const std::vector<const FieldSpec*>& specs) {
 
 }  // namespace
 
+std::string FlagOf(std::string_view field_name) {
+  std::string flag = "--" + std::string(field_name);
+  std::replace(flag.begin(), flag.end(), '_', '-');
+  return flag;
+}
+
+std::string FieldNumber(double value) { return text::Format("%.10g", value); }
+
 const std::vector<FieldSpec>& CommonFields() {
   static const std::vector<FieldSpec> fields = {
-      {.name = "kind", .type = Type::kText, .max_bytes = 64},
-      {.name = "recorded_at", .type = Type::kTime},
-      {.name = "operator", .type = Type::kText, .max_bytes = 256},
-      {.name = "rig", .type = Type::kText, .max_bytes = 256},
-      {.name = "notes", .type = Type::kText, .max_bytes = 4096},
+      {.name = "kind", .type = Type::kText, .max_bytes = 64, .help = "the kind of run"},
+      {.name = "recorded_at", .type = Type::kTime,
+       .help = "when the test was made, RFC 3339 (default: the upload's time)"},
+      {.name = "operator", .type = Type::kText, .max_bytes = 256, .help = "who made the test"},
+      {.name = "rig", .type = Type::kText, .max_bytes = 256, .help = "the fixture or table used"},
+      {.name = "notes", .type = Type::kText, .max_bytes = 4096, .help = "free text kept with the run"},
   };
   return fields;
 }
@@ -72,10 +75,7 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
       } else {
         v = value.get<double>();
       }
-      if (!(v >= f.min && v <= f.max)) {
-        return Status::InvalidInput(where + ": " + Shortest(v) + " is outside " + Shortest(f.min) +
-                                    " to " + Shortest(f.max));
-      }
+      if (Status s = CheckBounds(f.name, v, f.bounds); !s.ok()) return s;
       out.values_[std::string(f.name)] = v;
       continue;
     }

@@ -2,7 +2,9 @@
 // /v1/calibrate), read the same way from both of its forms: the parts of a
 // multipart/form-data body that have no filename, and the members of an
 // application/json body. Each field has a type and, for numbers, bounds; nothing
-// outside them reaches a kind.
+// outside them reaches a kind. The command line's `imucal run KIND` reads its
+// flags as the same fields (FlagOf), so a value gets the same verdict and the same
+// words from both.
 #pragma once
 
 #include <cstddef>
@@ -14,18 +16,29 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/option_bounds.h"
 #include "core/status.h"
 
 namespace imucal {
 
+// One option field of a kind: its name, type and bounds (the bounds are core's,
+// which its options' Check() holds them to), and what a user reads about it.
 struct FieldSpec {
   enum class Type { kNumber, kText, kChoice, kTime };
   std::string_view name;
   Type type = Type::kText;
-  double min = 0, max = 0;                // kNumber: the value must lie in [min, max]
+  Bounds bounds = {};                          // kNumber: checked by CheckBounds
   std::vector<std::string_view> choices = {};  // kChoice: the value must be one of these
-  std::size_t max_bytes = 256;            // kText
+  std::size_t max_bytes = 256;                 // kText
+  std::string_view unit = {};                  // kNumber: "deg", "m", "m/s2", ...
+  std::string default_value = {};              // as a form spells it; empty: none, or see help
+  std::string_view help = {};                  // one line
 };
+
+// The command-line flag of a field: "--height-m" for height_m.
+std::string FlagOf(std::string_view field_name);
+// A number as fields spell it: the shortest of up to 10 significant digits.
+std::string FieldNumber(double value);
 
 // The fields every kind takes: kind, recorded_at (RFC 3339), operator, rig, notes.
 const std::vector<FieldSpec>& CommonFields();

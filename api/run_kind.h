@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -16,8 +17,13 @@
 #include "api/lab_record.h"
 #include "api/run_fields.h"
 #include "api/store.h"
+#include "core/allan.h"
+#include "core/multi_position.h"
 #include "core/position_summary.h"
+#include "core/rate_table.h"
 #include "core/run_to_run.h"
+#include "core/six_position.h"
+#include "core/thermal.h"
 
 namespace imucal {
 
@@ -30,7 +36,13 @@ struct RunInputs {
   LabContextSource lab = nullptr;          // for a kind that keeps a lab record; empty: none
 };
 
+// A kind's result as core computed it, one alternative per kind: what a front end
+// renders besides the document (the command line's report).
+using KindResult = std::variant<SixPositionCalibration, RecordingAllan, RateTableCalibration,
+                                MultiPositionCalibration, ThermalCalibration>;
+
 struct ComputedRun {
+  KindResult result;
   nlohmann::json document;  // the calibration object, with "kind" and "mode"
   // The options that determined it, with the defaults that were applied: stored
   // with the run (inputs.options) and part of its content hash.
@@ -50,6 +62,8 @@ class RunKind {
 
   virtual std::string_view name() const = 0;
   virtual std::string_view description() const = 0;  // for messages: "six-position"
+  // The recordings it takes, one line for help texts.
+  virtual std::string_view recordings() const = 0;
 
   // The option fields this kind takes besides the common ones (CommonFields()).
   virtual const std::vector<FieldSpec>& fields() const = 0;

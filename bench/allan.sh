@@ -12,7 +12,7 @@ python=/usr/bin/python3   # Debian's, which has python3-numpy and python3-pandas
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-"$build/cli/imucal" simulate --kind static --out "$work" --seconds 10800 --rate-hz 100 \
+"$build/cli/imucal" simulate --kind allan --out "$work" --seconds 10800 --rate-hz 100 \
   --gyro-n 1e-4 --gyro-b 2e-5 --gyro-k 1e-6 >/dev/null
 file="$work/static.txt"
 du -h "$file" | awk '{print "data: " $1 ", 1080000 samples x 6 channels"}'

@@ -13,7 +13,7 @@ port=18735
 pid=
 imucald="$build/server/imucald"
 trap 'kill "$pid" 2>/dev/null || true; wait "$pid" 2>/dev/null || true; rm -rf "$work"' EXIT
-"$build/cli/imucal" simulate --kind static --out "$work" --seconds "$seconds" --rate-hz 100 \
+"$build/cli/imucal" simulate --kind allan --out "$work" --seconds "$seconds" --rate-hz 100 \
   --device-id 03700001 >/dev/null
 du -h "$work/static.txt" | awk '{print "recording: " $1}'
 key=$("$imucald" keys add --db "$work/s.db" --scope write 2>/dev/null)

@@ -1,9 +1,7 @@
 # imucal: the offline command-line tool.
 add_executable(imucal
-  allan.cc
   apply.cc
   args.cc
-  calibrate.cc
   drift.cc
   export.cc
   file_io.cc
@@ -11,8 +9,8 @@ add_executable(imucal
   multipos.cc
   ratetable.cc
   report.cc
+  run.cc
   simulate.cc
-  thermal.cc
 )
 # The offline tool links the core and the JSON mapping only: no HTTP, no TLS.
 target_link_libraries(imucal PRIVATE imucal_json)

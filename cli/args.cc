@@ -12,7 +12,7 @@ int Fail(const char* command, const std::string& message, int code) {
   return code;
 }
 
-Result<Args> Args::Parse(int argc, char** argv, int first, std::initializer_list<FlagSpec> flags) {
+Result<Args> Args::Parse(int argc, char** argv, int first, const std::vector<FlagSpec>& flags) {
   Args args;
   for (int i = first; i < argc; ++i) {
     const std::string_view arg = argv[i];

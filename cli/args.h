@@ -2,7 +2,6 @@
 // and their error reporting.
 #pragma once
 
-#include <initializer_list>
 #include <map>
 #include <optional>
 #include <string>
@@ -15,14 +14,14 @@
 namespace imucal::cli {
 
 struct FlagSpec {
-  std::string_view name;  // without the leading "--"
+  std::string name;  // without the leading "--"
   bool takes_value;
 };
 
 class Args {
  public:
   // Parses argv[first..argc); flags not in `flags` are errors.
-  static Result<Args> Parse(int argc, char** argv, int first, std::initializer_list<FlagSpec> flags);
+  static Result<Args> Parse(int argc, char** argv, int first, const std::vector<FlagSpec>& flags);
 
   bool Has(std::string_view name) const { return values_.count(std::string(name)) > 0; }
   // The flag's value; the last one when it was given more than once.

@@ -6,14 +6,13 @@
 
 namespace imucal::cli {
 
-int Calibrate(int argc, char** argv);
+// imucal run KIND ...: argv[0] is the kind (cli/run.cc).
+int Run(int argc, char** argv);
 int Drift(int argc, char** argv);
 int Apply(int argc, char** argv);
 int Simulate(int argc, char** argv);
-int Allan(int argc, char** argv);
 int RateTable(int argc, char** argv);
 int MultiPosition(int argc, char** argv);
-int Thermal(int argc, char** argv);
 int Export(int argc, char** argv);
 // Runs imucal-upload, installed beside imucal, with the same arguments.
 int Upload(int argc, char** argv);

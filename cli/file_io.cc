@@ -39,13 +39,14 @@ InputFile::~InputFile() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-Status InputFile::Read(const std::function<Status(std::string_view piece)>& consume) {
+Status InputFile::Read(const std::function<Status(std::string_view piece)>& consume) const {
   const std::unique_ptr<char[]> buffer(new char[kPieceBytes]);
-  while (true) {
-    const ssize_t n = ::read(fd_, buffer.get(), kPieceBytes);
+  for (off_t offset = 0;;) {
+    const ssize_t n = ::pread(fd_, buffer.get(), kPieceBytes, offset);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) return Status::InvalidInput(path_ + ": cannot read: " + std::strerror(errno));
     if (n == 0) return Status::Ok();
+    offset += n;
     if (Status s = consume(std::string_view(buffer.get(), static_cast<std::size_t>(n))); !s.ok()) {
       return s;
     }

@@ -22,8 +22,9 @@ class InputFile {
   ~InputFile();
 
   std::size_t size() const { return size_; }
-  // Errors name the path; the first error `consume` returns ends the reading.
-  Status Read(const std::function<Status(std::string_view piece)>& consume);
+  // From the start at every call. Errors name the path; the first error `consume`
+  // returns ends the reading.
+  Status Read(const std::function<Status(std::string_view piece)>& consume) const;
 
  private:
   InputFile(std::string path, int fd, std::size_t size)

@@ -10,8 +10,10 @@
 #include <iostream>
 #include <string>
 
+#include "api/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "cli/run.h"
 
 namespace imucal::cli {
 
@@ -32,12 +34,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: imucal COMMAND [flags] ...\n"
-    "  calibrate  six-position calibration of six recordings (Xsens text or CSV)\n"
+    "  run        a run of any kind (six_position, allan, rate_table, multi_position,\n"
+    "             thermal) on recordings, as the service computes an upload of them\n"
+    "  calibrate  imucal run six_position: six-position calibration of six recordings\n"
+    "  allan      imucal run allan: Allan deviation and noise terms of a static recording\n"
+    "  ratetable  imucal run rate_table, the steps given as --step FILE:AXIS:RATE_DEG_S\n"
+    "  multipos   imucal run multi_position, the files given as --accel and --gyro\n"
+    "  thermal    imucal run thermal: each bias's change with temperature, from a warm-up\n"
     "  drift      run-to-run statistics over saved calibrate --json results\n"
-    "  allan      Allan deviation and noise terms (N, B, K) of a long static recording\n"
-    "  ratetable  gyroscope calibration from rate-table recordings\n"
-    "  multipos   multi-position calibration of one continuous recording (imu_tk's method)\n"
-    "  thermal    each bias's change with temperature, from one still warm-up\n"
     "  apply      correct a recording with a saved calibration\n"
     "  export     a saved calibration as PX4 or ArduPilot parameters, or Kalibr's imu.yaml\n"
     "  simulate   write simulated recordings with known errors\n"
@@ -61,13 +65,14 @@ int main(int argc, char** argv) {
     std::cout << kUsage << "\n";
     return 0;
   }
-  if (command == "calibrate") return Calibrate(argc - 2, argv + 2);
-  if (command == "drift") return Drift(argc - 2, argv + 2);
-  if (command == "apply") return Apply(argc - 2, argv + 2);
-  if (command == "allan") return Allan(argc - 2, argv + 2);
+  if (command == "run") return Run(argc - 2, argv + 2);
+  if (command == "calibrate") return RunKindCommand("calibrate", imucal::SixPositionKind(), argc - 2, argv + 2);
+  if (command == "allan") return RunKindCommand("allan", imucal::AllanKind(), argc - 2, argv + 2);
+  if (command == "thermal") return RunKindCommand("thermal", imucal::ThermalKind(), argc - 2, argv + 2);
   if (command == "ratetable") return RateTable(argc - 2, argv + 2);
   if (command == "multipos") return MultiPosition(argc - 2, argv + 2);
-  if (command == "thermal") return Thermal(argc - 2, argv + 2);
+  if (command == "drift") return Drift(argc - 2, argv + 2);
+  if (command == "apply") return Apply(argc - 2, argv + 2);
   if (command == "export") return Export(argc - 2, argv + 2);
   if (command == "simulate") return Simulate(argc - 2, argv + 2);
   if (command == "upload") return Upload(argc - 2, argv + 2);

@@ -1,29 +1,27 @@
-// imucal ratetable: gyroscope calibration from rate-table recordings.
+// imucal ratetable: imucal run rate_table with the steps given as --step FILE:AXIS:RATE
+// or a manifest file.
 #include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
 
-#include "api/noise_json.h"
 #include "api/rate_table_manifest.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
-#include "cli/report.h"
-#include "core/rate_table.h"
+#include "cli/run.h"
 #include "core/text_scan.h"
 
 namespace imucal::cli {
 namespace {
 
-constexpr const char* kRateTableUsage =
-    "usage: imucal ratetable (--step FILE:AXIS:RATE_DEG_S [--step ...] | --manifest FILE)\n"
-    "                        [--latitude-deg X] [--gyro-unit rad/s|deg/s] [--accel-unit m/s2|g]\n"
-    "                        [--outlier-threshold Z] [--json]\n"
-    "  AXIS: the IMU axis pointing up along the table axis (+x..-z); RATE_DEG_S: the\n"
+constexpr const char* kStepsUsage =
+    "(--step FILE:AXIS:RATE_DEG_S [--step ...] | --manifest FILE)\n"
+    "  --step: AXIS the IMU axis pointing up along the table axis (+x..-z); RATE_DEG_S the\n"
     "  commanded rate, positive counterclockwise seen from above, 0 for a static step.\n"
-    "  --manifest: a JSON array of {file, axis, rate_deg_s} (as imucal simulate --kind\n"
-    "  rate_table writes), its files found beside it.";
+    "  --manifest: a file holding a JSON array of {file, axis, rate_deg_s} (as imucal\n"
+    "  simulate --kind rate_table writes), its files found beside it. (imucal run\n"
+    "  rate_table takes the array itself as --manifest, and the files as arguments.)";
 
 struct StepArg {
   std::string path;
@@ -73,20 +71,19 @@ Result<std::vector<StepArg>> ReadManifest(const std::string& path) {
 }  // namespace
 
 int RateTable(int argc, char** argv) {
-  Result<Args> args = Args::Parse(argc, argv, 0,
-                                  {{"step", true}, {"manifest", true}, {"latitude-deg", true}, {"gyro-unit", true},
-                                   {"accel-unit", true}, {"outlier-threshold", true},
-                                   {"json", false}, {"help", false}});
-  if (!args.ok()) return Fail("ratetable", args.status().message() + "\n" + kRateTableUsage, 2);
+  const RunKind& kind = RateTableKind();
+  const OwnFields own = {"manifest"};
+  Result<Args> args =
+      Args::Parse(argc, argv, 0, KindFlags(kind, {{"step", true}, {"manifest", true}}, own));
+  const std::string usage = KindUsage("ratetable", kind, kStepsUsage, own);
+  if (!args.ok()) return Fail("ratetable", args.status().message() + "\n" + usage, 2);
   if (args->Has("help")) {
-    std::cout << kRateTableUsage << "\n";
+    std::cout << usage << "\n";
     return 0;
   }
   if (!args->positional().empty()) {
-    return Fail("ratetable",
-                std::string("give the recordings with --step FILE:AXIS:RATE_DEG_S or --manifest "
-                            "FILE\n") + kRateTableUsage,
-                2);
+    return Fail("ratetable", "give the recordings with --step FILE:AXIS:RATE_DEG_S or "
+                             "--manifest FILE\n" + usage, 2);
   }
   std::vector<StepArg> step_args;
   for (const std::string& s : args->All("step")) {
@@ -100,35 +97,17 @@ int RateTable(int argc, char** argv) {
     if (!listed.ok()) return Fail("ratetable", listed.status().message(), 2);
     step_args = std::move(listed.value());
   }
-  if (step_args.empty()) return Fail("ratetable", std::string("no steps\n") + kRateTableUsage, 2);
-  RateTableOptions options;
-  SummaryOptions summary;
-  Result<InputUnits> units = args->Units();
-  Result<double> latitude = args->Number("latitude-deg", options.latitude_deg);
-  Result<double> threshold = args->Number("outlier-threshold", summary.outlier_threshold);
-  for (const Status& s : {units.status(), latitude.status(), threshold.status()}) {
-    if (!s.ok()) return Fail("ratetable", s.message(), 2);
+  if (step_args.empty()) return Fail("ratetable", "no steps\n" + usage, 2);
+  // The steps as the kind's manifest field, naming each file as an upload does.
+  nlohmann::json manifest = nlohmann::json::array();
+  std::vector<std::string> files;
+  for (const StepArg& step : step_args) {
+    manifest.push_back({{"file", std::filesystem::path(step.path).filename().string()},
+                        {"axis", Name(step.axis)},
+                        {"rate_deg_s", step.rate_deg_s}});
+    files.push_back(step.path);
   }
-  options.latitude_deg = *latitude;
-  summary.outlier_threshold = *threshold;
-
-  Result<std::vector<PositionSummary>> summaries = SummarizeRecordings(
-      step_args.size(),
-      [&](std::size_t i, ReadColumns columns) { return ReadRecording(step_args[i].path, *units, columns); },
-      RateStepSummaryOptions(summary));
-  if (!summaries.ok()) return Fail("ratetable", summaries.status().message());
-  std::vector<RateStep> steps;
-  for (std::size_t i = 0; i < step_args.size(); ++i) {
-    steps.push_back({(*summaries)[i], step_args[i].axis, step_args[i].rate_deg_s * kRadPerDeg});
-  }
-  Result<RateTableCalibration> cal = CalibrateRateTable(steps, options);
-  if (!cal.ok()) return Fail("ratetable", cal.status().message());
-  if (args->Has("json")) {
-    std::cout << ToJson(*cal, options.latitude_deg).dump(2) << "\n";
-  } else {
-    std::cout << Report(*cal);
-  }
-  return 0;
+  return RunOnFiles("ratetable", kind, *args, {{"manifest", manifest.dump()}}, files);
 }
 
 }  // namespace imucal::cli

@@ -225,8 +225,8 @@ std::string Report(const RateTableCalibration& cal) {
   return out;
 }
 
-std::string Report(const MultiPositionCalibration& cal, const std::string& accel_unit,
-                   const std::string& gyro_unit) {
+std::string Report(const MultiPositionCalibration& cal) {
+  const std::string accel_unit = cal.accel_unit(), gyro_unit = cal.gyro_unit();
   std::string out;
   Add(&out, "imucal multi-position calibration (Tedaldi, Pretto, Menegatti 2014)\n");
   Add(&out, "gravity %.6f m/s2; %zu static intervals, %d distinct orientations; threshold %g x "

@@ -16,8 +16,7 @@ std::string Report(const SixPositionCalibration& calibration);
 std::string Report(const RunToRun& drift);
 std::string Report(const RecordingAllan& allan);
 std::string Report(const RateTableCalibration& calibration);
-std::string Report(const MultiPositionCalibration& calibration, const std::string& accel_unit,
-                   const std::string& gyro_unit);
+std::string Report(const MultiPositionCalibration& calibration);
 std::string Report(const ThermalCalibration& calibration);
 
 }  // namespace imucal::cli

@@ -20,7 +20,7 @@ namespace imucal::cli {
 namespace {
 
 constexpr const char* kSimulateUsage =
-    "usage: imucal simulate --out DIR [--kind six_position|static|rate_table|multi_position|thermal]\n"
+    "usage: imucal simulate --out DIR [--kind six_position|allan|rate_table|multi_position|thermal]\n"
     "                       [--seed N] [--unit U]\n"
     "                       [--seconds S] [--rate-hz R] [--grade mems|tactical]\n"
     "                       [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
@@ -32,7 +32,7 @@ constexpr const char* kSimulateUsage =
     "                       [--poses N] [--counts] [--order N] [--temperature-c T]\n"
     "six_position (default): six Xsens text exports, one per pose (--seconds each, 60), with\n"
     "  --temperature-c a Temperature column and the biases moved to that temperature;\n"
-    "static: one recording (--seconds, default 10800) with the noise figures N (unit/sqrt(Hz)),\n"
+    "allan: one static recording (--seconds, default 10800) with the noise figures N (unit/sqrt(Hz)),\n"
     "  B (unit) and K (unit/sqrt(s)) in SI, the grade's where not given;\n"
     "rate_table: for +x, +y, +z up, a static step and each rate both ways (--seconds per step,\n"
     "  default 36, rounded to whole turns), and manifest.json for imucal ratetable / upload;\n"
@@ -82,13 +82,18 @@ int Simulate(int argc, char** argv) {
   const std::optional<std::string> out = args->Get("out");
   if (!out || !args->positional().empty()) return Fail("simulate", kSimulateUsage, 2);
 
-  const std::string kind = args->Get("kind").value_or("six_position");
-  if (kind != "six_position" && kind != "static" && kind != "rate_table" &&
+  std::string kind = args->Get("kind").value_or("six_position");
+  if (kind == "static") {
+    std::cerr << "imucal simulate: note: --kind static is now called --kind allan, as the kind "
+                 "of run it is for\n";
+    kind = "allan";
+  }
+  if (kind != "six_position" && kind != "allan" && kind != "rate_table" &&
       kind != "multi_position" && kind != "thermal") {
-    return Fail("simulate", "--kind must be six_position, static, rate_table, multi_position or thermal", 2);
+    return Fail("simulate", "--kind must be six_position, allan, rate_table, multi_position or thermal", 2);
   }
   SixPositionSimulation sim;
-  const double default_seconds = kind == "static"           ? StaticSimulation{}.seconds
+  const double default_seconds = kind == "allan"            ? StaticSimulation{}.seconds
                                  : kind == "rate_table"     ? RateTableSimulation{}.seconds
                                  : kind == "multi_position" ? 600
                                  : kind == "thermal"        ? ThermalSimulation{}.seconds
@@ -190,7 +195,7 @@ int Simulate(int argc, char** argv) {
       files[Name(poses[i].orientation)] = prefix + name;
     }
     written = poses.size();
-  } else if (kind == "static") {
+  } else if (kind == "allan") {
     imu.spike_probability = 0;  // the noise figures alone
     StaticSimulation st;
     st.seconds = sim.seconds;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/http.h"
+#include "api/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
@@ -23,16 +24,10 @@ namespace {
 
 constexpr const char* kUploadUsage =
     "usage: imucal upload --server URL [--key KEY] [--device SERIAL] [--kind KIND]\n"
-    "                     [--mode standard|seed] [--latitude-deg X] [--height-m H]\n"
-    "                     [--gravity-m-s2 G] [--gyro-unit rad/s|deg/s|counts]\n"
-    "                     [--accel-unit m/s2|g|counts] [--outlier-threshold Z]\n"
-    "                     [--manifest FILE] [--rate-hz R] [--accel-file NAME] [--gyro-file NAME]\n"
-    "                     [--init-static-s S] [--order 1..5|auto] [--reference-temperature-c T]\n"
-    "                     [--temperature-lag-s S] [--bin-width-c W] [--recorded-at RFC3339]\n"
-    "                     [--operator NAME] [--rig NAME] [--notes TEXT] [--retries N] [--json]\n"
-    "                     FILE...\n"
-    "KIND: six_position (default), allan, rate_table, multi_position, thermal; the server says\n"
-    "which fields a kind takes. The key may come from IMUCAL_KEY instead (keeps it out\n"
+    "                     [--manifest FILE] [--FIELD VALUE ...] [--retries N] [--json] FILE...\n"
+    "KIND: six_position (default), allan, rate_table, multi_position, thermal. Each\n"
+    "--FIELD is one of the kind's fields, as 'imucal run KIND --help' lists them; the\n"
+    "server checks them. The key may come from IMUCAL_KEY instead (keeps it out\n"
     "of the process list); the device defaults to the files' DeviceId header; a\n"
     "rate-table run's --manifest (JSON [{file, axis, rate_deg_s}], as imucal simulate\n"
     "writes) names its recordings, found beside it when no FILE is given. An upload the\n"
@@ -40,16 +35,22 @@ constexpr const char* kUploadUsage =
     "times (default 4), after its Retry-After or 1, 2, 4.. s: the server stores one run\n"
     "per content, so a repeat never stores twice";
 
-// Flag name and the form field it becomes.
-constexpr std::pair<const char*, const char*> kFieldFlags[] = {
-    {"mode", "mode"},           {"latitude-deg", "latitude_deg"}, {"height-m", "height_m"},
-    {"gravity-m-s2", "gravity_m_s2"}, {"gyro-unit", "gyro_unit"}, {"accel-unit", "accel_unit"},
-    {"outlier-threshold", "outlier_threshold"}, {"recorded-at", "recorded_at"},
-    {"operator", "operator"},   {"rig", "rig"},                   {"notes", "notes"},
-    {"kind", "kind"},           {"rate-hz", "rate_hz"},           {"accel-file", "accel_file"},
-    {"gyro-file", "gyro_file"}, {"init-static-s", "init_static_s"},
-    {"order", "order"},         {"reference-temperature-c", "reference_temperature_c"},
-    {"temperature-lag-s", "temperature_lag_s"}, {"bin-width-c", "bin_width_c"}};
+// Every field of every kind (the tables of api/kinds/), as its flag's name and the
+// field it becomes; the manifest is a file here (--manifest FILE), sent as text.
+std::vector<std::pair<std::string, std::string>> FieldFlags() {
+  std::vector<std::pair<std::string, std::string>> flags;
+  const auto add = [&](const FieldSpec& f) {
+    const std::string field(f.name);
+    const bool known = std::any_of(flags.begin(), flags.end(),
+                                   [&](const auto& flag) { return flag.second == field; });
+    if (!known && field != "manifest") flags.emplace_back(FlagOf(field).substr(2), field);
+  };
+  for (const FieldSpec& f : CommonFields()) add(f);
+  for (const RunKind* kind : RunKinds()) {
+    for (const FieldSpec& f : kind->fields()) add(f);
+  }
+  return flags;
+}
 
 // What a failed exchange means to someone at the keyboard.
 std::string Unreachable(const std::string& server, httplib::Error error) {
@@ -93,17 +94,12 @@ std::string BaseName(const std::string& path) {
 }  // namespace
 
 int Upload(int argc, char** argv) {
-  Result<Args> args = Args::Parse(
-      argc, argv, 0,
-      {{"server", true}, {"key", true}, {"device", true}, {"mode", true}, {"latitude-deg", true},
-       {"height-m", true}, {"gravity-m-s2", true}, {"gyro-unit", true}, {"accel-unit", true},
-       {"outlier-threshold", true}, {"recorded-at", true}, {"operator", true}, {"rig", true},
-       {"notes", true}, {"kind", true}, {"manifest", true}, {"rate-hz", true},
-       {"accel-file", true}, {"gyro-file", true}, {"init-static-s", true}, {"retries", true},
-       {"order", true}, {"reference-temperature-c", true}, {"temperature-lag-s", true},
-       {"bin-width-c", true},
-       {"json", false},
-       {"help", false}});
+  const std::vector<std::pair<std::string, std::string>> field_flags = FieldFlags();
+  std::vector<FlagSpec> flags = {{"server", true}, {"key", true}, {"device", true},
+                                 {"manifest", true}, {"retries", true}, {"json", false},
+                                 {"help", false}};
+  for (const auto& [flag, field] : field_flags) flags.push_back({flag, true});
+  Result<Args> args = Args::Parse(argc, argv, 0, flags);
   if (!args.ok()) return Fail("upload", args.status().message() + "\n" + kUploadUsage, 2);
   if (args->Has("help")) {
     std::cout << kUploadUsage << "\n";
@@ -164,7 +160,7 @@ int Upload(int argc, char** argv) {
     }
     device = first->device_id;
   }
-  for (const auto& [flag, field] : kFieldFlags) {
+  for (const auto& [flag, field] : field_flags) {
     if (auto v = args->Get(flag)) items.push_back({field, *v, "", ""});
   }
   if (manifest) items.push_back({"manifest", *manifest, "", ""});

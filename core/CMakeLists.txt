@@ -6,6 +6,7 @@ add_library(imucal_core
   correction.cc
   earth.cc
   multi_position.cc
+  option_bounds.cc
   outliers.cc
   rate_table.cc
   position_summary.cc

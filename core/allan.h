@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/option_bounds.h"
 #include "core/recording.h"
 #include "core/status.h"
 
@@ -104,5 +105,9 @@ Result<RecordingAllan> AnalyzeRecordingAllan(Recording recording, double tau0_s)
 // step of its time column. Errors when it has neither, or its time column does not
 // increase.
 Result<double> SampleInterval(const Recording& recording);
+
+// The sample rates a recording's rate may be given at (rate_hz), when its header
+// has none.
+inline constexpr Bounds kSampleRateBounds{0.001, 100000};
 
 }  // namespace imucal

@@ -193,9 +193,15 @@ std::vector<double> StdErrors(const LeastSquaresFit& fit) {
 
 }  // namespace
 
+Status MultiPositionOptions::Check() const {
+  if (Status s = CheckBounds("gravity_m_s2", gravity_m_s2, kGravityBounds); !s.ok()) return s;
+  return CheckBounds("init_static_s", init_static_s, kInitStaticBounds);
+}
+
 Result<MultiPositionCalibration> CalibrateMultiPosition(const TriaxialSeries& accel,
                                                         const TriaxialSeries& gyro,
                                                         const MultiPositionOptions& options) {
+  if (Status s = options.Check(); !s.ok()) return s;
   if (accel.size() < 100 || gyro.size() < 100) {
     return Status::InvalidInput("a multi-position recording needs at least 100 samples of each "
                                 "sensor");
@@ -231,6 +237,8 @@ Result<MultiPositionCalibration> CalibrateMultiPosition(const TriaxialSeries& ac
   }
   MultiPositionCalibration out;
   out.gravity_m_s2 = options.gravity_m_s2;
+  out.accel_in_si = options.accel_in_si;
+  out.gyro_in_si = options.gyro_in_si;
   out.init_variance_norm = VarianceNorm(accel, 0, init_end);
   const auto half = static_cast<std::size_t>(std::max(1.0, std::round(options.window_s / dt / 2)));
   const std::vector<double> sigma = SlidingVarianceNorm(accel, half);

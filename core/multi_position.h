@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "core/correction.h"
+#include "core/option_bounds.h"
 #include "core/status.h"
 #include "core/triaxial_reader.h"
 #include "core/units.h"
@@ -32,6 +33,7 @@ struct MultiPositionOptions {
   // measured value). The default is standard gravity, which is no site's; imu_tk's
   // own default, 9.81, is neither.
   double gravity_m_s2 = kStandardGravity_m_s2;
+  static constexpr Bounds kInitStaticBounds{1, 3600};
   double init_static_s = 50;    // the still period the recording starts with
   double window_s = 2;          // sliding window of the static detector
   double min_interval_s = 2;    // a static interval shorter than this is not used
@@ -42,6 +44,8 @@ struct MultiPositionOptions {
   // counts, whose scale the fit finds.
   bool accel_in_si = false;
   bool gyro_in_si = false;
+
+  Status Check() const;  // gravity_m_s2 and init_static_s within their bounds
 };
 
 struct StaticInterval {
@@ -74,6 +78,11 @@ struct MultiPositionCalibration {
   double threshold_multiple = 0;  // of the initial static variance, chosen by residual
   double init_variance_norm = 0;  // ‖(σ²x, σ²y, σ²z)‖ of the accelerometer, input unit²
   double gravity_m_s2 = 0;
+  bool accel_in_si = false, gyro_in_si = false;  // the options': else ADC counts
+
+  // The unit of each model's input: "m/s2" and "rad/s", or "counts".
+  std::string accel_unit() const { return accel_in_si ? "m/s2" : "counts"; }
+  std::string gyro_unit() const { return gyro_in_si ? "rad/s" : "counts"; }
 };
 
 // Errors: a recording shorter than the initial static period plus a pose, an

@@ -189,11 +189,12 @@ Eigen::Vector3d PositionSummary::gyro_mean() const {
   return {channels[3].mean, channels[4].mean, channels[5].mean};
 }
 
+Status SummaryOptions::Check() const {
+  return CheckBounds("outlier_threshold", outlier_threshold, kOutlierThresholdBounds);
+}
+
 Result<PositionSummary> SummarizePosition(const Recording& rec, const SummaryOptions& options) {
-  if (!(options.outlier_threshold >= 0)) {
-    return Status::InvalidInput("outlier_threshold " + std::to_string(options.outlier_threshold) +
-                                " must be >= 0 (0 turns the filter off)");
-  }
+  if (Status s = options.Check(); !s.ok()) return s;
   PositionSummary summary;
   summary.file = rec.source;
   summary.device_id = rec.device_id;
@@ -352,7 +353,9 @@ Result<std::vector<PositionSummary>> SummarizeRecordings(const std::vector<Recor
   Result<std::vector<PositionSummary>> summaries = SummarizeRecordings(
       inputs.size(),
       [&](std::size_t i, ReadColumns columns) {
-        return ReadXsensText(inputs[i].text, inputs[i].name, units, columns);
+        return inputs[i].ReadWith([&](std::size_t size) {
+          return XsensTextReader(inputs[i].name, units, columns, size);
+        });
       },
       options);
   if (!summaries.ok()) return summaries;

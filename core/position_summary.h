@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "core/option_bounds.h"
 #include "core/orientation.h"
 #include "core/recording.h"
 #include "core/status.h"
@@ -62,12 +63,15 @@ struct PositionSummary {
 };
 
 struct SummaryOptions {
-  double outlier_threshold = 2.5;       // Z-score limit of the seed; <= 0 disables
+  static constexpr Bounds kOutlierThresholdBounds{0, 100};
+  double outlier_threshold = 2.5;       // Z-score limit of the seed; 0 disables
   std::size_t min_samples = 10;         // kept samples needed in every channel
   double max_motion_deg = 2.0;          // largest change of the gravity direction
   double max_rate_rad_s = 0.1;          // largest mean rate over any window
   double max_accel_norm_std_m_s2 = 0.5; // largest spread of |f| (shaking)
   double min_temperature_c = -60, max_temperature_c = 130;  // plausible IMU temperatures
+
+  Status Check() const;  // outlier_threshold within its bounds
 };
 
 // Filters each channel (ZScoreFilter), averages it, and rejects a recording that
@@ -91,11 +95,29 @@ Result<PositionSummary> SummarizePosition(const Recording& recording,
 // (kInvalidInput) name the file (or positions[i]) and the field.
 Status CheckSummary(const PositionSummary& summary, const SummaryOptions& options);
 
-// One recording's text as handed to core, with the pose a client says it is.
+// One recording's text as handed to core, with the pose a client says it is: held
+// in memory (the service's uploads), or read piece by piece where `read` is set (a
+// file on disk, which then is never held whole).
 struct RecordingText {
+  using PieceSink = std::function<Status(std::string_view piece)>;
   std::string name;                  // for messages, and kept as PositionSummary::file
   std::string_view text;             // must outlive the call
   std::optional<Orientation> label;  // checked against the data by the calibration
+  // Hands the text to the sink in pieces, from its start at every call; its errors
+  // (and the sink's first) end the reading.
+  std::function<Status(const PieceSink&)> read = nullptr;
+  std::size_t size = 0;              // with `read`: the text's size in bytes
+
+  // The text through the reader `make(size)` gives (one of core's text readers:
+  // Add each piece, then Finish).
+  template <typename MakeReader>
+  auto ReadWith(const MakeReader& make) const -> decltype(make(std::size_t{}).Finish()) {
+    auto reader = make(read ? size : text.size());
+    const Status s = read ? read([&](std::string_view piece) { return reader.Add(piece); })
+                          : reader.Add(text);
+    if (!s.ok()) return s;
+    return reader.Finish();
+  }
 };
 
 // Reads and summarizes every recording, one worker thread per core: `read(i,

@@ -164,8 +164,13 @@ SummaryOptions RateStepSummaryOptions(const SummaryOptions& base) {
   return options;
 }
 
+Status RateTableOptions::Check() const {
+  return CheckBounds("latitude_deg", latitude_deg, kLatitudeBounds);
+}
+
 Result<RateTableCalibration> CalibrateRateTable(const std::vector<RateStep>& steps,
                                                 const RateTableOptions& options) {
+  if (Status s = options.Check(); !s.ok()) return s;
   if (steps.empty()) return Status::InvalidInput("a rate-table calibration needs steps");
   RateTableCalibration out;
   out.earth_rate_up_rad_s = kEarthRate_rad_s * std::sin(options.latitude_deg * kRadPerDeg);

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include "core/correction.h"
+#include "core/option_bounds.h"
 #include "core/orientation.h"
 #include "core/position_summary.h"
 #include "core/status.h"
@@ -36,6 +37,8 @@ struct RateTableOptions {
   // this fraction (plus 0.5 deg/s), or that turns about another axis, contradicts
   // its manifest entry and is refused.
   double max_rate_mismatch = 0.2;
+
+  Status Check() const;  // latitude_deg within kLatitudeBounds
 };
 
 // The steps about one IMU axis: ω̃ᵢ = K ωᵢ + bᵢ, K = 1 + Sᵢ.

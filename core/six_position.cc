@@ -21,26 +21,6 @@ std::string VectorText(const Eigen::Vector3d& v) {
   return Format("(%.4g, %.4g, %.4g)", v.x(), v.y(), v.z());
 }
 
-Status CheckOptions(const SixPositionOptions& o) {
-  if (!(std::abs(o.latitude_deg) <= 90)) {
-    return Status::InvalidInput(Format("latitude_deg %g is outside -90..90", o.latitude_deg));
-  }
-  if (!(o.height_m >= -1000 && o.height_m <= 20000)) {
-    return Status::InvalidInput(Format("height_m %g is outside -1000..20000", o.height_m));
-  }
-  if (o.gravity_m_s2) {
-    if (o.mode == Mode::kSeed) {
-      return Status::InvalidInput(
-          "gravity_m_s2 cannot be used with mode=seed, which uses standard g = 9.80665 m/s2");
-    }
-    if (!(*o.gravity_m_s2 >= 9.7 && *o.gravity_m_s2 <= 9.9)) {
-      return Status::InvalidInput(Format(
-          "gravity_m_s2 %g is not a gravity on the Earth's surface (9.7..9.9)", *o.gravity_m_s2));
-    }
-  }
-  return Status::Ok();
-}
-
 struct DetectedPose {
   Orientation orientation;
   double tilt_deg;
@@ -239,6 +219,20 @@ void JudgeGyroScale(const std::vector<CalibratedPosition>& ps, double earth_rate
 
 }  // namespace
 
+Status SixPositionOptions::Check() const {
+  for (const Status& s : {CheckBounds("latitude_deg", latitude_deg, kLatitudeBounds),
+                          CheckBounds("height_m", height_m, kHeightBounds),
+                          gravity_m_s2 ? CheckBounds("gravity_m_s2", *gravity_m_s2, kGravityBounds)
+                                       : Status::Ok()}) {
+    if (!s.ok()) return s;
+  }
+  if (gravity_m_s2 && mode == Mode::kSeed) {
+    return Status::InvalidInput(
+        "field gravity_m_s2 cannot be used with mode seed, which uses standard g = 9.80665 m/s2");
+  }
+  return Status::Ok();
+}
+
 std::string_view Name(Mode mode) { return mode == Mode::kSeed ? "seed" : "standard"; }
 
 Result<Mode> ParseMode(std::string_view name) {
@@ -262,7 +256,7 @@ std::string_view Name(GravitySource source) {
 
 Result<SixPositionCalibration> CalibrateSixPosition(std::vector<PositionSummary> positions,
                                                     const SixPositionOptions& options) {
-  if (Status s = CheckOptions(options); !s.ok()) return s;
+  if (Status s = options.Check(); !s.ok()) return s;
   SixPositionCalibration cal;
   cal.mode = options.mode;
   cal.latitude_deg = options.latitude_deg;

@@ -11,6 +11,7 @@
 
 #include "core/correction.h"
 #include "core/orientation.h"
+#include "core/option_bounds.h"
 #include "core/position_summary.h"
 #include "core/status.h"
 
@@ -36,6 +37,10 @@ struct SixPositionOptions {
   double max_tilt_deg = 5;                  // largest angle of a pose's up axis from vertical
   double max_gravity_error = 0.05;          // largest relative |f| − g of a pose (unit check)
   double min_gyro_scale_snr = 10;           // 2Ω sin φ / se(ω_up − ω_down) needed for S_g
+
+  // The site within kLatitudeBounds, kHeightBounds, kGravityBounds; no measured
+  // gravity in seed mode, which uses standard g.
+  Status Check() const;
 };
 
 // The seed's per-axis formulas: b = (f_up + f_down)/2, S = (f_up − f_down − 2g)/(2g),

@@ -374,10 +374,25 @@ Status RemoveThermalChange(const ThermalModel& accel, const ThermalModel& gyro,
   return Status::Ok();
 }
 
-Result<ThermalCalibration> FitThermal(const Recording& recording, const ThermalOptions& options) {
-  if (options.order && (*options.order < 1 || *options.order > 5)) {
-    return Status::InvalidInput("order " + std::to_string(*options.order) + " is not 1 to 5 (or auto)");
+Status ThermalOptions::Check() const {
+  if (order && (*order < 1 || *order > 5)) {
+    return Status::InvalidInput("field order: " + std::to_string(*order) +
+                                " is not one of 1, 2, 3, 4, 5, auto");
   }
+  for (const Status& s :
+       {reference_temperature_c ? CheckBounds("reference_temperature_c", *reference_temperature_c,
+                                              kReferenceTemperatureBounds)
+                                : Status::Ok(),
+        temperature_lag_s ? CheckBounds("temperature_lag_s", *temperature_lag_s, kTemperatureLagBounds)
+                          : Status::Ok(),
+        CheckBounds("bin_width_c", bin_width_c, kBinWidthBounds)}) {
+    if (!s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+Result<ThermalCalibration> FitThermal(const Recording& recording, const ThermalOptions& options) {
+  if (Status s = options.Check(); !s.ok()) return s;
   Result<Samples> samples = StillSamples(recording, options);
   if (!samples.ok()) return samples.status();
   const Samples& s = *samples;

@@ -30,12 +30,16 @@
 
 #include <Eigen/Core>
 
+#include "core/option_bounds.h"
 #include "core/recording.h"
 #include "core/status.h"
 
 namespace imucal {
 
 struct ThermalOptions {
+  static constexpr Bounds kReferenceTemperatureBounds{-60, 130};
+  static constexpr Bounds kTemperatureLagBounds{0, 3600};
+  static constexpr Bounds kBinWidthBounds{0.05, 5};
   std::optional<int> order = 3;  // 1..5; nullopt: chosen by BIC from 1 to 5
   std::optional<double> reference_temperature_c;  // default: the middle of the range covered
   double bin_width_c = 0.5;           // temperature bins the samples are averaged in
@@ -52,6 +56,10 @@ struct ThermalOptions {
   // smooth in time), so when given it is propagated into the standard errors;
   // without it they come from the bins' scatter alone.
   std::optional<double> accel_bias_walk, gyro_bias_walk;
+
+  // order 1..5, reference_temperature_c, temperature_lag_s and bin_width_c within
+  // their bounds.
+  Status Check() const;
 };
 
 // One sensor's change with temperature, three axes.

@@ -509,6 +509,18 @@ Result<UncertaintyContribution> StepTemperature(const std::vector<RateStep>& ste
 
 }  // namespace
 
+Status UncertaintyInputs::Check() const {
+  for (const Status& s :
+       {gravity_m_s2 ? CheckBounds("gravity_uncertainty_m_s2", *gravity_m_s2, kGravityBounds)
+                     : Status::Ok(),
+        CheckBounds("fixture_uncertainty_deg", fixture_deg, kFixtureBounds),
+        CheckBounds("reference_rate_uncertainty_ppm", reference_rate_ppm, kReferenceRateBounds),
+        CheckBounds("gyro_misalignment_mrad", gyro_misalignment_mrad, kGyroMisalignmentBounds)}) {
+    if (!s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
 Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& cal,
                                                  const UncertaintyInputs& in) {
   if (cal.mode == Mode::kSeed) {
@@ -521,17 +533,7 @@ Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& c
                                 "samples): the noise of the means, and so the uncertainty, is "
                                 "unknown");
   }
-  if (!(in.fixture_deg >= 0 && in.fixture_deg <= 5)) {
-    return Status::InvalidInput(Format("fixture uncertainty %g deg is not within 0..5", in.fixture_deg));
-  }
-  if (in.gravity_m_s2 && !(*in.gravity_m_s2 >= 0 && *in.gravity_m_s2 <= 0.1)) {
-    return Status::InvalidInput(
-        Format("gravity uncertainty %g m/s2 is not within 0..0.1", *in.gravity_m_s2));
-  }
-  if (!(in.gyro_misalignment_mrad >= 0 && in.gyro_misalignment_mrad <= 50)) {
-    return Status::InvalidInput(Format("gyroscope misalignment bound %g mrad is not within 0..50",
-                                       in.gyro_misalignment_mrad));
-  }
+  if (Status s = in.Check(); !s.ok()) return s;
   const Eigen::Matrix<double, 6, 4> W = Weights(cal);
   UncertaintyBudget b;
   b.contributions = {Noise(cal),          Gravity(cal, in),       Fixture(cal, in, W),
@@ -555,13 +557,7 @@ Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& step
     return Status::InvalidInput("the steps carry no standard errors: the noise of the means, and "
                                 "so the uncertainty, is unknown");
   }
-  if (!(in.fixture_deg >= 0 && in.fixture_deg <= 5)) {
-    return Status::InvalidInput(Format("mounting uncertainty %g deg is not within 0..5", in.fixture_deg));
-  }
-  if (!(in.reference_rate_ppm >= 0 && in.reference_rate_ppm <= 10000)) {
-    return Status::InvalidInput(
-        Format("reference rate uncertainty %g ppm is not within 0..10000", in.reference_rate_ppm));
-  }
+  if (Status s = in.Check(); !s.ok()) return s;
   UncertaintyBudget b;
   b.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
   Result<UncertaintyContribution> noise = StepNoise(steps, cal);

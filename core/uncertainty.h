@@ -39,6 +39,14 @@ struct UncertaintyInputs {
   // rectangular), which six poses cannot estimate; a datasheet's alignment and
   // non-orthogonality, about 0.1 deg for a factory-calibrated MEMS IMU. mrad.
   double gyro_misalignment_mrad = 2;
+
+  static constexpr Bounds kGravityBounds{0, 0.1};
+  static constexpr Bounds kFixtureBounds{0, 5};
+  static constexpr Bounds kReferenceRateBounds{0, 10000};
+  static constexpr Bounds kGyroMisalignmentBounds{0, 50};
+  // Each within its bounds, under its form field's name (gravity_uncertainty_m_s2,
+  // fixture_uncertainty_deg, reference_rate_uncertainty_ppm, gyro_misalignment_mrad).
+  Status Check() const;
 };
 
 // Normal gravity (WGS-84) misses the local anomaly and any error in the height:

@@ -66,6 +66,7 @@ if(IMUCAL_SERVICE)
     api/versioned_cache_test.cc
   )
   target_link_libraries(api_tests PRIVATE imucal_api GTest::gtest_main)
+  target_compile_definitions(api_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
   add_executable(server_tests
@@ -77,6 +78,7 @@ if(IMUCAL_SERVICE)
     server/event_server_test.cc
     server/export_test.cc
     server/fleet_test.cc
+    server/front_ends_test.cc
     server/hardening_test.cc
     server/http_edge_test.cc
     server/imucald_process_test.cc

@@ -9,23 +9,33 @@ using FieldType = FieldSpec::Type;
 using nlohmann::json;
 
 FieldSpec LatitudeField() {
-  return {.name = "latitude_deg", .type = FieldType::kNumber, .min = -90, .max = 90};
+  return {.name = "latitude_deg", .type = FieldType::kNumber, .bounds = kLatitudeBounds,
+          .unit = "deg", .default_value = FieldNumber(kSeedLatitude_deg),
+          .help = "the site's geodetic latitude, for local gravity and the Earth rate"};
 }
 FieldSpec HeightField() {
-  return {.name = "height_m", .type = FieldType::kNumber, .min = -1000, .max = 10000};
+  return {.name = "height_m", .type = FieldType::kNumber, .bounds = kHeightBounds, .unit = "m",
+          .default_value = "0", .help = "the site's height above the WGS-84 ellipsoid"};
 }
 FieldSpec GravityField() {
-  return {.name = "gravity_m_s2", .type = FieldType::kNumber, .min = 9.7, .max = 9.9};
+  return {.name = "gravity_m_s2", .type = FieldType::kNumber, .bounds = kGravityBounds,
+          .unit = "m/s2", .help = "measured local gravity, in place of WGS-84 normal gravity"};
 }
 FieldSpec OutlierThresholdField() {
-  return {.name = "outlier_threshold", .type = FieldType::kNumber, .min = 0, .max = 100};
+  return {.name = "outlier_threshold", .type = FieldType::kNumber,
+          .bounds = SummaryOptions::kOutlierThresholdBounds,
+          .default_value = FieldNumber(SummaryOptions{}.outlier_threshold),
+          .help = "Z-score beyond which a sample is dropped (0: off)"};
 }
 Result<LabContext> ReadLabContext(const RunInputs& in, const std::string& product_code) {
   if (!in.lab) return LabContext{};
   return in.lab(product_code);
 }
 FieldSpec FixtureUncertaintyField() {
-  return {.name = "fixture_uncertainty_deg", .type = FieldType::kNumber, .min = 0, .max = 5};
+  return {.name = "fixture_uncertainty_deg", .type = FieldType::kNumber,
+          .bounds = UncertaintyInputs::kFixtureBounds, .unit = "deg",
+          .default_value = FieldNumber(UncertaintyInputs{}.fixture_deg),
+          .help = "standard uncertainty of each pose's (or mounting's) angle, for the budget"};
 }
 void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
                             nlohmann::json* options) {
@@ -35,12 +45,14 @@ void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
   }
 }
 FieldSpec AccelUnitField(bool counts) {
-  FieldSpec f{.name = "accel_unit", .type = FieldType::kChoice, .choices = {"m/s2", "g"}};
+  FieldSpec f{.name = "accel_unit", .type = FieldType::kChoice, .choices = {"m/s2", "g"},
+              .default_value = "m/s2", .help = "the unit of the accelerometer's columns"};
   if (counts) f.choices.push_back("counts");
   return f;
 }
 FieldSpec GyroUnitField(bool counts) {
-  FieldSpec f{.name = "gyro_unit", .type = FieldType::kChoice, .choices = {"rad/s", "deg/s"}};
+  FieldSpec f{.name = "gyro_unit", .type = FieldType::kChoice, .choices = {"rad/s", "deg/s"},
+              .default_value = "rad/s", .help = "the unit of the gyroscope's columns"};
   if (counts) f.choices.push_back("counts");
   return f;
 }

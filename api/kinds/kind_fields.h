@@ -17,12 +17,12 @@ namespace imucal::kinds {
 
 // The field specs shared by kinds, with their bounds.
 FieldSpec LatitudeField();         // latitude_deg, -90..90
-FieldSpec HeightField();           // height_m, -1000..10000 (above the WGS-84 ellipsoid)
-FieldSpec GravityField();          // gravity_m_s2, 9.7..9.9 (Earth's surface: 9.76 to 9.84)
-FieldSpec OutlierThresholdField(); // outlier_threshold, 0 (off) to 100
+FieldSpec HeightField();           // height_m (above the WGS-84 ellipsoid)
+FieldSpec GravityField();          // gravity_m_s2
+FieldSpec OutlierThresholdField(); // outlier_threshold, 0: off
 FieldSpec AccelUnitField(bool counts);  // accel_unit: m/s2, g (and counts)
 FieldSpec GyroUnitField(bool counts);   // gyro_unit: rad/s, deg/s (and counts)
-// fixture_uncertainty_deg, 0..5: the uncertainty budget's orientation term.
+// fixture_uncertainty_deg: the uncertainty budget's orientation term.
 FieldSpec FixtureUncertaintyField();
 
 // What the device is held to and was using, from the request's source (none for

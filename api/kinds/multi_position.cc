@@ -33,12 +33,21 @@ class MultiPosition final : public RunKind {
  public:
   std::string_view name() const override { return "multi_position"; }
   std::string_view description() const override { return "multi-position"; }
+  std::string_view recordings() const override {
+    return "one continuous recording with both sensors, or two ('t x y z' files, Xsens exports or "
+           "CSV), starting init_static_s still";
+  }
 
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
-        {.name = "accel_file", .type = FieldSpec::Type::kText},
-        {.name = "gyro_file", .type = FieldSpec::Type::kText},
-        {.name = "init_static_s", .type = FieldSpec::Type::kNumber, .min = 1, .max = 3600},
+        {.name = "accel_file", .type = FieldSpec::Type::kText,
+         .help = "the recording with the accelerometer (needed with two recordings)"},
+        {.name = "gyro_file", .type = FieldSpec::Type::kText,
+         .help = "the recording with the gyroscope (needed with two recordings)"},
+        {.name = "init_static_s", .type = FieldSpec::Type::kNumber,
+         .bounds = MultiPositionOptions::kInitStaticBounds, .unit = "s",
+         .default_value = FieldNumber(MultiPositionOptions{}.init_static_s),
+         .help = "the still period the recording starts with"},
         kinds::AccelUnitField(true),
         kinds::GyroUnitField(true),
         kinds::LatitudeField(),
@@ -66,12 +75,16 @@ class MultiPosition final : public RunKind {
     const bool accel_counts = in.fields.Text("accel_unit") == "counts";
     const bool gyro_counts = in.fields.Text("gyro_unit") == "counts";
     const InputUnits units = kinds::ReadUnits(in.fields);
+    const auto read = [](const RecordingText& text, Sensor sensor, double to_si) {
+      return text.ReadWith([&](std::size_t size) {
+        return SensorTextReader(text.name, sensor, to_si, size);
+      });
+    };
     Result<TriaxialSeries> accel =
-        ReadSensorText((*accel_text)->text, (*accel_text)->name, Sensor::kAccelerometer,
-                       accel_counts ? 1 : ToSI(units.accel));
+        read(**accel_text, Sensor::kAccelerometer, accel_counts ? 1 : ToSI(units.accel));
     if (!accel.ok()) return accel.status();
-    Result<TriaxialSeries> gyro = ReadSensorText((*gyro_text)->text, (*gyro_text)->name,
-                                                 Sensor::kGyroscope, gyro_counts ? 1 : ToSI(units.gyro));
+    Result<TriaxialSeries> gyro =
+        read(**gyro_text, Sensor::kGyroscope, gyro_counts ? 1 : ToSI(units.gyro));
     if (!gyro.ok()) return gyro.status();
     if (!accel->device_id.empty() && !gyro->device_id.empty() &&
         accel->device_id != gyro->device_id) {
@@ -90,7 +103,7 @@ class MultiPosition final : public RunKind {
     if (!cal.ok()) return cal.status();
     ComputedRun out;
     out.device_id = accel->device_id.empty() ? gyro->device_id : accel->device_id;
-    out.document = ToJson(*cal, accel_counts ? "counts" : "m/s2", gyro_counts ? "counts" : "rad/s");
+    out.document = ToJson(*cal);
     if (!site.gravity_m_s2) kinds::NoteSite(site, &out.document);
     const std::optional<double> temperature =
         accel->mean_temperature_c ? accel->mean_temperature_c : gyro->mean_temperature_c;
@@ -101,6 +114,7 @@ class MultiPosition final : public RunKind {
     out.options["accel_file"] = in.fields.Text("accel_file").value_or("");
     out.options["gyro_file"] = in.fields.Text("gyro_file").value_or("");
     out.options["init_static_s"] = options.init_static_s;
+    out.result = std::move(cal.value());
     return out;
   }
 

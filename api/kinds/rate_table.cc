@@ -20,18 +20,24 @@ class RateTable final : public RunKind {
  public:
   std::string_view name() const override { return "rate_table"; }
   std::string_view description() const override { return "rate-table"; }
+  std::string_view recordings() const override {
+    return "one recording per step, each named in the manifest with its axis and rate";
+  }
 
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
-        {.name = "manifest", .type = FieldSpec::Type::kText, .max_bytes = 1u << 20},
+        {.name = "manifest", .type = FieldSpec::Type::kText, .max_bytes = 1u << 20,
+         .help = "JSON array of {file, axis, rate_deg_s}, one per recording"},
         kinds::LatitudeField(),
         kinds::GyroUnitField(false),
         kinds::AccelUnitField(false),
         kinds::OutlierThresholdField(),
         // The lab's statements for the uncertainty budget (core/uncertainty.h).
         kinds::FixtureUncertaintyField(),
-        {.name = "reference_rate_uncertainty_ppm", .type = FieldSpec::Type::kNumber, .min = 0,
-         .max = 10000},
+        {.name = "reference_rate_uncertainty_ppm", .type = FieldSpec::Type::kNumber,
+         .bounds = UncertaintyInputs::kReferenceRateBounds, .unit = "ppm",
+         .default_value = FieldNumber(UncertaintyInputs{}.reference_rate_ppm),
+         .help = "relative standard uncertainty of the table's rates"},
     };
     return fields;
   }
@@ -104,6 +110,7 @@ class RateTable final : public RunKind {
       listed.push_back({{"file", e.file}, {"axis", Name(e.axis)}, {"rate_deg_s", e.rate_deg_s}});
     }
     out.options["manifest"] = listed;
+    out.result = std::move(cal.value());
     return out;
   }
 

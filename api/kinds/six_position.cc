@@ -25,10 +25,16 @@ class SixPosition final : public RunKind {
  public:
   std::string_view name() const override { return "six_position"; }
   std::string_view description() const override { return "six-position"; }
+  std::string_view recordings() const override {
+    return "six static recordings, one per axis up and down (Xsens text exports or CSV, any "
+           "order and names)";
+  }
 
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
-        {.name = "mode", .type = FieldSpec::Type::kChoice, .choices = {"standard", "seed"}},
+        {.name = "mode", .type = FieldSpec::Type::kChoice, .choices = {"standard", "seed"},
+         .default_value = "standard",
+         .help = "seed: the student report's formulas, exactly; standard: imucal's"},
         kinds::LatitudeField(),
         kinds::HeightField(),
         kinds::GravityField(),
@@ -37,8 +43,13 @@ class SixPosition final : public RunKind {
         kinds::OutlierThresholdField(),
         // The lab's statements for the uncertainty budget (core/uncertainty.h).
         kinds::FixtureUncertaintyField(),
-        {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber, .min = 0, .max = 0.1},
-        {.name = "gyro_misalignment_mrad", .type = FieldSpec::Type::kNumber, .min = 0, .max = 50},
+        {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber,
+         .bounds = UncertaintyInputs::kGravityBounds, .unit = "m/s2",
+         .help = "standard uncertainty of the gravity used (default: its source's)"},
+        {.name = "gyro_misalignment_mrad", .type = FieldSpec::Type::kNumber,
+         .bounds = UncertaintyInputs::kGyroMisalignmentBounds, .unit = "mrad",
+         .default_value = FieldNumber(UncertaintyInputs{}.gyro_misalignment_mrad),
+         .help = "bound of the gyroscope's misalignment, which six poses cannot estimate"},
     };
     return fields;
   }
@@ -94,6 +105,7 @@ class SixPosition final : public RunKind {
       if (!lab.ok()) return lab.status();
       AddLabRecord(*cal, options, uncertainty, *lab, &out.document);
     }
+    out.result = std::move(cal.value());
     const json& positions = out.document["positions"];
     for (std::size_t i = 0; i < positions.size(); ++i) {
       const json& p = positions[i];

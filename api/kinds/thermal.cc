@@ -16,13 +16,24 @@ class Thermal final : public RunKind {
  public:
   std::string_view name() const override { return "thermal"; }
   std::string_view description() const override { return "thermal"; }
+  std::string_view recordings() const override {
+    return "one still warm-up with a Temperature column, over 10 degC or more";
+  }
 
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
-        {.name = "order", .type = FieldType::kChoice, .choices = {"1", "2", "3", "4", "5", "auto"}},
-        {.name = "reference_temperature_c", .type = FieldType::kNumber, .min = -60, .max = 130},
-        {.name = "temperature_lag_s", .type = FieldType::kNumber, .min = 0, .max = 3600},
-        {.name = "bin_width_c", .type = FieldType::kNumber, .min = 0.05, .max = 5},
+        {.name = "order", .type = FieldType::kChoice, .choices = {"1", "2", "3", "4", "5", "auto"},
+         .default_value = std::to_string(*ThermalOptions{}.order),
+         .help = "of the polynomial (auto: the one of 1-5 with the smallest BIC)"},
+        {.name = "reference_temperature_c", .type = FieldType::kNumber,
+         .bounds = ThermalOptions::kReferenceTemperatureBounds, .unit = "degC",
+         .help = "where the change is zero (default: the middle of the range)"},
+        {.name = "temperature_lag_s", .type = FieldType::kNumber,
+         .bounds = ThermalOptions::kTemperatureLagBounds, .unit = "s",
+         .help = "the reading's lag (default: estimated from heating and cooling, else none)"},
+        {.name = "bin_width_c", .type = FieldType::kNumber, .bounds = ThermalOptions::kBinWidthBounds,
+         .unit = "degC", .default_value = FieldNumber(ThermalOptions{}.bin_width_c),
+         .help = "the temperature bins the samples are averaged in"},
         kinds::GyroUnitField(false),
         kinds::AccelUnitField(false),
     };
@@ -42,7 +53,8 @@ class Thermal final : public RunKind {
     options.bin_width_c = in.fields.Number("bin_width_c").value_or(options.bin_width_c);
     const InputUnits units = kinds::ReadUnits(in.fields);
     const RecordingText& text = in.recordings[0];
-    Result<Recording> recording = ReadXsensText(text.text, text.name, units);
+    Result<Recording> recording = text.ReadWith(
+        [&](std::size_t size) { return XsensTextReader(text.name, units, {}, size); });
     if (!recording.ok()) return recording.status();
     Result<ThermalCalibration> fit = FitThermal(*recording, options);
     if (!fit.ok()) return fit.status();
@@ -59,6 +71,7 @@ class Thermal final : public RunKind {
                    {"reference_temperature_c", optional(options.reference_temperature_c)},
                    {"temperature_lag_s", optional(options.temperature_lag_s)},
                    {"bin_width_c", options.bin_width_c}};
+    out.result = std::move(fit.value());
     return out;
   }
 

@@ -1,6 +1,9 @@
 // Option fields read the same from both upload forms, with their bounds.
 #include "api/run_fields.h"
 
+#include <fstream>
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "api/run_kind.h"
@@ -66,6 +69,52 @@ TEST(RunFieldsTest, RefusesWhatIsNotOfItsTypeOrOutOfBounds) {
     ASSERT_FALSE(f.ok());
     EXPECT_EQ(f.status().code(), c.code);
     EXPECT_NE(f.status().message().find(c.detail), std::string::npos) << f.status().message();
+  }
+}
+
+// The spec's upload form (api/openapi.json, UploadForm) states every field of the
+// tables with its type, bounds, choices, length and default, and no field that no
+// kind takes.
+TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
+  std::ifstream file(std::string(IMUCAL_SOURCE_DIR) + "/api/openapi.json");
+  const json spec = json::parse(file);
+  const json& form = spec["components"]["schemas"]["UploadForm"]["properties"];
+  std::set<std::string> tabled;
+  const auto check = [&](const FieldSpec& f, std::string_view kind) {
+    const std::string name(f.name);
+    tabled.insert(name);
+    ASSERT_TRUE(form.contains(name)) << kind << "'s field " << name << " is not in the spec";
+    const json& p = form[name];
+    if (f.type == FieldSpec::Type::kNumber) {
+      EXPECT_EQ(p["type"], "number") << name;
+      EXPECT_EQ(p["minimum"], f.bounds.min) << name;
+      EXPECT_EQ(p["maximum"], f.bounds.max) << name;
+    } else {
+      EXPECT_EQ(p["type"], "string") << name;
+    }
+    if (f.type == FieldSpec::Type::kChoice) {
+      for (std::string_view c : f.choices) {
+        EXPECT_NE(std::find(p["enum"].begin(), p["enum"].end(), std::string(c)), p["enum"].end())
+            << name << ": " << c;
+      }
+    }
+    if (f.type == FieldSpec::Type::kTime) EXPECT_EQ(p["format"], "date-time") << name;
+    if (f.type == FieldSpec::Type::kText && p.contains("maxLength")) {
+      EXPECT_EQ(p["maxLength"], f.max_bytes) << name;
+    }
+    if (!f.default_value.empty() && p.contains("default")) {
+      EXPECT_EQ(p["default"].is_string() ? p["default"].get<std::string>()
+                                         : FieldNumber(p["default"].get<double>()),
+                f.default_value)
+          << name;
+    }
+  };
+  for (const FieldSpec& f : CommonFields()) check(f, "every kind");
+  for (const RunKind* k : RunKinds()) {
+    for (const FieldSpec& f : k->fields()) check(f, k->name());
+  }
+  for (const auto& [name, p] : form.items()) {
+    EXPECT_TRUE(tabled.count(name)) << "the spec's field " << name << " is no kind's";
   }
 }
 

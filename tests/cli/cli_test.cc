@@ -161,11 +161,11 @@ TEST_F(CliTest, ErrorsGoToStderrWithNonZeroExit) {
   } cases[] = {
       {"calibrate /nonexistent.txt", 1, "/nonexistent.txt: cannot open: No such file"},
       {"calibrate --latitude 5 " + files, 2, "unknown flag --latitude"},
-      {"calibrate --latitude-deg north " + files, 2, "flag --latitude-deg: 'north' is not a number"},
+      {"calibrate --latitude-deg north " + files, 2, "field latitude_deg: 'north' is not a number"},
       {"calibrate " + five, 1, "a six-position test needs six recordings"},
       {"calibrate --accel-unit g " + files, 1, "the readings look like m/s2: set accel_unit=m/s2"},
-      {"calibrate --mode seed --gravity-m-s2 9.81 " + files, 1, "cannot be used with mode=seed"},
-      {"calibrate --mode fast " + files, 2, "mode 'fast' is not one of standard, seed"},
+      {"calibrate --mode seed --gravity-m-s2 9.81 " + files, 1, "cannot be used with mode seed"},
+      {"calibrate --mode fast " + files, 2, "field mode: 'fast' is not one of standard, seed"},
       {"calibrate up=" + (dir_ / "run" / "truth.json").string(), 2,
        "the label before '=' must be one of +x -x +y -y +z -z"},
       {"calibrate " + (dir_ / "run" / "truth.json").string(), 1, "truth.json:1: no column for Acc_X"},
@@ -204,7 +204,7 @@ TEST_F(CliTest, AllanReadsTheNoiseTermsOfALongStaticRecording) {
   // Two hours at 10 Hz; white noise and a rate random walk only, the truth in SI.
   const double n = 2e-4, k = 5e-6;
   const std::string out = (dir_ / "static").string();
-  const Output sim = Imucal("simulate --kind static --out " + out + " --seconds 7200 --rate-hz 10 "
+  const Output sim = Imucal("simulate --kind allan --out " + out + " --seconds 7200 --rate-hz 10 "
                             "--gyro-n " + std::to_string(n) + " --gyro-b 0 --gyro-k " +
                             std::to_string(k));
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
@@ -289,10 +289,11 @@ TEST_F(CliTest, AllanAndRateTableRefuseBadInput) {
     int exit_code;
     std::string expected;
   } cases[] = {
-      {"allan", 2, "give one recording"},
-      {"allan --rate-hz -5 " + z_up, 2, "--rate-hz must be positive"},
+      {"allan", 2, "no recordings: give one long static recording"},
+      {"allan --rate-hz -5 " + z_up, 2, "field rate_hz: -5 is outside 0.001 to 100000"},
       {"allan --triaxial accel " + triaxial, 1, "2 samples are too few"},
-      {"allan --triaxial magnetometer " + triaxial, 1, "'magnetometer' is not one of accel, gyro"},
+      {"allan --triaxial magnetometer " + triaxial, 2,
+       "field triaxial: 'magnetometer' is not one of accel, gyro"},
       {"ratetable", 2, "no steps"},
       {"ratetable --step " + z_up, 2, "expected FILE:AXIS:RATE_DEG_S"},
       {"ratetable --step " + z_up + ":up:30", 2, "the axis must be one of"},
@@ -338,9 +339,11 @@ TEST_F(CliTest, MultiPositionCalibratesTheImuTkRecordingInCounts) {
   const Output usage = Imucal("multipos --accel " + acc);
   EXPECT_EQ(usage.exit_code, 2);
   EXPECT_NE(usage.err.find("needs --accel FILE and --gyro FILE"), std::string::npos);
-  const Output both = Imucal("multipos --gravity-m-s2 9.81 --latitude-deg 45 " + files);
-  EXPECT_EQ(both.exit_code, 2);
-  EXPECT_NE(both.err.find("not both"), std::string::npos);
+  // As in an upload, a measured gravity replaces the site's normal gravity.
+  const Output both = Imucal("multipos --json --accel-unit counts --gyro-unit counts "
+                             "--gravity-m-s2 9.81 --latitude-deg 45 " + files);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  EXPECT_EQ(nlohmann::json::parse(both.out)["gravity_m_s2"], 9.81);
 }
 
 TEST_F(CliTest, ExportWritesAutopilotParametersFromASavedCalibration) {
@@ -412,10 +415,12 @@ TEST_F(CliTest, ThermalRecoversTheSimulatedBiasChangeAndRefusesBadInput) {
     int exit_code;
     std::string expected;
   } cases[] = {
-      {"thermal " + one_pose, 1, one_pose + ": no temperature column"},
-      {"thermal --order 7 " + out + "/warmup.txt", 2, "--order must be 1, 2, 3, 4, 5 or auto"},
-      {"thermal --temperature-lag-s -1 " + out + "/warmup.txt", 2, "--temperature-lag-s must be"},
-      {"thermal", 2, "give one recording"},
+      {"thermal " + one_pose, 1,
+       std::filesystem::path(one_pose).filename().string() + ": no temperature column"},
+      {"thermal --order 7 " + out + "/warmup.txt", 2, "field order: '7' is not one of 1, 2, 3, 4, 5, auto"},
+      {"thermal --temperature-lag-s -1 " + out + "/warmup.txt", 2,
+       "field temperature_lag_s: -1 is outside 0 to 3600"},
+      {"thermal", 2, "no recordings: give one still warm-up"},
   };
   for (const auto& c : cases) {
     const Output r = Imucal(c.args);

@@ -110,7 +110,9 @@ TEST_P(RateTableCoverageTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessi
     // every parameter alike: the bias's and scale factor's budgets then overstate
     // (about 100 % and 99 % covered; issue 29 is open on it). Only the lower
     // bound is held there.
-    if (!GetParam()) EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+    if (!GetParam()) {
+      EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+    }
   }
   if (!GetParam()) {
     EXPECT_LT(scale_noise_only.fraction(), 0.8) << scale_noise_only.inside;
@@ -257,7 +259,7 @@ TEST(RateTableUncertaintyTest, NoBudgetWithoutAFullModelOrStandardErrors) {
   UncertaintyInputs bad = Inputs();
   bad.reference_rate_ppm = -1;
   EXPECT_NE(RateTableUncertainty(s.steps, Options(), s.cal, bad).status().message().find(
-                "reference rate"),
+                "field reference_rate_uncertainty_ppm: -1 is outside 0 to 10000"),
             std::string::npos);
 }
 

@@ -386,14 +386,17 @@ TEST(SixPositionTest, RefusesRecordingsFromTwoDevices) {
 TEST(SixPositionTest, RefusesOptionsOutOfRange) {
   SixPositionOptions latitude;
   latitude.latitude_deg = 95;
-  ExpectRefused(CleanRun().poses, latitude, "latitude_deg 95 is outside -90..90");
+  ExpectRefused(CleanRun().poses, latitude, "field latitude_deg: 95 is outside -90 to 90");
   SixPositionOptions gravity;
   gravity.gravity_m_s2 = 1.0;
-  ExpectRefused(CleanRun().poses, gravity, "gravity_m_s2 1 is not a gravity on the Earth's surface");
+  ExpectRefused(CleanRun().poses, gravity, "field gravity_m_s2: 1 is outside 9.7 to 9.9");
+  SixPositionOptions height;
+  height.height_m = 15000;  // within the CLI's old bound, outside the API's: one bound now
+  ExpectRefused(CleanRun().poses, height, "field height_m: 15000 is outside -1000 to 10000");
   SixPositionOptions seed_gravity;
   seed_gravity.mode = Mode::kSeed;
   seed_gravity.gravity_m_s2 = 9.81;
-  ExpectRefused(CleanRun().poses, seed_gravity, "gravity_m_s2 cannot be used with mode=seed");
+  ExpectRefused(CleanRun().poses, seed_gravity, "field gravity_m_s2 cannot be used with mode seed");
 }
 
 TEST(SixPositionTest, SummariesWithoutStdErrorsCalibrateButCannotJudgeTheGyroScale) {

@@ -205,7 +205,14 @@ TEST(ThermalTest, RefusesWhatIsNotAStillRecordingOverTenDegrees) {
   }
   ThermalOptions order;
   order.order = 6;
-  EXPECT_NE(FitThermal(good, order).status().message().find("order 6 is not 1 to 5"), std::string::npos);
+  EXPECT_NE(FitThermal(good, order).status().message().find(
+                "field order: 6 is not one of 1, 2, 3, 4, 5, auto"),
+            std::string::npos);
+  // A bin width of zero would divide by zero in the binning: refused in core.
+  ThermalOptions zero_bins;
+  zero_bins.bin_width_c = 0;
+  EXPECT_EQ(FitThermal(good, zero_bins).status().message(),
+            "field bin_width_c: 0 is outside 0.05 to 5");
 }
 
 }  // namespace

@@ -121,7 +121,7 @@ TEST_F(ServiceTest, BadRequestsGetTheirStatusAndADetailAndStoreNothing) {
        422, "the readings look like m/s2: set accel_unit=m/s2"},
       {"seed mode with a gravity",
        [&] { return Upload("SIM00001", good, {{"mode", "seed"}, {"gravity_m_s2", "9.81"}}); }, 422,
-       "gravity_m_s2 cannot be used with mode=seed"},
+       "field gravity_m_s2 cannot be used with mode seed"},
       {"bad JSON", [&] { return PostJson("/v1/devices/SIM00001/runs", "{\"positions\": [", writer_); },
        400, "the body is not valid JSON"},
       {"JSON pose without a mean",
