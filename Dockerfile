@@ -11,7 +11,8 @@ RUN apt-get update \
 WORKDIR /src
 COPY CMakeLists.txt ./
 COPY core core
-COPY api api
+COPY domain domain
+COPY http http
 COPY server server
 COPY cli cli
 COPY migrations migrations

@@ -87,7 +87,7 @@ test: test-deps e2e-deps build
 # on loopback). Needs neither root, nor network, nor PostgreSQL, nor chromium.
 check: configure
 	$(call install_missing,$(CHECK_PACKAGES))
-	cmake --build $(BUILD_DIR) --parallel $(JOBS) --target core_tests api_tests cli_tests server_tests
+	cmake --build $(BUILD_DIR) --parallel $(JOBS) --target core_tests domain_tests http_tests cli_tests server_tests
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --parallel $(JOBS) -L '^(unit|service)$$'
 
 # The suite less the browser and container tests under AddressSanitizer and

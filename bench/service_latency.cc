@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "api/http.h"
+#include "http/http.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
 

@@ -31,7 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/http.h"
+#include "http/http.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
 

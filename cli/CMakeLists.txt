@@ -13,7 +13,7 @@ add_executable(imucal
   simulate.cc
 )
 # The offline tool links the core and the JSON mapping only: no HTTP, no TLS.
-target_link_libraries(imucal PRIVATE imucal_json)
+target_link_libraries(imucal PRIVATE imucal_domain)
 
 # `imucal upload` runs this program, which carries the HTTP client: linked into
 # imucal, cpp-httplib and OpenSSL would be loaded by every command, 8 ms of a
@@ -21,7 +21,7 @@ target_link_libraries(imucal PRIVATE imucal_json)
 # does not, hyperfine).
 if(IMUCAL_SERVICE)
   add_executable(imucal-upload upload.cc args.cc file_io.cc)
-  target_link_libraries(imucal-upload PRIVATE imucal_api)
+  target_link_libraries(imucal-upload PRIVATE imucal_http)
   add_dependencies(imucal imucal-upload)
 endif()
 

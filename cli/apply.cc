@@ -1,8 +1,8 @@
 // imucal apply: corrects a recording with a saved calibration (and its thermal model).
 #include <iostream>
 
-#include "api/calibration_json.h"
-#include "api/thermal_json.h"
+#include "domain/calibration_json.h"
+#include "domain/thermal_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

@@ -1,7 +1,7 @@
 // imucal drift: run-to-run statistics over saved `imucal calibrate --json` results.
 #include <iostream>
 
-#include "api/calibration_json.h"
+#include "domain/calibration_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

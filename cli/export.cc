@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/exports.h"
+#include "domain/exports.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

@@ -10,7 +10,7 @@
 #include <iostream>
 #include <string>
 
-#include "api/run_kind.h"
+#include "domain/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/run.h"

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "api/rate_table_manifest.h"
+#include "domain/rate_table_manifest.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

@@ -5,7 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 
-#include "api/noise_json.h"
+#include "domain/noise_json.h"
 #include "core/units.h"
 
 namespace imucal::cli {

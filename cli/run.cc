@@ -1,5 +1,5 @@
 // imucal run KIND: a run of any kind on recordings on disk, through the kind's own
-// module (api/kinds/), the one the service computes uploads with. Its flags are the
+// module (domain/kinds/), the one the service computes uploads with. Its flags are the
 // kind's fields (FlagOf), read and bounded by the same RunFields::Read, so a value
 // gets the same verdict and words as in an upload; --json prints the document the
 // service stores for the same files and fields.
@@ -9,7 +9,7 @@
 #include <iostream>
 #include <variant>
 
-#include "api/calibration_json.h"
+#include "domain/calibration_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/run_kind.h"
+#include "domain/run_kind.h"
 #include "cli/args.h"
 
 namespace imucal::cli {

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/eigen_json.h"
+#include "domain/eigen_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"

@@ -12,8 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/http.h"
-#include "api/run_kind.h"
+#include "http/http.h"
+#include "domain/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
@@ -35,7 +35,7 @@ constexpr const char* kUploadUsage =
     "times (default 4), after its Retry-After or 1, 2, 4.. s: the server stores one run\n"
     "per content, so a repeat never stores twice";
 
-// Every field of every kind (the tables of api/kinds/), as its flag's name and the
+// Every field of every kind (the tables of domain/kinds/), as its flag's name and the
 // field it becomes; the manifest is a file here (--manifest FILE), sent as text.
 std::vector<std::pair<std::string, std::string>> FieldFlags() {
   std::vector<std::pair<std::string, std::string>> flags;

@@ -16,7 +16,7 @@ namespace imucal {
 // fault of ours or of the environment, with a message for the operator's log.
 // The others are the service's: a request that is not well-formed (kMalformed),
 // credentials (kUnauthenticated, kPermissionDenied), and what its HTTP edge
-// refuses. api/problem.cc is the one place that maps a code to an HTTP status.
+// refuses. http/problem.cc is the one place that maps a code to an HTTP status.
 enum class StatusCode {
   kOk,
   kInvalidInput,

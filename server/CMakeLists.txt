@@ -7,7 +7,7 @@ pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 file(GLOB IMUCAL_SQLITE_MIGRATIONS CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/migrations/sqlite/*.sql")
 file(GLOB IMUCAL_POSTGRES_MIGRATIONS CONFIGURE_DEPENDS
      "${PROJECT_SOURCE_DIR}/migrations/postgresql/*.sql")
-set(IMUCAL_OPENAPI "${PROJECT_SOURCE_DIR}/api/openapi.json")
+set(IMUCAL_OPENAPI "${PROJECT_SOURCE_DIR}/http/openapi.json")
 file(GLOB IMUCAL_WEB CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/web/*.html"
      "${PROJECT_SOURCE_DIR}/web/*.js" "${PROJECT_SOURCE_DIR}/web/*.css"
      "${PROJECT_SOURCE_DIR}/web/*.svg")
@@ -45,7 +45,7 @@ add_library(imucal_server
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_openapi.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_web.cc
 )
-target_link_libraries(imucal_server PUBLIC imucal_api
+target_link_libraries(imucal_server PUBLIC imucal_http
   PRIVATE SQLite::SQLite3 PkgConfig::LIBPQ ZLIB::ZLIB)
 
 add_executable(imucald main.cc)

@@ -14,7 +14,7 @@ struct EmbeddedFile {
 
 extern const std::vector<EmbeddedFile> kSqliteMigrations;    // migrations/sqlite/*.sql, in name order
 extern const std::vector<EmbeddedFile> kPostgresMigrations;  // migrations/postgresql/*.sql
-extern const std::vector<EmbeddedFile> kOpenApi;     // api/openapi.json
+extern const std::vector<EmbeddedFile> kOpenApi;     // http/openapi.json
 extern const std::vector<EmbeddedFile> kWeb;         // web/*.html, *.js, *.css: the dashboard
 
 }  // namespace imucal

@@ -2,7 +2,7 @@
 // only: a second server on a port in use fails to start instead of taking half of
 // its connections). Open connections wait in epoll sets, one per event thread,
 // and no event thread ever waits for a client. Every request's head is read whole
-// and passes ParseRequestHead (api/http_head.h) before anything serves it, and no
+// and passes ParseRequestHead (http/http_head.h) before anything serves it, and no
 // body is read past its Content-Length: what is a request, and where it ends, is
 // decided here and only here. A request without a body that the application can
 // answer from memory is answered on its event thread; the others by a worker,
@@ -25,8 +25,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "api/http_head.h"
-#include "api/problem.h"
+#include "http/http_head.h"
+#include "http/problem.h"
 #include "server/http_library.h"
 
 namespace imucal {

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <type_traits>
 
-#include "api/problem.h"
+#include "http/problem.h"
 
 namespace imucal {
 namespace {

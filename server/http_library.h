@@ -16,8 +16,8 @@
 #include <memory>
 #include <string>
 
-#include "api/http.h"
-#include "api/http_head.h"
+#include "http/http.h"
+#include "http/http_head.h"
 
 namespace imucal {
 

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "api/store.h"
+#include "domain/store.h"
 
 namespace imucal {
 

@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "api/store.h"
+#include "domain/store.h"
 #include "server/store_copy.h"
 
 struct pg_conn;

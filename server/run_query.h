@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-#include "api/store.h"
+#include "domain/store.h"
 
 namespace imucal {
 

@@ -4,7 +4,7 @@
 #include <map>
 #include <string>
 
-#include "api/log.h"
+#include "http/log.h"
 #include "server/embedded.h"
 #include "server/stderr_writer.h"
 

@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "api/http_api.h"
+#include "http/http_api.h"
 #include "server/event_server.h"
 #include "server/http_library.h"
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <thread>
 
-#include "api/rfc3339.h"
+#include "domain/rfc3339.h"
 #include "server/embedded.h"
 #include "server/raw_file_codec.h"
 #include "server/run_query.h"

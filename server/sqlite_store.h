@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "api/store.h"
+#include "domain/store.h"
 #include "server/store_copy.h"
 
 struct sqlite3;

@@ -10,7 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 
-#include "api/log.h"
+#include "http/log.h"
 
 namespace imucal {
 

@@ -4,7 +4,7 @@
 #include <map>
 #include <memory>
 
-#include "api/keys.h"
+#include "http/keys.h"
 #include "server/open_store.h"
 #include "server/raw_file_codec.h"
 

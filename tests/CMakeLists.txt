@@ -40,7 +40,7 @@ target_compile_definitions(core_tests PRIVATE
 gtest_discover_tests(core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 add_executable(cli_tests cli/cli_test.cc cli/seed_script_test.cc)
-target_link_libraries(cli_tests PRIVATE imucal_json GTest::gtest_main)
+target_link_libraries(cli_tests PRIVATE imucal_domain GTest::gtest_main)
 target_compile_definitions(cli_tests PRIVATE
   IMUCAL_CLI="${IMUCAL_EMULATOR_PREFIX}$<TARGET_FILE:imucal>"
   IMUCAL_SHARED_DATA_DIR="${IMUCAL_SHARED_DATA_DIR}"
@@ -51,23 +51,28 @@ gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # The service's tests: the API, the server, its stores, the dashboard, the spec,
 # the documented examples and the container (not in the core-and-CLI build).
 if(IMUCAL_SERVICE)
-  add_executable(api_tests
-    api/access_log_test.cc
-    api/calibration_json_test.cc
-    api/exports_test.cc
-    api/http_head_test.cc
-    api/lookup_test.cc
-    api/paging_test.cc
-    api/query_test.cc
-    api/rfc3339_test.cc
-    api/router_test.cc
-    api/run_fields_test.cc
-    api/utf8_test.cc
-    api/versioned_cache_test.cc
+  add_executable(domain_tests
+    domain/calibration_json_test.cc
+    domain/exports_test.cc
+    domain/lookup_test.cc
+    domain/rfc3339_test.cc
+    domain/run_fields_test.cc
+    domain/utf8_test.cc
+    domain/versioned_cache_test.cc
   )
-  target_link_libraries(api_tests PRIVATE imucal_api GTest::gtest_main)
-  target_compile_definitions(api_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  target_link_libraries(domain_tests PRIVATE imucal_domain_store GTest::gtest_main)
+  target_compile_definitions(domain_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(domain_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+  add_executable(http_tests
+    http/access_log_test.cc
+    http/http_head_test.cc
+    http/paging_test.cc
+    http/query_test.cc
+    http/router_test.cc
+  )
+  target_link_libraries(http_tests PRIVATE imucal_http GTest::gtest_main)
+  gtest_discover_tests(http_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
   add_executable(server_tests
     server/auth_test.cc
@@ -138,13 +143,13 @@ if(IMUCAL_SERVICE)
     # The spec itself, linted clean by Redocly's recommended rules and Spectral's.
     set(IMUCAL_NPM_BIN "${CMAKE_CURRENT_SOURCE_DIR}/e2e/node_modules/.bin")
     add_test(NAME openapi_lint_redocly
-             COMMAND ${IMUCAL_NPM_BIN}/redocly lint --format stylish ${PROJECT_SOURCE_DIR}/api/openapi.json)
+             COMMAND ${IMUCAL_NPM_BIN}/redocly lint --format stylish ${PROJECT_SOURCE_DIR}/http/openapi.json)
     set_tests_properties(openapi_lint_redocly PROPERTIES LABELS spec
       FAIL_REGULAR_EXPRESSION "You have [0-9]+ warning|[0-9]+ errors? (was|were) found")
     add_test(NAME openapi_lint_spectral
              COMMAND ${IMUCAL_NPM_BIN}/spectral lint --fail-severity hint
                      --ruleset ${CMAKE_CURRENT_SOURCE_DIR}/e2e/spectral.yaml
-                     ${PROJECT_SOURCE_DIR}/api/openapi.json)
+                     ${PROJECT_SOURCE_DIR}/http/openapi.json)
     set_tests_properties(openapi_lint_spectral PROPERTIES LABELS spec)
   endif()
 

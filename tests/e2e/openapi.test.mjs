@@ -1,6 +1,6 @@
 // The API against its spec: a real imucald on loopback, every route called with
 // runs of every kind, in success and in error, and each real response (status,
-// media type, body) validated against api/openapi.json with a JSON Schema 2020-12
+// media type, body) validated against http/openapi.json with a JSON Schema 2020-12
 // validator (ajv). Responses refused on their head (no route) are validated against
 // the spec's ClientError and ServerError responses.
 // Usage: node --test tests/e2e/openapi.test.mjs   (IMUCAL_BUILD=build)
@@ -20,7 +20,7 @@ const imucald = path.join(build, 'server/imucald');
 const imucal = path.join(build, 'cli/imucal');
 const work = mkdtempSync(path.join(tmpdir(), 'imucal-openapi-'));
 const db = path.join(work, 'imucal.db');
-const spec = JSON.parse(readFileSync(path.join(root, 'api/openapi.json'), 'utf8'));
+const spec = JSON.parse(readFileSync(path.join(root, 'http/openapi.json'), 'utf8'));
 const ajv = new Ajv2020({ strict: false, allErrors: true });
 addFormats(ajv);
 ajv.addSchema(spec, 'openapi.json');
@@ -153,7 +153,7 @@ after(() => {
   if (server) server.kill('SIGTERM');
   rmSync(work, { recursive: true, force: true });
   const lines = [...checked.entries()].map(([k, n]) => `  ${k}${n > 1 ? ` (x${n})` : ''}`);
-  console.log(`responses validated against api/openapi.json (${lines.length} kinds):\n${lines.join('\n')}`);
+  console.log(`responses validated against http/openapi.json (${lines.length} kinds):\n${lines.join('\n')}`);
 });
 
 test('runs of every kind, through every route, match the spec', async () => {

@@ -1,2 +1,2 @@
-# Spectral's OpenAPI rules, all of them, as `make test` lints api/openapi.json with them.
+# Spectral's OpenAPI rules, all of them, as `make test` lints http/openapi.json with them.
 extends: ["spectral:oas"]

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "api/upload_form.h"
+#include "http/upload_form.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view body(reinterpret_cast<const char*>(data), size);

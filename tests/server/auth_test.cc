@@ -2,7 +2,7 @@
 // anonymous reads only when enabled.
 #include <gtest/gtest.h>
 
-#include "api/auth.h"
+#include "http/auth.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {

@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <map>
 
-#include "api/run_kind.h"
+#include "domain/run_kind.h"
 #include "tests/file_helpers.h"
 #include "tests/server/service_fixture.h"
 

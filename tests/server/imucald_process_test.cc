@@ -17,7 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "api/http.h"
+#include "http/http.h"
 #include "tests/file_helpers.h"
 #include "tests/server/raw_connection.h"
 

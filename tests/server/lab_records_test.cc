@@ -7,7 +7,7 @@
 #include <set>
 #include <thread>
 
-#include "api/certificate.h"
+#include "domain/certificate.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal::testing {

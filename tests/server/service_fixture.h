@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "api/keys.h"
+#include "http/keys.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
 #include "server/open_store.h"

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "api/calibration_json.h"
-#include "api/rfc3339.h"
+#include "domain/calibration_json.h"
+#include "domain/rfc3339.h"
 #include "core/run_to_run.h"
 #include "tests/server/service_fixture.h"
 

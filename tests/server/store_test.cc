@@ -1,4 +1,4 @@
-// The Store contract (api/store.h), on each store (an SQLite file, or a PostgreSQL
+// The Store contract (domain/store.h), on each store (an SQLite file, or a PostgreSQL
 // database: tests/server/test_store.h), with two store instances over one database
 // where replicas would race: an upload is stored whole or not at all and once for
 // one content, a release racing a reject never leaves a rejected run released, runs
@@ -13,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-#include "api/keys.h"
+#include "http/keys.h"
 #include "server/open_store.h"
 #include "tests/server/test_store.h"
 

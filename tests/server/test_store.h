@@ -13,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-#include "api/store.h"
+#include "domain/store.h"
 #include "tests/file_helpers.h"
 
 namespace imucal::testing {

@@ -1,0 +1,380 @@
+// Parameter files, imu.yaml and CSV.
+#include "domain/exports.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "domain/rfc3339.h"
+#include "domain/thermal_json.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+std::string Number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+// A number YAML 1.1 reads as a float (its float pattern needs a '.': "1e-05" would
+// be a string to PyYAML, which Kalibr uses): "1.0e-05", "200.0".
+std::string YamlFloat(double v) {
+  std::string s = Number(v);
+  if (s.find('.') != std::string::npos || !std::isfinite(v)) return s;
+  const std::size_t e = s.find('e');
+  return e == std::string::npos ? s + ".0" : s.insert(e, ".0");
+}
+
+// The diagonal scale and offset of a sensor's correction x = C (raw − offset), and
+// the largest off-diagonal term of C, which the autopilots cannot hold.
+struct Diagonal {
+  double scale[3], offset[3];
+  double dropped = 0;
+};
+Result<Diagonal> DiagonalOf(const json& sensor, const char* what) {
+  const json& c = sensor["correction"];
+  const std::string unit = sensor.value("unit", "");
+  if (unit == "counts") {
+    return Status::InvalidInput(std::string("the ") + what + " calibration is in ADC counts; "
+                                "autopilots apply offsets in SI units: calibrate with the "
+                                "readings in SI");
+  }
+  Diagonal d;
+  for (int i = 0; i < 3; ++i) {
+    d.scale[i] = c["matrix"][i][i].get<double>();
+    d.offset[i] = c["offset"][i].get<double>();
+    for (int j = 0; j < 3; ++j) {
+      if (i != j) d.dropped = std::max(d.dropped, std::abs(c["matrix"][i][j].get<double>()));
+    }
+  }
+  return d;
+}
+
+std::string Header(const json& lookup, const char* comment) {
+  std::string h = std::string(comment) + " imucal calibration of device " +
+                  lookup.value("device", std::string("?"));
+  if (lookup.contains("sources")) {
+    for (const auto& [part, s] : lookup["sources"].items()) {
+      h += std::string("; ") + part + " from run " + s.value("run_id", "?") + " (" +
+           s.value("kind", "?") + ")";
+    }
+  }
+  return h + "\n";
+}
+
+// The thermal models of a lookup for an autopilot's compensation, with the
+// temperatures at which the biases it serves were measured: [0] accelerometer,
+// [1] gyroscope.
+struct ThermalExport {
+  ThermalModel model[2];
+  double calibration_c[2];
+};
+
+// nullopt when the lookup has no thermal model. Errors (kInvalidInput): an order
+// above 3 (neither autopilot holds it; the model is not truncated), a bias whose
+// run has no temperature (the correction is relative to it).
+Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
+  if (!lookup.contains("thermal") || !lookup["thermal"].is_object()) return std::optional<ThermalExport>();
+  ThermalExport t;
+  const json& models = lookup["thermal"];
+  const json sources = lookup.contains("sources") ? lookup["sources"] : json::object();
+  for (int s = 0; s < 2; ++s) {
+    const char* sensor = s ? "gyroscope" : "accelerometer";
+    Result<ThermalModel> m = ThermalModelFromJson(models.contains(sensor) ? models[sensor] : json());
+    if (!m.ok()) return m.status();
+    if (m->order > 3) {
+      return Status::InvalidInput("the " + std::string(sensor) + "'s thermal model is of order " +
+                                  std::to_string(m->order) + "; PX4 and ArduPilot correct with "
+                                  "polynomials of order 3 at most: fit the thermal run with "
+                                  "order 1 to 3 (imucal does not truncate a model)");
+    }
+    const json source = sources.is_object() && sources.contains(sensor) && sources[sensor].is_object()
+                            ? sources[sensor]
+                            : json::object();
+    if (!source.contains("temperature_c") || !source["temperature_c"].is_number()) {
+      return Status::InvalidInput(
+          "the thermal model corrects from the temperature at which the " + std::string(sensor) +
+          "'s biases were measured, and its run (" + source.value("run_id", "?") + ", " +
+          source.value("kind", "?") + ") has none: record that run's files with their "
+          "Temperature column");
+    }
+    t.model[s] = std::move(m.value());
+    t.calibration_c[s] = source["temperature_c"].get<double>();
+  }
+  return std::optional<ThermalExport>(std::move(t));
+}
+
+// How a parameter file writes one parameter.
+using LineFormat = std::string (*)(const std::string& name, const std::string& value, bool integer);
+
+// PX4's thermal compensation (TemperatureCompensation.cpp): offset = X0 + X1 dT +
+// X2 dT² + X3 dT³, dT = clamp(T, TMIN, TMAX) − TREF, subtracted from the reading
+// before CAL_ACC0_xOFF. imucal corrects Δb(T) − Δb(T_cal), both clamped to the
+// range: TREF = T_ref, Xk = c_k, X0 = −Δb(T_cal).
+std::string Px4Thermal(const ThermalExport& t, LineFormat line) {
+  std::string out;
+  for (int s = 0; s < 2; ++s) {
+    const ThermalModel& m = t.model[s];
+    const std::string p = s ? "TC_G" : "TC_A";
+    out += line(p + "_ENABLE", "1", true);
+    out += line(p + "0_TREF", Number(m.reference_temperature_c), false);
+    out += line(p + "0_TMIN", Number(m.temperature_range_c[0]), false);
+    out += line(p + "0_TMAX", Number(m.temperature_range_c[1]), false);
+    const Eigen::Vector3d at_calibration = m.Change(t.calibration_c[s]);
+    for (int k = 0; k <= 3; ++k) {
+      for (int a = 0; a < 3; ++a) {
+        const double x = k == 0 ? -at_calibration[a] : k <= m.order ? m.coefficients[a][k - 1] : 0.0;
+        out += line(p + "0_X" + std::to_string(k) + "_" + std::to_string(a), Number(x), false);
+      }
+    }
+  }
+  return out;
+}
+
+// ArduPilot's (AP_InertialSensor_tempcal.cpp, the form with a fixed reference of
+// 35 °C): v −= P(clamp(T) − 35); v += P(clamp(T_cal) − 35), P(d) = (c1 + (c2 +
+// c3 d) d) d · 1e-6, T and T_cal clamped to [TMIN, TMAX], before the offsets. The
+// polynomial about T_ref re-centred on 35 °C: a_j = Σ_{k≥j} c_k C(k, j) (35 −
+// T_ref)^(k−j); its constant cancels in the difference.
+std::string ArduPilotThermal(const ThermalExport& t, LineFormat line) {
+  constexpr double kReference_c = 35, kScale = 1e6;
+  // One TMIN, TMAX per IMU: both models come from one thermal run, over one range.
+  const ThermalModel& accel = t.model[0];
+  std::string out = line("INS_TCAL1_ENABLE", "1", true);
+  out += line("INS_TCAL1_TMIN", Number(accel.temperature_range_c[0]), false);
+  out += line("INS_TCAL1_TMAX", Number(accel.temperature_range_c[1]), false);
+  for (int s = 0; s < 2; ++s) {
+    const ThermalModel& m = t.model[s];
+    const double e = kReference_c - m.reference_temperature_c;
+    for (int j = 1; j <= 3; ++j) {
+      for (int a = 0; a < 3; ++a) {
+        double aj = 0, binomial = 1;  // C(k, j), from k = j
+        for (int k = j; k <= m.order; ++k) {
+          aj += m.coefficients[a][k - 1] * binomial * std::pow(e, k - j);
+          binomial = binomial * (k + 1) / (k + 1 - j);
+        }
+        out += line(std::string("INS_TCAL1_") + (s ? "GYR" : "ACC") + std::to_string(j) + "_" +
+                        "XYZ"[a],
+                    Number(aj * kScale), false);
+      }
+    }
+  }
+  out += line("INS_ACC1_CALTEMP", Number(t.calibration_c[0]), false);
+  out += line("INS_GYR1_CALTEMP", Number(t.calibration_c[1]), false);
+  return out;
+}
+
+// An autopilot's parameter file: the accelerometer's offsets and scales and the
+// gyroscope's offsets, one `line` each, after the comment lines; the thermal
+// compensation after them when the lookup has a thermal model.
+struct AutopilotFormat {
+  const char* convention;  // comment: how the autopilot applies the parameters
+  const char* accel_offset;  // names with 'x' where the axis letter goes
+  const char* accel_scale;
+  const char* gyro_offset;
+  const char* trailer;  // comment lines after the convention
+  LineFormat line;
+  const char* thermal_convention;  // comment before the thermal parameters
+  std::string (*thermal)(const ThermalExport& t, LineFormat line);
+};
+
+Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
+  Result<Diagonal> a = DiagonalOf(lookup["accelerometer"], "accelerometer");
+  if (!a.ok()) return a.status();
+  Result<Diagonal> g = DiagonalOf(lookup["gyroscope"], "gyroscope");
+  if (!g.ok()) return g.status();
+  Result<std::optional<ThermalExport>> thermal = ThermalOf(lookup);
+  if (!thermal.ok()) return thermal.status();
+  std::string out = Header(lookup, "#") + f.convention +
+                    (*thermal ? f.thermal_convention : "") +
+                    "# Not representable: accelerometer misalignment up to " +
+                    Number(a->dropped) + ", gyroscope scale and misalignment.\n" + f.trailer;
+  const auto name = [](const char* pattern, char axis) {
+    std::string n = pattern;
+    n[n.find('x')] = axis;
+    return n;
+  };
+  const struct {
+    const char* pattern;
+    const double* values;
+  } rows[] = {{f.accel_offset, a->offset}, {f.accel_scale, a->scale}, {f.gyro_offset, g->offset}};
+  for (const auto& r : rows) {
+    for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
+  }
+  if (*thermal) out += f.thermal(**thermal, f.line);
+  return Exported{out, "text/plain; charset=utf-8"};
+}
+
+// QGroundControl's file: vehicle 1, component 1, name, value, type (6 int32, 9 float).
+const AutopilotFormat kPx4 = {
+    "# corrected = (raw - CAL_ACC0_xOFF) * CAL_ACC0_xSCALE; gyroscope raw - CAL_GYRO0_xOFF.\n",
+    "CAL_ACC0_xOFF", "CAL_ACC0_xSCALE", "CAL_GYRO0_xOFF",
+    "# Set CAL_ACC0_ID and CAL_GYRO0_ID (and TC_A0_ID, TC_G0_ID) to the sensors' device ids\n"
+    "# before loading.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n",
+    [](const std::string& n, const std::string& v, bool integer) {
+      return "1\t1\t" + n + "\t" + v + (integer ? "\t6\n" : "\t9\n");
+    },
+    "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
+    "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
+    "# temperature the offsets were measured at.\n",
+    Px4Thermal};
+
+// Mission Planner's file: NAME,VALUE.
+const AutopilotFormat kArduPilot = {
+    "# corrected = (raw - INS_ACCOFFS) * INS_ACCSCAL; gyroscope raw - INS_GYROFFS.\n",
+    "INS_ACCOFFS_x", "INS_ACCSCAL_x", "INS_GYROFFS_x", "",
+    [](const std::string& n, const std::string& v, bool) { return n + "," + v + "\n"; },
+    "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
+    "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
+    "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n",
+    ArduPilotThermal};
+
+// The largest of a term over a sensor's three axes (Kalibr takes one value per
+// sensor); an unresolved axis is an error.
+Result<double> Largest(const json& channels, const char* sensor, const char* term) {
+  double largest = 0;
+  for (const char* axis : {"_X", "_Y", "_Z"}) {
+    const std::string channel = std::string(sensor) + axis;
+    if (!channels.contains(channel) || channels[channel][term].is_null()) {
+      return Status::InvalidInput("the Allan run did not resolve " + std::string(term) +
+                                  " of " + channel + " (see the run's noise_terms for why): "
+                                  "Kalibr needs it");
+    }
+    largest = std::max(largest, channels[channel][term].get<double>());
+  }
+  return largest;
+}
+
+Result<Exported> Kalibr(const json& lookup) {
+  const json& noise = lookup["noise"];
+  if (!noise.is_object()) {
+    return Status::InvalidInput("the device has no accepted Allan run: Kalibr's imu.yaml needs "
+                                "the noise densities and random walks");
+  }
+  const json& c = noise["channels"];
+  const struct {
+    const char* key;
+    const char* sensor;
+    const char* term;
+    const char* comment;
+  } rows[] = {
+      {"accelerometer_noise_density", "Acc", "random_walk", "m/s^2/sqrt(Hz)"},
+      {"accelerometer_random_walk", "Acc", "rate_random_walk", "m/s^3/sqrt(Hz)"},
+      {"gyroscope_noise_density", "Gyr", "random_walk", "rad/s/sqrt(Hz)"},
+      {"gyroscope_random_walk", "Gyr", "rate_random_walk", "rad/s^2/sqrt(Hz)"},
+  };
+  std::string out = Header(lookup, "#");
+  out += "# From the Allan deviation (continuous-time values, the largest axis of each sensor).\n";
+  for (const auto& r : rows) {
+    Result<double> v = Largest(c, r.sensor, r.term);
+    if (!v.ok()) return v.status();
+    out += std::string(r.key) + ": " + YamlFloat(*v) + "  # " + r.comment + "\n";
+  }
+  out += "rostopic: /imu0\n";
+  out += "update_rate: " + YamlFloat(noise["update_rate_hz"].get<double>()) + "  # Hz\n";
+  return Exported{out, "application/yaml"};
+}
+
+// RFC 4180: a field with a comma, a quote or a line break is quoted, quotes
+// doubled. Text from clients that a spreadsheet would run as a formula (starting
+// with = + - @, a tab or a CR) is prefixed with ' (OWASP, CSV injection).
+std::string Field(const std::string& text) {
+  std::string v;
+  if (!text.empty() && std::string_view("=+-@\t\r").find(text[0]) != std::string_view::npos) {
+    v = "'";
+  }
+  v += text;
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+}  // namespace
+
+Result<ExportFormat> ParseExportFormat(std::string_view name) {
+  if (name == "json") return ExportFormat::kJson;
+  if (name == "px4") return ExportFormat::kPx4;
+  if (name == "ardupilot") return ExportFormat::kArduPilot;
+  if (name == "kalibr") return ExportFormat::kKalibr;
+  if (name == "csv") return ExportFormat::kCsv;
+  return Status::InvalidInput("format '" + std::string(name) +
+                              "' is not one of json, px4, ardupilot, kalibr, csv");
+}
+
+std::string_view Name(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kJson: return "json";
+    case ExportFormat::kPx4: return "px4";
+    case ExportFormat::kArduPilot: return "ardupilot";
+    case ExportFormat::kKalibr: return "kalibr";
+    case ExportFormat::kCsv: break;
+  }
+  return "csv";
+}
+
+json NoiseSummary(const json& allan) {
+  json channels = json::object();
+  for (const auto& [channel, c] : allan["channels"].items()) {
+    json terms = json::object();
+    for (const auto& [name, t] : c["noise_terms"].items()) {
+      terms[name] = t["resolved"].get<bool>() ? t["value"] : json(nullptr);
+    }
+    terms["unit"] = c["unit"];
+    channels[channel] = terms;
+  }
+  return {{"update_rate_hz", 1 / allan["tau0_s"].get<double>()}, {"channels", channels}};
+}
+
+Result<Exported> ExportLookup(const json& lookup, ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kPx4: return Autopilot(lookup, kPx4);
+    case ExportFormat::kArduPilot: return Autopilot(lookup, kArduPilot);
+    case ExportFormat::kKalibr: return Kalibr(lookup);
+    case ExportFormat::kJson:
+    case ExportFormat::kCsv: break;
+  }
+  return Status::InvalidInput("ExportLookup: json and csv are not parameter files");
+}
+
+std::string HistoryCsv(const std::vector<StoredRun>& runs) {
+  std::string out = "run_id,kind,recorded_at,uploaded_at,status,released,mode";
+  for (const char* p : {"accel_bias", "accel_scale_factor", "gyro_bias", "gyro_scale_factor"}) {
+    for (const char* a : {"_x", "_y", "_z"}) out += std::string(",") + p + a;
+  }
+  out += ",reject_reason,operator,rig,notes\r\n";
+  for (const StoredRun& r : runs) {
+    const json doc = json::parse(r.calibration_json, nullptr, false);
+    out += std::to_string(r.run_id) + "," + Field(r.kind) + "," +
+           FormatRfc3339(r.recorded_at_unix_s) + "," + FormatRfc3339(r.uploaded_at_unix_s) + "," +
+           (r.accepted ? "accepted" : "rejected") + "," + (r.released ? "true" : "false") + "," +
+           Field(r.mode);
+    for (const char* sensor : {"accelerometer", "gyroscope"}) {
+      for (const char* p : {"bias", "scale_factor"}) {
+        const json* v = doc.is_object() && doc.contains(sensor) && doc[sensor].is_object() &&
+                                doc[sensor].contains(p) && doc[sensor][p].is_array()
+                            ? &doc[sensor][p]
+                            : nullptr;
+        for (int i = 0; i < 3; ++i) {
+          out += ",";
+          if (v && (*v)[i].is_number()) out += Number((*v)[i].get<double>());
+        }
+      }
+    }
+    const std::string reason = r.reject_reason.value_or("");
+    for (const std::string* text : {&reason, &r.operator_name, &r.rig, &r.notes}) {
+      out += ",";
+      out += Field(*text);
+    }
+    out += "\r\n";
+  }
+  return out;
+}
+
+}  // namespace imucal

@@ -1,0 +1,102 @@
+// Access log lines, formatted by hand: a JSON object built per request would cost
+// more than the lookup it describes.
+#include "http/access_log.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "domain/json_text.h"
+#include "domain/rfc3339.h"
+
+namespace imucal {
+namespace {
+
+void Quoted(std::string& out, std::string_view v) {
+  const bool plain = std::all_of(v.begin(), v.end(), [](char c) {
+    return c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
+  });
+  if (plain) {
+    out += '"';
+    out += v;
+    out += '"';
+  } else {
+    out += Dump(nlohmann::json(std::string(v)));
+  }
+}
+
+template <typename T, typename... Format>
+void Number(std::string& out, T value, Format... format) {
+  char digits[32];
+  out.append(digits, std::to_chars(digits, digits + sizeof digits, value, format...).ptr);
+}
+
+// "2024-03-14T10:22:01.250Z": the whole seconds change once a second and are
+// formatted then.
+void Time(std::string& out, double now_unix_s) {
+  thread_local long long t_second = -1;
+  thread_local std::string t_prefix;
+  const long long second = static_cast<long long>(std::floor(now_unix_s));
+  if (second != t_second) {
+    t_second = second;
+    t_prefix = FormatRfc3339(static_cast<double>(second));
+    t_prefix.pop_back();  // the 'Z'
+  }
+  const int ms = std::clamp(static_cast<int>((now_unix_s - static_cast<double>(second)) * 1e3), 0, 999);
+  out += t_prefix;
+  out += '.';
+  out += static_cast<char>('0' + ms / 100);
+  out += static_cast<char>('0' + ms / 10 % 10);
+  out += static_cast<char>('0' + ms % 10);
+  out += 'Z';
+}
+
+bool IsPlainToken(std::string_view s) {
+  return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+           c == '.' || c == '_' || c == ':' || c == '-';
+  });
+}
+
+}  // namespace
+
+std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
+  std::string line;
+  line.reserve(256 + r.path.size());
+  line += "{\"time\":\"";
+  Time(line, now_unix_s);
+  line += "\",\"request_id\":";
+  Quoted(line, r.request_id);
+  line += ",\"remote\":";
+  Quoted(line, r.remote);
+  line += ",\"method\":";
+  Quoted(line, r.method);
+  line += ",\"path\":";
+  Quoted(line, r.path);
+  line += ",\"route\":";
+  Quoted(line, r.route);
+  line += ",\"status\":";
+  Number(line, r.status);
+  line += ",\"duration_ms\":";
+  Number(line, r.duration_s * 1e3, std::chars_format::fixed, 3);
+  line += ",\"bytes_in\":";
+  Number(line, r.bytes_in);
+  line += ",\"bytes_out\":";
+  Number(line, r.bytes_out);
+  line += '}';
+  return line;
+}
+
+std::string RequestId(std::optional<std::string_view> given) {
+  if (given && IsPlainToken(*given)) return std::string(*given);
+  thread_local std::mt19937_64 rng(std::random_device{}());
+  std::uint64_t bits = rng();
+  std::string id(16, '0');
+  for (int i = 15; i >= 0; --i, bits >>= 4) id[i] = "0123456789abcdef"[bits & 15];
+  return id;
+}
+
+}  // namespace imucal

@@ -1,0 +1,373 @@
+#include "domain/exports.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "domain/thermal_json.h"
+
+namespace imucal {
+namespace {
+
+using nlohmann::json;
+
+// A lookup with a diagonal correction (what the autopilots can hold) and a known
+// off-diagonal term.
+json SampleLookup(double off_diagonal = 0) {
+  json c = {{"matrix", {{1.002, off_diagonal, 0}, {0, 0.998, 0}, {0, 0, 1.001}}},
+            {"offset", {0.03, -0.02, 0.01}}};
+  json g = {{"matrix", {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}, {"offset", {1e-3, -2e-3, 3e-3}}};
+  return {{"device", "SIM1"},
+          {"accelerometer", {{"unit", "m/s2"}, {"correction", c}}},
+          {"gyroscope", {{"unit", "rad/s"}, {"correction", g}}},
+          {"noise", nullptr}};
+}
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+std::vector<std::string> Split(const std::string& line, char sep) {
+  std::vector<std::string> fields;
+  std::string f;
+  std::istringstream in(line);
+  while (std::getline(in, f, sep)) fields.push_back(f);
+  return fields;
+}
+
+// Applying the exported parameters as the autopilot does, (raw − OFF) · SCALE,
+// gives our correction C (raw − b) for a diagonal C. `name(kind, axis)` spells a
+// parameter's name, kind being "off", "scale" or "gyro_off".
+template <typename Name>
+void ExpectAppliesLikeTheCorrection(const std::map<std::string, double>& p, const Name& name) {
+  const json l = SampleLookup();
+  const double raw[3] = {9.9, -0.3, 0.2};
+  for (int i = 0; i < 3; ++i) {
+    const char axis = "XYZ"[i];
+    const double ours = l["accelerometer"]["correction"]["matrix"][i][i].get<double>() *
+                        (raw[i] - l["accelerometer"]["correction"]["offset"][i].get<double>());
+    EXPECT_NEAR((raw[i] - p.at(name("off", axis))) * p.at(name("scale", axis)), ours, 1e-8);
+    EXPECT_NEAR(p.at(name("gyro_off", axis)),
+                l["gyroscope"]["correction"]["offset"][i].get<double>(), 1e-12);
+  }
+}
+
+// QGroundControl's parameter file: comment lines, then "vehicle component name
+// value type", tab-separated, type 9 for floats; the names are PX4's.
+TEST(ExportsTest, Px4ParametersFollowQGroundControlsFileAndPx4sConvention) {
+  Result<Exported> e = ExportLookup(SampleLookup(0.004), ExportFormat::kPx4);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  std::map<std::string, double> params;
+  bool header = false;
+  for (const std::string& line : Lines(e->body)) {
+    if (line == "# Vehicle-Id\tComponent-Id\tName\tValue\tType") header = true;
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> f = Split(line, '\t');
+    ASSERT_EQ(f.size(), 5u) << line;
+    EXPECT_EQ(f[0], "1");
+    EXPECT_EQ(f[1], "1");
+    EXPECT_EQ(f[4], "9") << "MAV_PARAM_TYPE_REAL32";
+    params[f[2]] = std::stod(f[3]);
+  }
+  EXPECT_TRUE(header);
+  const std::vector<std::string> names = {"CAL_ACC0_XOFF",   "CAL_ACC0_YOFF",   "CAL_ACC0_ZOFF",
+                                          "CAL_ACC0_XSCALE", "CAL_ACC0_YSCALE", "CAL_ACC0_ZSCALE",
+                                          "CAL_GYRO0_XOFF",  "CAL_GYRO0_YOFF",  "CAL_GYRO0_ZOFF"};
+  ASSERT_EQ(params.size(), names.size());
+  for (const std::string& n : names) EXPECT_TRUE(params.count(n)) << n;
+  ExpectAppliesLikeTheCorrection(params, [](const std::string& kind, char axis) {
+    if (kind == "off") return std::string("CAL_ACC0_") + axis + "OFF";
+    if (kind == "scale") return std::string("CAL_ACC0_") + axis + "SCALE";
+    return std::string("CAL_GYRO0_") + axis + "OFF";
+  });
+  EXPECT_NE(e->body.find("misalignment up to 0.004"), std::string::npos) << e->body;
+}
+
+TEST(ExportsTest, ArduPilotParametersAreNameCommaValueWithItsNames) {
+  Result<Exported> e = ExportLookup(SampleLookup(), ExportFormat::kArduPilot);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  std::map<std::string, double> params;
+  for (const std::string& line : Lines(e->body)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> f = Split(line, ',');
+    ASSERT_EQ(f.size(), 2u) << line;
+    params[f[0]] = std::stod(f[1]);
+  }
+  ASSERT_EQ(params.size(), 9u);
+  ExpectAppliesLikeTheCorrection(params, [](const std::string& kind, char axis) {
+    if (kind == "off") return std::string("INS_ACCOFFS_") + axis;
+    if (kind == "scale") return std::string("INS_ACCSCAL_") + axis;
+    return std::string("INS_GYROFFS_") + axis;
+  });
+}
+
+// A thermal model of `order` about `reference_c` over [-8.5, 47.2] °C, each term
+// of a MEMS size at 20 °C from the reference.
+ThermalModel Model(int order, double reference_c, double size) {
+  ThermalModel m;
+  m.order = order;
+  m.reference_temperature_c = reference_c;
+  m.temperature_range_c = {-8.5, 47.2};
+  for (int a = 0; a < 3; ++a) {
+    for (int k = 1; k <= order; ++k) {
+      m.coefficients[a].push_back(size * (a % 2 ? -1 : 1) * (1 + 0.3 * a + 0.2 * k) / std::pow(20.0, k));
+      m.coefficient_std_errors[a].push_back(0);
+    }
+  }
+  return m;
+}
+
+json ThermalLookup(const ThermalModel& accel, const ThermalModel& gyro, json accel_c, json gyro_c) {
+  json l = SampleLookup();
+  l["thermal"] = {{"accelerometer", ThermalModelJson(accel, "m/s2")},
+                  {"gyroscope", ThermalModelJson(gyro, "rad/s")}};
+  l["sources"] = {{"accelerometer", {{"run_id", "7"}, {"kind", "six_position"}, {"temperature_c", accel_c}}},
+                  {"gyroscope", {{"run_id", "8"}, {"kind", "rate_table"}, {"temperature_c", gyro_c}}},
+                  {"thermal", {{"run_id", "9"}, {"kind", "thermal"}, {"temperature_c", nullptr}}}};
+  return l;
+}
+
+// Name -> value of a parameter file: QGroundControl's (tab-separated, 5 fields)
+// or Mission Planner's (NAME,VALUE).
+std::map<std::string, double> Parameters(const std::string& body, char separator) {
+  std::map<std::string, double> p;
+  for (const std::string& line : Lines(body)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> f = Split(line, separator);
+    p[f[separator == '\t' ? 2 : 0]] = std::stod(f[separator == '\t' ? 3 : 1]);
+  }
+  return p;
+}
+
+// The autopilots' documented onboard formulas, applied to the exported parameters,
+// against imucal's correction Δb(T) − Δb(T_cal) (both clamped to the range), from
+// below the range to above it, for orders 1 to 3, references inside and outside
+// the range, and calibration temperatures inside, above and below it.
+TEST(ExportsTest, ThermalParametersReproduceTheCorrectionAsPx4AndArduPilotApplyThem) {
+  const struct {
+    int order;
+    double reference_c, accel_cal_c, gyro_cal_c;
+  } cases[] = {{1, 20.35, 21.7, 21.7}, {2, 12.3, 55, 30.1}, {3, 40, -20, 3.5}, {3, 35, 24.9, 24.9}};
+  for (const auto& c : cases) {
+    const ThermalModel models[2] = {Model(c.order, c.reference_c, 0.05), Model(c.order, c.reference_c - 3, 0.005)};
+    const double cal_c[2] = {c.accel_cal_c, c.gyro_cal_c};
+    const json lookup = ThermalLookup(models[0], models[1], cal_c[0], cal_c[1]);
+    Result<Exported> px4 = ExportLookup(lookup, ExportFormat::kPx4);
+    ASSERT_TRUE(px4.ok()) << px4.status().message();
+    Result<Exported> ardupilot = ExportLookup(lookup, ExportFormat::kArduPilot);
+    ASSERT_TRUE(ardupilot.ok()) << ardupilot.status().message();
+    const std::map<std::string, double> p = Parameters(px4->body, '\t');
+    const std::map<std::string, double> a = Parameters(ardupilot->body, ',');
+    EXPECT_EQ(p.at("TC_A_ENABLE"), 1);
+    EXPECT_EQ(p.at("TC_G_ENABLE"), 1);
+    EXPECT_EQ(a.at("INS_TCAL1_ENABLE"), 1);
+    EXPECT_NE(px4->body.find("1\t1\tTC_A_ENABLE\t1\t6\n"), std::string::npos) << "an int32";
+    for (int s = 0; s < 2; ++s) {
+      const std::string tc = s ? "TC_G0_" : "TC_A0_", ins = s ? "GYR" : "ACC";
+      const double ap_cal = std::clamp(a.at("INS_" + ins + "1_CALTEMP"), a.at("INS_TCAL1_TMIN"),
+                                       a.at("INS_TCAL1_TMAX"));
+      for (int axis = 0; axis < 3; ++axis) {
+        const std::string ax = std::to_string(axis);
+        const auto px4_offset = [&](double t) {  // TemperatureCompensation::calc_thermal_offsets_3D
+          const double dt = std::clamp(t, p.at(tc + "TMIN"), p.at(tc + "TMAX")) - p.at(tc + "TREF");
+          return p.at(tc + "X0_" + ax) + p.at(tc + "X1_" + ax) * dt + p.at(tc + "X2_" + ax) * dt * dt +
+                 p.at(tc + "X3_" + ax) * dt * dt * dt;
+        };
+        const auto poly = [&](double d) {  // AP_InertialSensor_TCal::polynomial_eval
+          const std::string n = "INS_TCAL1_" + ins;
+          const std::string x(1, "XYZ"[axis]);
+          return (a.at(n + "1_" + x) + (a.at(n + "2_" + x) + a.at(n + "3_" + x) * d) * d) * d * 1e-6;
+        };
+        const auto ardupilot_offset = [&](double t) {  // what correct_sensor subtracts
+          const double clamped = std::clamp(t, a.at("INS_TCAL1_TMIN"), a.at("INS_TCAL1_TMAX"));
+          return poly(clamped - 35) - poly(ap_cal - 35);
+        };
+        double largest = 0;
+        for (double t = -30; t <= 70; t += 0.25) {
+          largest = std::max(largest, std::abs(models[s].Change(t)[axis] - models[s].Change(cal_c[s])[axis]));
+        }
+        ASSERT_GT(largest, 0);
+        for (double t = -30; t <= 70; t += 0.25) {
+          const double ours = models[s].Change(t)[axis] - models[s].Change(cal_c[s])[axis];
+          EXPECT_NEAR(px4_offset(t), ours, 1e-6 * largest) << tc << ax << " at " << t << " °C";
+          EXPECT_NEAR(ardupilot_offset(t), ours, 1e-6 * largest) << ins << ax << " at " << t << " °C";
+        }
+      }
+    }
+  }
+}
+
+TEST(ExportsTest, ThermalExportsRefuseAnOrderAbove3AndAnUnknownCalibrationTemperature) {
+  for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
+    Result<Exported> order4 = ExportLookup(ThermalLookup(Model(4, 20, 0.05), Model(3, 20, 0.005), 20, 20), f);
+    EXPECT_EQ(order4.status().code(), StatusCode::kInvalidInput);
+    EXPECT_NE(order4.status().message().find("accelerometer's thermal model is of order 4"), std::string::npos)
+        << order4.status().message();
+    Result<Exported> unknown = ExportLookup(ThermalLookup(Model(3, 20, 0.05), Model(3, 20, 0.005), 20, nullptr), f);
+    EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidInput);
+    EXPECT_NE(unknown.status().message().find("gyroscope's biases were measured, and its run (8, rate_table) has none"),
+              std::string::npos)
+        << unknown.status().message();
+  }
+}
+
+TEST(ExportsTest, AutopilotsRefuseACalibrationInCounts) {
+  json l = SampleLookup();
+  l["accelerometer"]["unit"] = "counts";
+  for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
+    Result<Exported> e = ExportLookup(l, f);
+    ASSERT_FALSE(e.ok());
+    EXPECT_NE(e.status().message().find("ADC counts"), std::string::npos);
+  }
+}
+
+json Allan(bool walk_resolved) {
+  json channels = json::object();
+  for (const char* c : {"Acc_X", "Acc_Y", "Acc_Z", "Gyr_X", "Gyr_Y", "Gyr_Z"}) {
+    const bool gyro = c[0] == 'G';
+    const double n = gyro ? 1e-4 : 1e-3, k = gyro ? 1e-6 : 1e-5;
+    json terms = {{"random_walk", {{"resolved", true}, {"value", n * (c[4] == 'Y' ? 2 : 1)}}},
+                  {"bias_instability", {{"resolved", true}, {"value", 1e-5}}},
+                  {"rate_random_walk", walk_resolved ? json{{"resolved", true}, {"value", k}}
+                                                     : json{{"resolved", false},
+                                                            {"reason", "too short"}}}};
+    channels[c] = {{"unit", gyro ? "rad/s" : "m/s2"}, {"noise_terms", terms}};
+  }
+  return {{"kind", "allan"}, {"tau0_s", 0.005}, {"channels", channels}};
+}
+
+// Kalibr's imu.yaml (its IMU noise model wiki page): exactly these keys.
+TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
+  json l = SampleLookup();
+  l["noise"] = NoiseSummary(Allan(true));
+  Result<Exported> e = ExportLookup(l, ExportFormat::kKalibr);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  std::map<std::string, std::string> yaml;
+  for (const std::string& line : Lines(e->body)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::size_t colon = line.find(": ");
+    ASSERT_NE(colon, std::string::npos) << line;
+    std::string value = line.substr(colon + 2);
+    value = value.substr(0, value.find("  #"));
+    yaml[line.substr(0, colon)] = value;
+  }
+  const std::map<std::string, std::string> expected = {
+      {"accelerometer_noise_density", "0.002"}, {"accelerometer_random_walk", "1.0e-05"},
+      {"gyroscope_noise_density", "0.0002"},    {"gyroscope_random_walk", "1.0e-06"},
+      {"rostopic", "/imu0"},                    {"update_rate", "200.0"}};
+  EXPECT_EQ(yaml, expected);
+  // Every number is a float to YAML 1.1 (its float pattern; PyYAML reads "1e-05" as
+  // a string).
+  const std::regex yaml_float(R"([-+]?([0-9][0-9_]*)?\.[0-9.]*([eE][-+][0-9]+)?)");
+  for (const auto& [key, value] : yaml) {
+    if (key != "rostopic") {
+      EXPECT_TRUE(std::regex_match(value, yaml_float)) << key << ": " << value;
+    }
+  }
+  l["noise"] = NoiseSummary(Allan(false));
+  e = ExportLookup(l, ExportFormat::kKalibr);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.status().message().find("did not resolve rate_random_walk of Acc_X"),
+            std::string::npos);
+  l["noise"] = nullptr;
+  EXPECT_NE(ExportLookup(l, ExportFormat::kKalibr).status().message().find("no accepted Allan run"),
+            std::string::npos);
+}
+
+// RFC 4180: CRLF line ends, the same number of fields on every line, a field with
+// a comma or quote quoted with its quotes doubled.
+TEST(ExportsTest, HistoryCsvFollowsRfc4180) {
+  StoredRun a;
+  a.run_id = 7;
+  a.kind = "six_position";
+  a.mode = "standard";
+  a.recorded_at_unix_s = 1.7e9;
+  a.uploaded_at_unix_s = 1.7e9 + 60;
+  a.notes = "fixture \"B\", re-leveled";
+  a.calibration_json = R"({"accelerometer": {"bias": [0.1, 0.2, 0.3], "scale_factor": [1e-3, 2e-3, 3e-3]},
+                           "gyroscope": {"bias": [1e-4, 2e-4, 3e-4], "scale_factor": null}})";
+  StoredRun b = a;
+  b.run_id = 8;
+  b.kind = "allan";
+  b.accepted = false;
+  b.reject_reason = "moved";
+  b.notes = "";
+  b.calibration_json = R"({"kind": "allan"})";
+  const std::string csv = HistoryCsv({a, b});
+  std::vector<std::string> records;
+  for (std::size_t start = 0; start < csv.size();) {
+    const std::size_t end = csv.find("\r\n", start);
+    ASSERT_NE(end, std::string::npos) << "every record ends in CRLF";
+    records.push_back(csv.substr(start, end - start));
+    start = end + 2;
+  }
+  ASSERT_EQ(records.size(), 3u);
+  const auto fields = [](const std::string& r) {  // a minimal RFC 4180 field splitter
+    std::vector<std::string> out(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (quoted && r[i] == '"' && i + 1 < r.size() && r[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (r[i] == '"') {
+        quoted = !quoted;
+      } else if (r[i] == ',' && !quoted) {
+        out.emplace_back();
+      } else {
+        out.back() += r[i];
+      }
+    }
+    return out;
+  };
+  const std::vector<std::string> header = fields(records[0]);
+  ASSERT_EQ(header.size(), 23u);
+  EXPECT_EQ(header[0], "run_id");
+  EXPECT_EQ(header[7], "accel_bias_x");
+  EXPECT_EQ(header[19], "reject_reason");
+  const std::vector<std::string> first = fields(records[1]), second = fields(records[2]);
+  ASSERT_EQ(first.size(), header.size());
+  ASSERT_EQ(second.size(), header.size());
+  EXPECT_EQ(first[2], "2023-11-14T22:13:20Z");
+  EXPECT_EQ(first[8], "0.2");
+  EXPECT_EQ(first[16], "") << "the gyroscope scale factor was not observable";
+  EXPECT_EQ(first[22], "fixture \"B\", re-leveled");
+  EXPECT_EQ(second[4], "rejected");
+  EXPECT_EQ(second[7], "") << "an Allan run has no bias";
+  EXPECT_EQ(second[19], "moved");
+}
+
+// Text a client sent never starts a cell with what a spreadsheet runs as a formula.
+TEST(ExportsTest, HistoryCsvNeutralisesFormulas) {
+  StoredRun r;
+  r.kind = "six_position";
+  r.mode = "standard";
+  r.calibration_json = "{}";
+  const struct {
+    std::string sent, written;
+  } cases[] = {{"=HYPERLINK(\"http://x\")", "\"'=HYPERLINK(\"\"http://x\"\")\""},
+               {"+1", "'+1"},
+               {"-2", "'-2"},
+               {"@SUM(A1)", "'@SUM(A1)"},
+               {"\tcmd", "'\tcmd"},
+               {"plain", "plain"}};
+  for (const auto& c : cases) {
+    r.operator_name = c.sent;
+    const std::string csv = HistoryCsv({r});
+    const std::string row = csv.substr(csv.find("\r\n") + 2);
+    EXPECT_NE(row.find("," + c.written + ","), std::string::npos) << row;
+  }
+}
+
+}  // namespace
+}  // namespace imucal
