@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "http/http.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
+#include "http/http.h"
 
 namespace {
 

@@ -31,9 +31,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "http/http.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
+#include "http/http.h"
 
 namespace {
 

@@ -1,13 +1,13 @@
 // imucal apply: corrects a recording with a saved calibration (and its thermal model).
 #include <iostream>
 
-#include "domain/calibration_json.h"
-#include "domain/thermal_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "core/xsens_reader.h"
 #include "core/xsens_writer.h"
+#include "domain/calibration_json.h"
+#include "domain/thermal_json.h"
 
 namespace imucal::cli {
 

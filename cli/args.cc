@@ -3,7 +3,8 @@
 
 #include <iostream>
 
-#include "core/text_scan.h"
+#include "core/messages.h"
+#include "core/number_parse.h"
 
 namespace imucal::cli {
 

@@ -1,11 +1,11 @@
 // imucal drift: run-to-run statistics over saved `imucal calibrate --json` results.
 #include <iostream>
 
-#include "domain/calibration_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "cli/report.h"
+#include "domain/calibration_json.h"
 
 namespace imucal::cli {
 

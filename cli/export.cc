@@ -5,10 +5,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/exports.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
+#include "domain/exports.h"
 
 namespace imucal::cli {
 namespace {

@@ -10,10 +10,10 @@
 #include <iostream>
 #include <string>
 
-#include "domain/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/run.h"
+#include "domain/run_kind.h"
 
 namespace imucal::cli {
 

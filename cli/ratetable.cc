@@ -5,12 +5,13 @@
 #include <string>
 #include <vector>
 
-#include "domain/rate_table_manifest.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "cli/run.h"
-#include "core/text_scan.h"
+#include "core/messages.h"
+#include "core/number_parse.h"
+#include "domain/rate_table_manifest.h"
 
 namespace imucal::cli {
 namespace {

@@ -5,8 +5,8 @@
 #include <cstdarg>
 #include <cstdio>
 
-#include "domain/noise_json.h"
 #include "core/units.h"
+#include "domain/noise_json.h"
 
 namespace imucal::cli {
 namespace {

@@ -9,13 +9,14 @@
 #include <iostream>
 #include <variant>
 
-#include "domain/calibration_json.h"
+#include "cli/run.h"
+
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "cli/report.h"
-#include "cli/run.h"
-#include "core/text_scan.h"
+#include "core/messages.h"
+#include "domain/calibration_json.h"
 
 namespace imucal::cli {
 namespace {

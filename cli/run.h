@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/run_kind.h"
 #include "cli/args.h"
+#include "domain/run_kind.h"
 
 namespace imucal::cli {
 

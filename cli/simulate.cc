@@ -8,13 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/eigen_json.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "core/earth.h"
+#include "core/number_parse.h"
 #include "core/simulator.h"
-#include "core/text_scan.h"
+#include "domain/eigen_json.h"
 
 namespace imucal::cli {
 namespace {

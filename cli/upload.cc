@@ -12,12 +12,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "http/http.h"
-#include "domain/run_kind.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "core/sensor_series.h"
+#include "domain/run_kind.h"
+#include "http/http.h"
 
 namespace imucal::cli {
 namespace {

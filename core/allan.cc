@@ -7,8 +7,8 @@
 #include <Eigen/Dense>
 
 #include "core/chi_square.h"
+#include "core/messages.h"
 #include "core/parallel.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

@@ -1,7 +1,7 @@
 // The refusal of an option outside its bounds.
 #include "core/option_bounds.h"
 
-#include "core/text_scan.h"
+#include "core/messages.h"
 
 namespace imucal {
 

@@ -9,11 +9,11 @@
 
 #include <Eigen/Geometry>
 
+#include "core/messages.h"
 #include "core/outliers.h"
 #include "core/parallel.h"
-#include "core/xsens_reader.h"
-#include "core/text_scan.h"
 #include "core/units.h"
+#include "core/xsens_reader.h"
 
 namespace imucal {
 namespace {

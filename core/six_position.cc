@@ -9,7 +9,7 @@
 #include <Eigen/LU>
 
 #include "core/earth.h"
-#include "core/text_scan.h"
+#include "core/messages.h"
 #include "core/units.h"
 
 namespace imucal {

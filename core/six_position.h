@@ -10,8 +10,8 @@
 #include <Eigen/Core>
 
 #include "core/correction.h"
-#include "core/orientation.h"
 #include "core/option_bounds.h"
+#include "core/orientation.h"
 #include "core/position_summary.h"
 #include "core/status.h"
 

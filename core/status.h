@@ -8,16 +8,16 @@
 
 namespace imucal {
 
-// Why an operation failed. The first five are what the core produces:
-// kInvalidInput: the data or options handed in are well-formed but wrong or
-// unusable, and the message says where; kNotFound: a named thing does not exist;
-// kConflict: the request contradicts the stored state; kUnavailable: storage (or
-// another dependency) cannot be used now and a retry may succeed; kInternal: a
-// fault of ours or of the environment, with a message for the operator's log.
-// The others are the service's: a request that is not well-formed (kMalformed),
-// credentials (kUnauthenticated, kPermissionDenied), and what its HTTP edge
-// refuses. http/problem.cc is the one place that maps a code to an HTTP status.
-enum class StatusCode {
+// Why an operation failed: kInvalidInput: the data or options handed in are
+// well-formed but wrong or unusable, and the message says where; kNotFound: a
+// named thing does not exist; kConflict: the request contradicts the stored
+// state; kUnavailable: storage (or another dependency) cannot be used now and a
+// retry may succeed; kInternal: a fault of ours or of the environment, with a
+// message for the operator's log; kMalformed: a request (a field, a document) that
+// is not well-formed. Codes from kFirstFrontEndCode up belong to a front end, which
+// names its own (http/edge_status.h: credentials, and what the HTTP edge refuses);
+// core and the domain never make them.
+enum class StatusCode : int {
   kOk,
   kInvalidInput,
   kNotFound,
@@ -25,19 +25,8 @@ enum class StatusCode {
   kUnavailable,
   kInternal,
   kMalformed,
-  kUnauthenticated,
-  kPermissionDenied,
-  kMethodNotAllowed,    // a known path, another method
-  kTimeout,             // the request did not arrive in time
-  kLengthRequired,      // a body without a Content-Length
-  kTooLarge,            // a body over the limit
-  kTargetTooLong,       // a request line over the limit
-  kUnsupportedMedia,    // a content type or encoding not accepted
-  kExpectationFailed,   // an Expect other than 100-continue
-  kHeadTooLarge,        // too many header fields, or too long ones
-  kNotImplemented,      // a method the server does not know
-  kVersionNotSupported, // an HTTP version other than 1.0 and 1.1
 };
+inline constexpr int kFirstFrontEndCode = 100;
 
 class [[nodiscard]] Status {
  public:
@@ -61,7 +50,7 @@ class [[nodiscard]] Status {
   static Status Malformed(std::string message) {
     return Status(StatusCode::kMalformed, std::move(message));
   }
-  // Any code, for the service's own (HTTP edge, credentials).
+  // Any code, for a front end's own (the HTTP edge's, credentials).
   static Status Of(StatusCode code, std::string message) {
     assert(code != StatusCode::kOk);
     return Status(code, std::move(message));

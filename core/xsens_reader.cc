@@ -7,7 +7,10 @@
 #include <limits>
 #include <vector>
 
-#include "core/text_scan.h"
+#include "core/column_reserve.h"
+#include "core/messages.h"
+#include "core/number_parse.h"
+#include "core/text_lines.h"
 
 namespace imucal {
 namespace {

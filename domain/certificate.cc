@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/messages.h"
 #include "domain/rfc3339.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

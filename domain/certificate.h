@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/store.h"
 #include "core/status.h"
+#include "domain/store.h"
 
 namespace imucal {
 

@@ -4,13 +4,13 @@
 #include <algorithm>
 #include <vector>
 
+#include "core/temperature_trend.h"
 #include "domain/calibration_json.h"
 #include "domain/eigen_json.h"
 #include "domain/json_text.h"
 #include "domain/rfc3339.h"
 #include "domain/run_kind.h"
 #include "domain/thermal_json.h"
-#include "core/temperature_trend.h"
 
 namespace imucal {
 namespace {

@@ -2,10 +2,10 @@
 
 #include <optional>
 
+#include "core/parallel.h"
 #include "domain/drift.h"
 #include "domain/json_text.h"
 #include "domain/rfc3339.h"
-#include "core/parallel.h"
 
 namespace imucal {
 namespace {

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "core/adjustment.h"
 #include "domain/eigen_json.h"
 #include "domain/noise_json.h"
-#include "core/adjustment.h"
 
 namespace imucal {
 namespace {

@@ -10,12 +10,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/calibration_json.h"
-#include "domain/profiles.h"
 #include "core/allan.h"
 #include "core/rate_table.h"
 #include "core/six_position.h"
 #include "core/uncertainty.h"
+#include "domain/calibration_json.h"
+#include "domain/profiles.h"
 
 namespace imucal {
 

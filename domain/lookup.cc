@@ -4,11 +4,11 @@
 #include <tuple>
 #include <vector>
 
-#include "domain/json_text.h"
+#include "core/number_parse.h"
 #include "domain/digest.h"
+#include "domain/json_text.h"
 #include "domain/rfc3339.h"
 #include "domain/run_kind.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "domain/eigen_json.h"
 #include "core/units.h"
+#include "domain/eigen_json.h"
 
 namespace imucal {
 namespace {

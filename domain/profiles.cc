@@ -2,9 +2,9 @@
 
 #include <vector>
 
+#include "core/messages.h"
 #include "domain/noise_json.h"
 #include "domain/rfc3339.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

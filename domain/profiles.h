@@ -13,9 +13,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/store.h"
 #include "core/adjustment.h"
 #include "core/status.h"
+#include "domain/store.h"
 
 namespace imucal {
 

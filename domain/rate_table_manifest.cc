@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/text_scan.h"
+#include "core/messages.h"
 
 namespace imucal {
 namespace {

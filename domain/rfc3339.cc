@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "core/text_scan.h"
+#include "core/messages.h"
 
 namespace imucal {
 namespace {

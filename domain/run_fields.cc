@@ -4,9 +4,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/messages.h"
+#include "core/number_parse.h"
 #include "domain/rfc3339.h"
 #include "domain/utf8.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

@@ -14,9 +14,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/lab_record.h"
-#include "domain/run_fields.h"
-#include "domain/store.h"
 #include "core/allan.h"
 #include "core/multi_position.h"
 #include "core/position_summary.h"
@@ -24,6 +21,9 @@
 #include "core/run_to_run.h"
 #include "core/six_position.h"
 #include "core/thermal.h"
+#include "domain/lab_record.h"
+#include "domain/run_fields.h"
+#include "domain/store.h"
 
 namespace imucal {
 

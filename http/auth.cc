@@ -1,6 +1,7 @@
 // Keys, scopes and the key cache.
 #include "http/auth.h"
 
+#include "http/edge_status.h"
 #include "http/http_head.h"
 #include "http/keys.h"
 
@@ -8,13 +9,13 @@ namespace imucal {
 namespace {
 
 Status NeedsKey(Scope needed) {
-  return Status::Of(StatusCode::kUnauthenticated,
+  return Status::Of(edge::kUnauthenticated,
                     "this request needs an API key with scope " + std::string(Name(needed)) +
                         ": send Authorization: Bearer <key>");
 }
 
 Status InvalidKey(const std::string& why) {
-  return Status::Of(StatusCode::kUnauthenticated, why);
+  return Status::Of(edge::kUnauthenticated, why);
 }
 
 // The token of "Bearer <token>": the scheme in any case, then one or more spaces.
@@ -42,7 +43,7 @@ Result<std::string> Auth::Check(const ApiKey* key, const std::string& secret, Sc
     return InvalidKey("the API key is not valid: unknown, revoked, or mistyped");
   }
   if (static_cast<int>(key->scope) < static_cast<int>(needed)) {
-    return Status::Of(StatusCode::kPermissionDenied,
+    return Status::Of(edge::kPermissionDenied,
                       "key " + key->key_id + " has scope " + std::string(Name(key->scope)) +
                           "; this request needs " + std::string(Name(needed)));
   }
@@ -97,7 +98,7 @@ Result<std::string> Auth::Authorize(std::optional<std::string_view> authorizatio
 
 Reply Auth::Refusal(const Status& status, bool key_sent) {
   Reply r = Problem(status);
-  if (status.code() == StatusCode::kUnauthenticated && key_sent) {
+  if (status.code() == edge::kUnauthenticated && key_sent) {
     for (auto& [name, value] : r.headers) {
       if (name == "WWW-Authenticate") value += ", error=\"invalid_token\"";
     }

@@ -8,9 +8,9 @@
 #include <string>
 #include <string_view>
 
-#include "http/problem.h"
 #include "domain/store.h"
 #include "domain/versioned_cache.h"
+#include "http/problem.h"
 
 namespace imucal {
 

@@ -4,9 +4,10 @@
 #include <algorithm>
 #include <charconv>
 
-#include "http/access_log.h"
-#include "http/log.h"
 #include "domain/rfc3339.h"
+#include "http/access_log.h"
+#include "http/edge_status.h"
+#include "http/log.h"
 
 namespace imucal {
 
@@ -168,7 +169,7 @@ std::optional<HttpApi::Admitted> HttpApi::Admit(std::string_view method, std::st
                    ? Problem(Status::NotFound("no such resource: " + std::string(method) + " " +
                                               std::string(path) +
                                               " (the API is described at /openapi.json)"))
-                   : Problem(Status::Of(StatusCode::kMethodNotAllowed,
+                   : Problem(Status::Of(edge::kMethodNotAllowed,
                                         std::string(method) + " is not allowed on " +
                                             std::string(path) + "; it allows " + match.allow))
                          .Header("Allow", match.allow);
@@ -184,7 +185,7 @@ std::optional<HttpApi::Admitted> HttpApi::Admit(std::string_view method, std::st
   }
   if (const auto encoding = FindField(headers, "Content-Encoding");
       encoding && !EqualsNoCase(*encoding, "identity")) {
-    *refusal = Problem(Status::Of(StatusCode::kUnsupportedMedia,
+    *refusal = Problem(Status::Of(edge::kUnsupportedMedia,
                                   "Content-Encoding '" + std::string(*encoding) +
                                       "' is not accepted: send the body uncompressed"));
     return std::nullopt;
@@ -349,7 +350,7 @@ void HttpApi::Install(httplib::Server& server) {
     Reply reply = Problem(
         stopping ? Status::Unavailable("the server is stopping and did not read the whole "
                                        "request: send it again")
-        : timed_out ? Status::Of(StatusCode::kTimeout,
+        : timed_out ? Status::Of(edge::kTimeout,
                                  "the request's body did not arrive in time (it stalled, or "
                                  "came slower than the server's minimum rate)")
         : res.status >= HttpStatus(StatusCode::kInternal)

@@ -7,6 +7,8 @@
 #include <cctype>
 #include <string>
 
+#include "http/edge_status.h"
+
 namespace imucal {
 namespace {
 
@@ -93,7 +95,7 @@ std::optional<Status> ReadRequestLine(std::string_view line, RequestHead& head) 
     return Malformed("the request line's method " + Printable(method) + " is not a token");
   }
   if (std::find(kMethods.begin(), kMethods.end(), method) == kMethods.end()) {
-    return Refuse(StatusCode::kNotImplemented,
+    return Refuse(edge::kNotImplemented,
                   "method " + Printable(method) + " is not one this server knows");
   }
   if (version == "HTTP/1.1" || version == "HTTP/1.0") {
@@ -101,7 +103,7 @@ std::optional<Status> ReadRequestLine(std::string_view line, RequestHead& head) 
   } else if (version.size() == 8 && version.starts_with("HTTP/") &&
              std::isdigit(static_cast<unsigned char>(version[5])) && version[6] == '.' &&
              std::isdigit(static_cast<unsigned char>(version[7]))) {
-    return Refuse(StatusCode::kVersionNotSupported,
+    return Refuse(edge::kVersionNotSupported,
                   std::string(version) + " is not supported: send HTTP/1.1");
   } else {
     return Malformed("the request line's version " + Printable(version) +
@@ -160,7 +162,7 @@ std::optional<Status> ReadFraming(RequestHead& head) {
     return Malformed("the request has no Host header field, which RFC 9112 §3.2 requires of HTTP/1.1");
   }
   if (count("Transfer-Encoding") > 0) {
-    return Refuse(StatusCode::kLengthRequired,
+    return Refuse(edge::kLengthRequired,
                   "send the body with a Content-Length; Transfer-Encoding (chunked) is not "
                   "accepted");
   }
@@ -191,7 +193,7 @@ std::optional<Status> ReadFraming(RequestHead& head) {
       }
     } else if (EqualsNoCase(f.name, "Expect")) {
       if (!EqualsNoCase(f.value, "100-continue")) {
-        return Refuse(StatusCode::kExpectationFailed,
+        return Refuse(edge::kExpectationFailed,
                       "Expect " + Printable(f.value) + " cannot be met: only 100-continue is");
       }
       head.expect_continue = true;
@@ -265,16 +267,16 @@ HeadParse ParseRequestHead(std::string_view bytes, const HeadLimits& limits) {
     const std::size_t line_bytes = end - pos + (lf == std::string_view::npos ? 0 : 1);
     if (line_bytes > limits.max_line_bytes) {
       return refuse(line_number == 0
-                        ? Refuse(StatusCode::kTargetTooLong,
+                        ? Refuse(edge::kTargetTooLong,
                                  "the request line is longer than " +
                                      std::to_string(limits.max_line_bytes) + " bytes")
-                        : Refuse(StatusCode::kHeadTooLarge,
+                        : Refuse(edge::kHeadTooLarge,
                                  "header line " + std::to_string(line_number) +
                                      " is longer than " + std::to_string(limits.max_line_bytes) +
                                      " bytes"));
     }
     if (end > limits.max_head_bytes) {
-      return refuse(Refuse(StatusCode::kHeadTooLarge,
+      return refuse(Refuse(edge::kHeadTooLarge,
                            "the request head is larger than " +
                                std::to_string(limits.max_head_bytes) + " bytes"));
     }
@@ -292,7 +294,7 @@ HeadParse ParseRequestHead(std::string_view bytes, const HeadLimits& limits) {
     }
     if (line.empty()) break;
     if (head.fields.size() == limits.max_fields) {
-      return refuse(Refuse(StatusCode::kHeadTooLarge,
+      return refuse(Refuse(edge::kHeadTooLarge,
                            "the request has more than " + std::to_string(limits.max_fields) +
                                " header fields"));
     }

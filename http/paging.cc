@@ -4,7 +4,7 @@
 #include <charconv>
 #include <cmath>
 
-#include "core/text_scan.h"
+#include "core/messages.h"
 
 namespace imucal {
 

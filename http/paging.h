@@ -7,8 +7,8 @@
 #include <string>
 #include <string_view>
 
-#include "http/query.h"
 #include "domain/store.h"
+#include "http/query.h"
 
 namespace imucal {
 

@@ -1,31 +1,38 @@
 // Problem documents and the status map.
 #include "http/problem.h"
 
+#include <utility>
+
+#include "http/edge_status.h"
 #include "http/log.h"
 
 namespace imucal {
 
 int HttpStatus(StatusCode code) {
-  switch (code) {
-    case StatusCode::kOk: return kHttpOk;
-    case StatusCode::kMalformed: return 400;
-    case StatusCode::kUnauthenticated: return 401;
-    case StatusCode::kPermissionDenied: return 403;
-    case StatusCode::kNotFound: return 404;
-    case StatusCode::kMethodNotAllowed: return 405;
-    case StatusCode::kTimeout: return 408;
-    case StatusCode::kConflict: return 409;
-    case StatusCode::kLengthRequired: return 411;
-    case StatusCode::kTooLarge: return 413;
-    case StatusCode::kTargetTooLong: return 414;
-    case StatusCode::kUnsupportedMedia: return 415;
-    case StatusCode::kExpectationFailed: return 417;
-    case StatusCode::kInvalidInput: return 422;
-    case StatusCode::kHeadTooLarge: return 431;
-    case StatusCode::kInternal: return 500;
-    case StatusCode::kNotImplemented: return 501;
-    case StatusCode::kUnavailable: return 503;
-    case StatusCode::kVersionNotSupported: return 505;
+  // core's codes and the edge's (an open set past core's: a table, not a switch).
+  static constexpr std::pair<StatusCode, int> kStatuses[] = {
+      {StatusCode::kOk, kHttpOk},
+      {StatusCode::kMalformed, 400},
+      {edge::kUnauthenticated, 401},
+      {edge::kPermissionDenied, 403},
+      {StatusCode::kNotFound, 404},
+      {edge::kMethodNotAllowed, 405},
+      {edge::kTimeout, 408},
+      {StatusCode::kConflict, 409},
+      {edge::kLengthRequired, 411},
+      {edge::kTooLarge, 413},
+      {edge::kTargetTooLong, 414},
+      {edge::kUnsupportedMedia, 415},
+      {edge::kExpectationFailed, 417},
+      {StatusCode::kInvalidInput, 422},
+      {edge::kHeadTooLarge, 431},
+      {StatusCode::kInternal, 500},
+      {edge::kNotImplemented, 501},
+      {StatusCode::kUnavailable, 503},
+      {edge::kVersionNotSupported, 505},
+  };
+  for (const auto& [c, status] : kStatuses) {
+    if (c == code) return status;
   }
   return 500;
 }
@@ -106,7 +113,7 @@ Reply Problem(const Status& status) {
   const nlohmann::json problem = {
       {"type", "about:blank"}, {"title", StatusTitle(code)}, {"status", code}, {"detail", detail}};
   Reply r{code, "application/problem+json", Dump(problem), {}};
-  if (status.code() == StatusCode::kUnauthenticated) {
+  if (status.code() == edge::kUnauthenticated) {
     r.Header("WWW-Authenticate", "Bearer realm=\"imucal\"");
   } else if (status.code() == StatusCode::kUnavailable) {
     r.Header("Retry-After", "1");

@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/json_text.h"
 #include "core/status.h"
+#include "domain/json_text.h"
 
 namespace imucal {
 

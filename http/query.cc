@@ -3,8 +3,8 @@
 
 #include <algorithm>
 
+#include "core/messages.h"
 #include "http/http_head.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 

@@ -11,17 +11,17 @@
 #include <string_view>
 #include <vector>
 
-#include "http/auth.h"
 #include "domain/fleet.h"
-#include "http/http_head.h"
 #include "domain/lookup.h"
+#include "domain/store.h"
+#include "domain/versioned_cache.h"
+#include "http/auth.h"
+#include "http/http_head.h"
 #include "http/metrics.h"
 #include "http/problem.h"
 #include "http/query.h"
 #include "http/router.h"
-#include "domain/store.h"
 #include "http/upload_form.h"
-#include "domain/versioned_cache.h"
 
 namespace imucal {
 

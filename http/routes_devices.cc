@@ -2,15 +2,15 @@
 // its parameters against temperature.
 #include <algorithm>
 
+#include "core/messages.h"
 #include "domain/calibration_due.h"
 #include "domain/drift.h"
 #include "domain/fleet.h"
 #include "domain/json_text.h"
+#include "domain/rfc3339.h"
 #include "http/paging.h"
 #include "http/routes.h"
-#include "domain/rfc3339.h"
 #include "http/run_json.h"
-#include "core/text_scan.h"
 
 namespace imucal::routes {
 namespace {

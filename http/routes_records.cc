@@ -3,6 +3,7 @@
 #include "domain/certificate.h"
 #include "domain/json_text.h"
 #include "domain/profiles.h"
+#include "http/edge_status.h"
 #include "http/routes.h"
 
 namespace imucal::routes {
@@ -29,7 +30,7 @@ Result<json> History(ApiContext& c, const std::string& subject) {
 Reply Add(ApiContext& c, const Call& call, const std::string& subject, bool device,
           const std::string& location) {
   if (!ContentTypeIs(call, "application/json")) {
-    return Problem(Status::Of(StatusCode::kUnsupportedMedia,
+    return Problem(Status::Of(edge::kUnsupportedMedia,
                               "send the profile as application/json"));
   }
   Result<json> document = ReadProfileDocument(call.body, device);

@@ -2,14 +2,16 @@
 // reject, and a run's recorded samples.
 #include <cmath>
 
-#include "http/paging.h"
-#include "domain/rfc3339.h"
-#include "http/routes.h"
-#include "http/run_json.h"
+#include "core/messages.h"
+#include "core/number_parse.h"
 #include "core/outliers.h"
-#include "core/text_scan.h"
 #include "core/units.h"
 #include "core/xsens_reader.h"
+#include "domain/rfc3339.h"
+#include "http/edge_status.h"
+#include "http/paging.h"
+#include "http/routes.h"
+#include "http/run_json.h"
 
 namespace imucal::routes {
 namespace {
@@ -19,7 +21,7 @@ using nlohmann::json;
 Result<UploadRequest> ReadUpload(const Call& call) {
   if (ContentTypeIs(call, "multipart/form-data")) return ReadMultipartUpload(call.parts);
   if (ContentTypeIs(call, "application/json")) return ReadJsonUpload(call.body);
-  return Status::Of(StatusCode::kUnsupportedMedia,
+  return Status::Of(edge::kUnsupportedMedia,
                     "Content-Type " + text::Quote(call.Header("Content-Type").value_or("")) +
                         " is not accepted: send the recordings as multipart/form-data, or pose "
                         "summaries as application/json");

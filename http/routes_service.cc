@@ -2,9 +2,9 @@
 // the dashboard's files.
 #include <cstring>
 
+#include "core/messages.h"
 #include "http/log.h"
 #include "http/routes.h"
-#include "core/text_scan.h"
 
 namespace imucal::routes {
 namespace {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <map>
 
+#include "core/messages.h"
 #include "domain/json_text.h"
 #include "http/keys.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

@@ -4,7 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/text_scan.h"
+#include "core/messages.h"
+#include "core/number_parse.h"
 
 namespace imucal {
 namespace {

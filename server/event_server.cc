@@ -12,6 +12,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "http/edge_status.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -181,7 +183,7 @@ std::string Serialize(const Reply& r, bool head_request, bool ends, const EventS
 }
 
 Status TooLarge(std::uint64_t declared, std::uint64_t limit) {
-  return Status::Of(StatusCode::kTooLarge,
+  return Status::Of(edge::kTooLarge,
                     "the request body (Content-Length " + std::to_string(declared) +
                         ") is larger than the limit of " + std::to_string(limit >> 20) +
                         " MB (imucald --max-upload-mb)");
@@ -565,7 +567,7 @@ void EventServer::Refuse(Connection& c, const Status& refusal, const RequestHead
                          bool may_wait) {
   const Reply reply = handlers_.refuse(refusal, head, c.remote_ip, Clock::now());
   c.input_begin = c.input_end = 0;  // nothing after a refused head is ever a request
-  if (refusal.code() == StatusCode::kTooLarge && head != nullptr) {
+  if (refusal.code() == edge::kTooLarge && head != nullptr) {
     c.drain_limit = std::min<std::size_t>(head->content_length, kDrainRefusedBytes);
     c.drain_time = kDrainRefusedTime;
   }

@@ -10,10 +10,10 @@
 #include <iostream>
 #include <thread>
 
+#include "domain/rfc3339.h"
 #include "http/keys.h"
 #include "http/log.h"
 #include "http/problem.h"
-#include "domain/rfc3339.h"
 #include "server/config.h"
 #include "server/open_store.h"
 #include "server/service.h"

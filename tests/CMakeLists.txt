@@ -25,7 +25,7 @@ add_executable(core_tests
   core/seed_report_test.cc
   core/six_position_test.cc
   core/six_position_coverage_test.cc
-  core/text_scan_test.cc
+  core/number_parse_test.cc
   core/thermal_test.cc
   core/triaxial_reader_test.cc
   core/uncertainty_test.cc

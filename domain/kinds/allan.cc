@@ -1,13 +1,13 @@
 // Kind allan: the Allan deviation and IEEE 952 noise terms of one long static
 // recording (core/allan.h).
+#include "core/allan.h"
+#include "core/triaxial_reader.h"
+#include "core/xsens_reader.h"
 #include "domain/exports.h"
 #include "domain/kinds/kind_fields.h"
 #include "domain/lab_record.h"
 #include "domain/noise_json.h"
 #include "domain/run_kind.h"
-#include "core/allan.h"
-#include "core/triaxial_reader.h"
-#include "core/xsens_reader.h"
 
 namespace imucal {
 namespace {

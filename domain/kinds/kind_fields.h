@@ -8,10 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domain/run_fields.h"
-#include "domain/run_kind.h"
 #include "core/uncertainty.h"
 #include "core/units.h"
+#include "domain/run_fields.h"
+#include "domain/run_kind.h"
 
 namespace imucal::kinds {
 

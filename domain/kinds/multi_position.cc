@@ -1,12 +1,12 @@
 // Kind multi_position: both sensors' calibration from one continuous recording
 // held still in many orientations (core/multi_position.h; Tedaldi et al. 2014).
+#include "core/earth.h"
+#include "core/messages.h"
+#include "core/multi_position.h"
+#include "core/sensor_series.h"
 #include "domain/calibration_json.h"
 #include "domain/kinds/kind_fields.h"
 #include "domain/run_kind.h"
-#include "core/earth.h"
-#include "core/multi_position.h"
-#include "core/sensor_series.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

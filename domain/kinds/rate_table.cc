@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/messages.h"
+#include "core/rate_table.h"
 #include "domain/kinds/kind_fields.h"
 #include "domain/lab_record.h"
 #include "domain/noise_json.h"
 #include "domain/rate_table_manifest.h"
 #include "domain/run_kind.h"
-#include "core/rate_table.h"
-#include "core/text_scan.h"
 
 namespace imucal {
 namespace {

@@ -1,10 +1,10 @@
 // Kind six_position: the six-position static test (core/six_position.h), from six
 // recordings or from six pose summaries, in standard or seed mode.
+#include "core/six_position.h"
 #include "domain/calibration_json.h"
 #include "domain/json_text.h"
 #include "domain/kinds/kind_fields.h"
 #include "domain/run_kind.h"
-#include "core/six_position.h"
 
 namespace imucal {
 namespace {

@@ -1,10 +1,10 @@
 // Kind thermal: each bias's change with temperature from one still warm-up
 // (core/thermal.h); the lookup's thermal part.
+#include "core/thermal.h"
+#include "core/xsens_reader.h"
 #include "domain/kinds/kind_fields.h"
 #include "domain/run_kind.h"
 #include "domain/thermal_json.h"
-#include "core/thermal.h"
-#include "core/xsens_reader.h"
 
 namespace imucal {
 namespace {

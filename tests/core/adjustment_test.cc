@@ -8,8 +8,8 @@
 #include <Eigen/LU>
 
 #include "core/simulator.h"
-#include "tests/core/simulated_poses.h"
 #include "core/uncertainty.h"
+#include "tests/core/simulated_poses.h"
 
 namespace imucal {
 namespace {

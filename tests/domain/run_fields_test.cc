@@ -98,7 +98,9 @@ TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
             << name << ": " << c;
       }
     }
-    if (f.type == FieldSpec::Type::kTime) EXPECT_EQ(p["format"], "date-time") << name;
+    if (f.type == FieldSpec::Type::kTime) {
+      EXPECT_EQ(p["format"], "date-time") << name;
+    }
     if (f.type == FieldSpec::Type::kText && p.contains("maxLength")) {
       EXPECT_EQ(p["maxLength"], f.max_bytes) << name;
     }

@@ -1,5 +1,6 @@
 // The strict head reader, case by case (table-driven, as leveldb's filename tests):
 // what it admits and how it reads it, and each thing RFC 9112 says to refuse.
+#include "http/edge_status.h"
 #include "http/http_head.h"
 
 #include <string>
@@ -75,7 +76,7 @@ TEST(HttpHeadTest, RefusesWhatRfc9112SaysToRefuse) {
   } cases[] = {
       // Framing: each of these made cpp-httplib 0.11.4 read a hidden request.
       {"an unknown method", "FOO / HTTP/1.1\r\nHost: x\r\nContent-Length: 5\r\n\r\n",
-       StatusCode::kNotImplemented, "method 'FOO' is not one this server knows"},
+       edge::kNotImplemented, "method 'FOO' is not one this server knows"},
       {"a method that is not a token", "G(T / HTTP/1.1\r\nHost: x\r\n\r\n", StatusCode::kMalformed,
        "is not a token"},
       {"two Content-Lengths", "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nContent-Length: 40\r\n\r\n",
@@ -89,10 +90,10 @@ TEST(HttpHeadTest, RefusesWhatRfc9112SaysToRefuse) {
       {"an empty Content-Length", "POST / HTTP/1.1\r\nHost: x\r\nContent-Length:\r\n\r\n",
        StatusCode::kMalformed, "is not one number"},
       {"chunked", "POST / HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n",
-       StatusCode::kLengthRequired, "Transfer-Encoding (chunked) is not accepted"},
+       edge::kLengthRequired, "Transfer-Encoding (chunked) is not accepted"},
       {"chunked and a length",
        "POST / HTTP/1.1\r\nHost: x\r\nContent-Length: 3\r\nTransfer-Encoding: chunked\r\n\r\n",
-       StatusCode::kLengthRequired, "Transfer-Encoding"},
+       edge::kLengthRequired, "Transfer-Encoding"},
       {"a head ending in a bare LF", "GET / HTTP/1.1\r\nHost: x\n\n", StatusCode::kMalformed,
        "header line 1 ends in a bare LF"},
       {"a request line ending in a bare LF", "GET / HTTP/1.1\nHost: x\r\n\r\n",
@@ -121,7 +122,7 @@ TEST(HttpHeadTest, RefusesWhatRfc9112SaysToRefuse) {
       {"two spaces", "GET  / HTTP/1.1\r\nHost: x\r\n\r\n", StatusCode::kMalformed,
        "with one space between each"},
       {"no version", "GET /\r\nHost: x\r\n\r\n", StatusCode::kMalformed, "one space between each"},
-      {"HTTP/2.0", "GET / HTTP/2.0\r\nHost: x\r\n\r\n", StatusCode::kVersionNotSupported,
+      {"HTTP/2.0", "GET / HTTP/2.0\r\nHost: x\r\n\r\n", edge::kVersionNotSupported,
        "HTTP/2.0 is not supported"},
       {"a lower-case version", "GET / http/1.1\r\nHost: x\r\n\r\n", StatusCode::kMalformed,
        "is not HTTP/1.1 or HTTP/1.0"},
@@ -140,15 +141,15 @@ TEST(HttpHeadTest, RefusesWhatRfc9112SaysToRefuse) {
       {"a bad Connection", "GET / HTTP/1.1\r\nHost: x\r\nConnection: keep alive\r\n\r\n",
        StatusCode::kMalformed, "is not a list of tokens"},
       {"another expectation", "POST / HTTP/1.1\r\nHost: x\r\nExpect: 200-ok\r\n\r\n",
-       StatusCode::kExpectationFailed, "only 100-continue is"},
+       edge::kExpectationFailed, "only 100-continue is"},
       // Limits.
-      {"a long request line", "GET /" + line + " HTTP/1.1\r\n", StatusCode::kTargetTooLong,
+      {"a long request line", "GET /" + line + " HTTP/1.1\r\n", edge::kTargetTooLong,
        "longer than 8192 bytes"},
-      {"a long request line, unfinished", "GET /" + line, StatusCode::kTargetTooLong,
+      {"a long request line, unfinished", "GET /" + line, edge::kTargetTooLong,
        "longer than 8192 bytes"},
-      {"a long header line", "GET / HTTP/1.1\r\nX-A: " + line, StatusCode::kHeadTooLarge,
+      {"a long header line", "GET / HTTP/1.1\r\nX-A: " + line, edge::kHeadTooLarge,
        "header line 1 is longer than 8192 bytes"},
-      {"too many fields", many + "\r\n", StatusCode::kHeadTooLarge, "more than 100 header fields"},
+      {"too many fields", many + "\r\n", edge::kHeadTooLarge, "more than 100 header fields"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -164,7 +165,7 @@ TEST(HttpHeadTest, RefusesAHeadOverItsSizeLimitBeforeItEnds) {
   while (head.size() < 70000) head += "X-Field: " + std::string(1000, 'v') + "\r\n";
   const HeadParse p = ParseRequestHead(head, HeadLimits{.max_fields = 1000});
   ASSERT_EQ(p.outcome, HeadParse::kRefused);
-  EXPECT_EQ(p.refusal.code(), StatusCode::kHeadTooLarge);
+  EXPECT_EQ(p.refusal.code(), edge::kHeadTooLarge);
   EXPECT_NE(p.refusal.message().find("larger than 65536 bytes"), std::string::npos);
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "http/auth.h"
+#include "http/edge_status.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {
@@ -97,13 +98,13 @@ TEST_F(ServiceTest, AnUnknownKeyIdIsReadFromTheStoreOncePerVersion) {
   for (int i = 0; i < 3; ++i) {
     Result<std::string> r = auth.Authorize(unknown, Scope::kRead, true, version);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.status().code(), StatusCode::kUnauthenticated);
+    EXPECT_EQ(r.status().code(), edge::kUnauthenticated);
   }
   EXPECT_EQ(keys.finds, 1);
   const std::optional<Result<std::string>> from_memory =
       auth.AuthorizeFromMemory(unknown, Scope::kRead, true, version);
   ASSERT_TRUE(from_memory.has_value());
-  EXPECT_EQ(from_memory->status().code(), StatusCode::kUnauthenticated);
+  EXPECT_EQ(from_memory->status().code(), edge::kUnauthenticated);
   // Once a key with that id exists, the store is asked again and the key works.
   ASSERT_TRUE(store.AddKey({.key_id = "0123456789ab", .name = "later", .scope = Scope::kRead,
                             .secret_sha256 = Sha256Hex(secret), .created_at_unix_s = 1.8e9,

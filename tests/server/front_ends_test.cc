@@ -123,8 +123,10 @@ class FrontEndsTest : public ServiceTest, public ::testing::WithParamInterface<s
 
   Printed Cli(const KindInputs& in, const std::map<std::string, std::string>& fields) {
     std::string args = std::string(IMUCAL) + " run " + GetParam() + " --json";
-    for (const auto& [name, value] : fields) args += " " + FlagOf(name) + " " + ShellQuote(value);
-    for (const auto& file : in.files) args += " " + ShellQuote(file.string());
+    for (const auto& [name, value] : fields) {
+      args.append(" ").append(FlagOf(name)).append(" ").append(ShellQuote(value));
+    }
+    for (const auto& file : in.files) args.append(" ").append(ShellQuote(file.string()));
     return RunCommandLine(args, dir_);
   }
 

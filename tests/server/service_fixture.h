@@ -13,9 +13,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "http/keys.h"
 #include "core/simulator.h"
 #include "core/xsens_writer.h"
+#include "http/keys.h"
 #include "server/open_store.h"
 #include "server/service.h"
 #include "tests/server/test_store.h"

@@ -7,9 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include "core/run_to_run.h"
 #include "domain/calibration_json.h"
 #include "domain/rfc3339.h"
-#include "core/run_to_run.h"
 #include "tests/server/service_fixture.h"
 
 namespace imucal {

@@ -1,5 +1,5 @@
 // Number parsing of the readers: the fast path must give exactly what from_chars gives.
-#include "core/text_scan.h"
+#include "core/number_parse.h"
 
 #include <charconv>
 #include <cstdio>
@@ -16,7 +16,7 @@ double FromChars(const std::string& s) {
   return v;
 }
 
-TEST(TextScanTest, FastPathIsBitIdenticalToFromChars) {
+TEST(NumberParseTest, FastPathIsBitIdenticalToFromChars) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> value(-2e3, 2e3);
   std::uniform_int_distribution<int> decimals(0, 12);
@@ -29,7 +29,7 @@ TEST(TextScanTest, FastPathIsBitIdenticalToFromChars) {
   }
 }
 
-TEST(TextScanTest, AcceptsAndRefusesLikeADecimalField) {
+TEST(NumberParseTest, AcceptsAndRefusesLikeADecimalField) {
   const struct {
     const char* text;
     bool ok;
