@@ -20,6 +20,7 @@ add_library(imucal_domain
   rfc3339.cc
   run_fields.cc
   run_kind.cc
+  store.cc
   thermal_json.cc
   utf8.cc
 )

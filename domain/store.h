@@ -158,15 +158,20 @@ class Store : public KeyStore {
   // The device's latest accepted run of a kind (recorded_at, then run_id).
   virtual Result<std::optional<StoredRun>> LatestRun(const std::string& device,
                                                      const std::string& kind) = 0;
+  // The device's released run of a kind, if it is accepted.
+  virtual Result<std::optional<StoredRun>> ReleasedRun(const std::string& device,
+                                                       const std::string& kind) = 0;
   // The device's released run of a kind when there is one, else its latest
-  // accepted run of that kind.
-  virtual Result<std::optional<StoredRun>> CurrentRun(const std::string& device,
-                                                      const std::string& kind) = 0;
+  // accepted run of that kind: the policy, over both engines (domain/store.cc).
+  Result<std::optional<StoredRun>> CurrentRun(const std::string& device, const std::string& kind);
 
   virtual Result<std::optional<DeviceRecord>> GetDevice(const std::string& serial) = 0;
-  // By serial, at most `limit`, after `after_serial`.
-  virtual Result<std::vector<DeviceRecord>> ListDevices(
+  // Serials in order, at most `limit`, after `after_serial`.
+  virtual Result<std::vector<std::string>> DeviceSerials(
       int limit, const std::optional<std::string>& after_serial) = 0;
+  // The devices of DeviceSerials, each as GetDevice reads it.
+  Result<std::vector<DeviceRecord>> ListDevices(int limit,
+                                                const std::optional<std::string>& after_serial);
 
   // Makes the run the released one of its kind and, on its first release, gives it
   // the next certificate number. kNotFound for an unknown run, kConflict for

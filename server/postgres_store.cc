@@ -108,7 +108,7 @@ Status StatementError(PGconn* conn, const PGresult* r, const std::string& what) 
       sqlstate.starts_with("08") || sqlstate.starts_with("53") || sqlstate.starts_with("57P")) {
     return Status::Unavailable("the database could not " + what + " now: " + message);
   }
-  return Status::Internal("postgresql: " + what + ": " + message);
+  return Status::Internal("postgresql: could not " + what + ": " + message);
 }
 
 Result<ResultPtr> Exec(PGconn* conn, const char* sql, const Params& params, const std::string& what) {
@@ -132,7 +132,10 @@ Status ExecStatus(PGconn* conn, const char* sql, const Params& params, const std
 Status ExecScript(PGconn* conn, const std::string& sql, const std::string& what) {
   ResultPtr r(PQexec(conn, sql.c_str()));
   const ExecStatusType status = r ? PQresultStatus(r.get()) : PGRES_FATAL_ERROR;
-  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) return StatementError(conn, r.get(), what);
+  // An empty query: a migration of comments alone (one the engine does not need).
+  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK && status != PGRES_EMPTY_QUERY) {
+    return StatementError(conn, r.get(), what);
+  }
   return Status::Ok();
 }
 
@@ -285,11 +288,29 @@ Result<std::unique_ptr<PostgresStore>> PostgresStore::Open(const PostgresOptions
         !s.ok()) {
       return s;
     }
-    Result<ResultPtr> r = Exec(conn, "SELECT version FROM schema_migrations", {}, "read the schema version");
+    // `shared`: the version counts in the numbering both engines share. Before it
+    // (a table without the column), PostgreSQL's migrations were numbered on their
+    // own: 0001 (which held SQLite's 0001-0003) is 0003 now, 0002-0004 are 0004-0006.
+    if (Status s = ExecScript(conn, "ALTER TABLE schema_migrations ADD COLUMN IF NOT EXISTS shared "
+                                    "boolean NOT NULL DEFAULT false",
+                              "add schema_migrations.shared");
+        !s.ok()) {
+      return s;
+    }
+    Result<ResultPtr> r =
+        Exec(conn, "SELECT version, shared FROM schema_migrations", {}, "read the schema version");
     if (!r.ok()) return r.status();
     int current = PQntuples(r->get()) > 0 ? static_cast<int>(Int(r->get(), 0, 0)) : 0;
     if (PQntuples(r->get()) == 0) {
-      if (Status s = ExecScript(conn, "INSERT INTO schema_migrations VALUES (0)", "start the schema version");
+      if (Status s = ExecScript(conn, "INSERT INTO schema_migrations VALUES (0, true)",
+                                "start the schema version");
+          !s.ok()) {
+        return s;
+      }
+    } else if (Text(r->get(), 0, 1) != "t") {
+      if (current >= 1 && current <= 4) current += 2;  // larger: no database of that time's
+      if (Status s = ExecStatus(conn, "UPDATE schema_migrations SET version = $1, shared = true",
+                                Params().Add(std::int64_t{current}), "renumber the schema version");
           !s.ok()) {
         return s;
       }
@@ -308,7 +329,7 @@ Result<std::unique_ptr<PostgresStore>> PostgresStore::Open(const PostgresOptions
           !s.ok()) {
         return s;
       }
-      if (Status s = ExecStatus(conn, "UPDATE schema_migrations SET version = $1",
+      if (Status s = ExecStatus(conn, "UPDATE schema_migrations SET version = $1, shared = true",
                                 Params().Add(std::int64_t{current + 1}), "record the schema version");
           !s.ok()) {
         return s;
@@ -550,18 +571,14 @@ Result<std::vector<StoredRun>> PostgresStore::AcceptedRuns(const std::string& de
   return ReadRuns(r->get());
 }
 
-Result<std::optional<StoredRun>> PostgresStore::CurrentRun(const std::string& device,
-                                                           const std::string& kind) {
-  {
-    Result<Connection> c = Acquire();
-    if (!c.ok()) return c.status();
-    Result<std::optional<StoredRun>> released = OneRun(
-        c->get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases WHERE device = $1 AND kind = $2) "
-                           "AND r.status = 'accepted'"),
-        Params().Add(device).Add(kind), "find the released run");
-    if (!released.ok() || *released) return released;
-  }
-  return LatestRun(device, kind);
+Result<std::optional<StoredRun>> PostgresStore::ReleasedRun(const std::string& device,
+                                                            const std::string& kind) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  return OneRun(c->get(),
+                RunQuery("WHERE r.run_id = (SELECT run_id FROM releases WHERE device = $1 AND kind = $2) "
+                         "AND r.status = 'accepted'"),
+                Params().Add(device).Add(kind), "find the released run");
 }
 
 Result<std::optional<StoredRun>> PostgresStore::LatestRun(const std::string& device,
@@ -598,25 +615,17 @@ Result<std::optional<DeviceRecord>> PostgresStore::GetDevice(const std::string& 
   return std::optional<DeviceRecord>(std::move(device));
 }
 
-Result<std::vector<DeviceRecord>> PostgresStore::ListDevices(int limit,
-                                                             const std::optional<std::string>& after) {
+Result<std::vector<std::string>> PostgresStore::DeviceSerials(
+    int limit, const std::optional<std::string>& after_serial) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  Result<ResultPtr> r = Exec(c->get(), "SELECT serial FROM devices WHERE $1::text IS NULL OR serial > $1 "
+                                       "ORDER BY serial LIMIT $2",
+                             Params().Add(after_serial).Add(std::int64_t{limit}), "list devices");
+  if (!r.ok()) return r.status();
   std::vector<std::string> serials;
-  {
-    Result<Connection> c = Acquire();
-    if (!c.ok()) return c.status();
-    Result<ResultPtr> r = Exec(c->get(), "SELECT serial FROM devices WHERE $1::text IS NULL OR serial > $1 "
-                                         "ORDER BY serial LIMIT $2",
-                               Params().Add(after).Add(std::int64_t{limit}), "list devices");
-    if (!r.ok()) return r.status();
-    for (int i = 0; i < PQntuples(r->get()); ++i) serials.push_back(Text(r->get(), i, 0));
-  }
-  std::vector<DeviceRecord> devices;
-  for (const std::string& serial : serials) {
-    Result<std::optional<DeviceRecord>> d = GetDevice(serial);
-    if (!d.ok()) return d.status();
-    if (*d) devices.push_back(std::move(**d));
-  }
-  return devices;
+  for (int i = 0; i < PQntuples(r->get()); ++i) serials.push_back(Text(r->get(), i, 0));
+  return serials;
 }
 
 Status PostgresStore::Release(const std::string& device, std::int64_t run_id, const std::string& actor) {

@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "core/messages.h"
 #include "domain/rfc3339.h"
 #include "server/embedded.h"
 #include "server/raw_file_codec.h"
@@ -27,19 +28,20 @@ constexpr std::string_view kDiskFull = "the database's disk is full";
 
 // A full disk or a writer that waited past the busy timeout may pass: kUnavailable
 // (503 with Retry-After); anything else is a fault.
-Status SqlStatus(int code, const std::string& message) {
+// `what` failed, for `message` (SQLite's): "could not WHAT: MESSAGE".
+Status SqlStatus(int code, const std::string& what, const std::string& message) {
   switch (code & 0xff) {
-    case SQLITE_FULL: return Status::Unavailable(std::string(kDiskFull) + " (" + message + ")");
+    case SQLITE_FULL: return Status::Unavailable(std::string(kDiskFull) + " (" + what + ": " + message + ")");
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
-      return Status::Unavailable("the database is busy with other writers: " + message);
+      return Status::Unavailable("the database is busy with other writers (" + what + "): " + message);
     default: break;
   }
-  return Status::Internal("sqlite: " + message);
+  return Status::Internal("sqlite: could not " + what + ": " + message);
 }
 
 Status SqlError(sqlite3* db, const std::string& what) {
-  return SqlStatus(sqlite3_errcode(db), what + ": " + sqlite3_errmsg(db));
+  return SqlStatus(sqlite3_errcode(db), what, sqlite3_errmsg(db));
 }
 
 // A prepared statement with positional binding (1-based) and column reads (0-based).
@@ -105,7 +107,7 @@ Status Exec(sqlite3* db, const char* sql) {
   if (const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error); rc != SQLITE_OK) {
     const std::string message = error ? error : sqlite3_errmsg(db);
     sqlite3_free(error);
-    return SqlStatus(rc, message);
+    return SqlStatus(rc, "run " + text::Quote(sql), message);
   }
   return Status::Ok();
 }
@@ -174,7 +176,7 @@ Result<std::string> RunStatus(sqlite3* db, const std::string& device, std::int64
   if (rc == SQLITE_DONE) {
     return Status::NotFound("device " + device + " has no run " + std::to_string(run_id));
   }
-  if (rc != SQLITE_ROW) return s.status("reading a run's status");
+  if (rc != SQLITE_ROW) return s.status("read a run's status");
   return s.Text(0);
 }
 
@@ -195,7 +197,16 @@ Status Audit(sqlite3* db, double at, const std::string& actor, const char* actio
                   "VALUES (?, ?, ?, ?, ?, ?)");
   s.Bind(1, at).Bind(2, actor).Bind(3, std::string(action)).Bind(4, device).Bind(5, run_id)
       .Bind(6, detail);
-  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("writing the audit row");
+  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("write the audit row");
+}
+
+// The database's PRAGMA application_id once its user_version counts in the
+// numbering both engines share ("IMC1"). Before it (application_id 0), SQLite's
+// migrations were numbered on their own: 1-3 as now, then its 0004 and 0005, which
+// are 0005 and 0006 now (a larger number is no database of that time's).
+constexpr int kSharedNumberingId = 0x494D4331;
+int SharedNumber(int own_number) {
+  return own_number == 4 || own_number == 5 ? own_number + 1 : own_number;
 }
 
 // Applies the migrations a database lacks; PRAGMA user_version counts those applied.
@@ -205,8 +216,11 @@ Status Migrate(sqlite3* db, const std::string& path) {
   int current = 0;
   {
     Statement version(db, "PRAGMA user_version");
-    if (version.Step() != SQLITE_ROW) return version.status("reading the schema version");
+    if (version.Step() != SQLITE_ROW) return version.status("read the schema version");
     current = static_cast<int>(version.Int(0));
+    Statement id(db, "PRAGMA application_id");
+    if (id.Step() != SQLITE_ROW) return id.status("read the application id");
+    if (id.Int(0) != kSharedNumberingId) current = SharedNumber(current);
   }
   const int known = static_cast<int>(kSqliteMigrations.size());
   if (current > known) {
@@ -221,8 +235,9 @@ Status Migrate(sqlite3* db, const std::string& path) {
       return s.WithContext(path + ": migration " + std::string(kSqliteMigrations[i].name));
     }
   }
-  if (Status s = Exec(db, ("PRAGMA user_version = " + std::to_string(known)).c_str()); !s.ok()) {
-    return s;
+  for (const std::string pragma : {"PRAGMA user_version = " + std::to_string(known),
+                                  "PRAGMA application_id = " + std::to_string(kSharedNumberingId)}) {
+    if (Status s = Exec(db, pragma.c_str()); !s.ok()) return s;
   }
   return tx.Commit();
 }
@@ -359,13 +374,13 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
   {
     Statement existing(db, RunQuery("WHERE r.device = ? AND r.content_sha256 = ?").c_str());
     existing.Bind(1, run.device).Bind(2, run.content_sha256);
-    Result<std::optional<StoredRun>> found = ReadOptionalRun(existing, "looking for the same upload");
+    Result<std::optional<StoredRun>> found = ReadOptionalRun(existing, "look for the same upload");
     if (!found.ok()) return found.status();
     if (*found) return Inserted{std::move(**found), false};
   }
   Statement device(db, "INSERT OR IGNORE INTO devices (serial, created_at) VALUES (?, ?)");
   device.Bind(1, run.device).Bind(2, run.uploaded_at_unix_s);
-  if (device.Step() != SQLITE_DONE) return device.status("creating the device");
+  if (device.Step() != SQLITE_DONE) return device.status("create the device");
   Statement insert(db,
                    "INSERT INTO runs (device, kind, mode, content_sha256, recorded_at, "
                    "uploaded_at, status, operator, rig, notes, inputs) "
@@ -373,17 +388,17 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
   insert.Bind(1, run.device).Bind(2, run.kind).Bind(3, run.mode).Bind(4, run.content_sha256)
       .Bind(5, run.recorded_at_unix_s).Bind(6, run.uploaded_at_unix_s).Bind(7, run.operator_name)
       .Bind(8, run.rig).Bind(9, run.notes).Bind(10, run.inputs_json);
-  if (insert.Step() != SQLITE_DONE) return insert.status("storing the run");
+  if (insert.Step() != SQLITE_DONE) return insert.status("store the run");
   const std::int64_t run_id = sqlite3_last_insert_rowid(db);
   Statement calibration(db, "INSERT INTO calibrations (run_id, document) VALUES (?, ?)");
   calibration.Bind(1, run_id).Bind(2, run.calibration_json);
-  if (calibration.Step() != SQLITE_DONE) return calibration.status("storing the calibration");
+  if (calibration.Step() != SQLITE_DONE) return calibration.status("store the calibration");
   for (const PositionRecord& p : run.positions) {
     Statement s(db, "INSERT INTO positions (run_id, position, file, orientation, samples, "
                     "statistics) VALUES (?, ?, ?, ?, ?, ?)");
     s.Bind(1, run_id).Bind(2, std::int64_t{p.position}).Bind(3, p.file).Bind(4, p.orientation)
         .Bind(5, p.samples).Bind(6, p.statistics_json);
-    if (s.Step() != SQLITE_DONE) return s.status("storing a position");
+    if (s.Step() != SQLITE_DONE) return s.status("store a position");
   }
   for (std::size_t i = 0; i < run.raw_files.size(); ++i) {
     const RawFile& f = run.raw_files[i];
@@ -392,7 +407,7 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
     s.Bind(1, run_id).Bind(2, f.name).Bind(3, static_cast<std::int64_t>(f.content.size()))
         .Bind(4, f.sha256);
     s.BindBlob(5, compressed[i]);
-    if (s.Step() != SQLITE_DONE) return s.status("storing an uploaded file");
+    if (s.Step() != SQLITE_DONE) return s.status("store an uploaded file");
   }
   if (Status s = Audit(db, run.uploaded_at_unix_s, run.actor, "upload", run.device, run_id,
                        run.content_sha256);
@@ -401,7 +416,7 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
   }
   Statement stored(db, RunQuery("WHERE r.run_id = ?").c_str());
   stored.Bind(1, run_id);
-  Result<std::optional<StoredRun>> result = ReadOptionalRun(stored, "reading the stored run");
+  Result<std::optional<StoredRun>> result = ReadOptionalRun(stored, "read the stored run");
   if (!result.ok()) return result.status();
   if (Status s = tx.Commit(); !s.ok()) return s;
   return Inserted{std::move(**result), true};
@@ -412,7 +427,7 @@ Result<std::optional<StoredRun>> SqliteStore::GetRun(const std::string& device,
   Connection c = Acquire();
   Statement s(c.get(), RunQuery("WHERE r.device = ? AND r.run_id = ?").c_str());
   s.Bind(1, device).Bind(2, run_id);
-  return ReadOptionalRun(s, "reading a run");
+  return ReadOptionalRun(s, "read a run");
 }
 
 Result<std::vector<StoredRun>> SqliteStore::ListRuns(const std::string& device, int limit,
@@ -425,7 +440,7 @@ Result<std::vector<StoredRun>> SqliteStore::ListRuns(const std::string& device, 
                   .c_str());
   s.Bind(1, device).Bind(4, std::int64_t{limit});
   if (cursor) s.Bind(2, cursor->recorded_at_unix_s).Bind(3, cursor->run_id);
-  return ReadRuns(s, "listing runs");
+  return ReadRuns(s, "list runs");
 }
 
 Result<std::vector<StoredRun>> SqliteStore::AcceptedRuns(const std::string& device,
@@ -435,24 +450,18 @@ Result<std::vector<StoredRun>> SqliteStore::AcceptedRuns(const std::string& devi
                                 "ORDER BY r.recorded_at, r.run_id")
                            .c_str());
   s.Bind(1, device).Bind(2, kind);
-  return ReadRuns(s, "listing accepted runs");
+  return ReadRuns(s, "list accepted runs");
 }
 
-Result<std::optional<StoredRun>> SqliteStore::CurrentRun(const std::string& device,
-                                                          const std::string& kind) {
-  // Two indexed look-ups (the released run by its key, else the newest accepted one
-  // by runs_by_device_kind_time), not a sort over the device's whole history. The
-  // connection goes back to the pool before LatestRun takes one.
-  {
-    Connection c = Acquire();
-    Statement released(c.get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases "
-                                         "WHERE device = ? AND kind = ?) AND r.status = 'accepted'")
-                                    .c_str());
-    released.Bind(1, device).Bind(2, kind);
-    Result<std::optional<StoredRun>> run = ReadOptionalRun(released, "finding the released run");
-    if (!run.ok() || *run) return run;
-  }
-  return LatestRun(device, kind);
+Result<std::optional<StoredRun>> SqliteStore::ReleasedRun(const std::string& device,
+                                                           const std::string& kind) {
+  // By the releases key, not a sort over the device's whole history.
+  Connection c = Acquire();
+  Statement released(c.get(), RunQuery("WHERE r.run_id = (SELECT run_id FROM releases "
+                                       "WHERE device = ? AND kind = ?) AND r.status = 'accepted'")
+                                  .c_str());
+  released.Bind(1, device).Bind(2, kind);
+  return ReadOptionalRun(released, "find the released run");
 }
 
 Result<std::optional<StoredRun>> SqliteStore::LatestRun(const std::string& device,
@@ -462,7 +471,7 @@ Result<std::optional<StoredRun>> SqliteStore::LatestRun(const std::string& devic
                                      "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1")
                                 .c_str());
   latest.Bind(1, device).Bind(2, kind);
-  return ReadOptionalRun(latest, "finding the latest accepted run");
+  return ReadOptionalRun(latest, "find the latest accepted run");
 }
 
 Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& serial) {
@@ -472,42 +481,31 @@ Result<std::optional<DeviceRecord>> SqliteStore::GetDevice(const std::string& se
   s.Bind(1, serial);
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return std::optional<DeviceRecord>();
-  if (rc != SQLITE_ROW) return s.status("reading a device");
+  if (rc != SQLITE_ROW) return s.status("read a device");
   DeviceRecord d{s.Text(0), s.Double(1), s.Int(2), {}, std::nullopt};
   Statement releases(c.get(), "SELECT kind, run_id FROM releases WHERE device = ? ORDER BY kind");
   releases.Bind(1, serial);
   for (int step; (step = releases.Step()) != SQLITE_DONE;) {
-    if (step != SQLITE_ROW) return releases.status("reading a device's releases");
+    if (step != SQLITE_ROW) return releases.status("read a device's releases");
     d.released_runs[releases.Text(0)] = releases.Int(1);
   }
   Statement latest(c.get(), RunQuery("WHERE r.device = ? AND r.status = 'accepted' "
                                      "ORDER BY r.recorded_at DESC, r.run_id DESC LIMIT 1")
                                 .c_str());
   latest.Bind(1, serial);
-  Result<std::optional<StoredRun>> run = ReadOptionalRun(latest, "reading a device's latest run");
+  Result<std::optional<StoredRun>> run = ReadOptionalRun(latest, "read a device's latest run");
   if (!run.ok()) return run.status();
   d.latest = std::move(run.value());
   return std::optional<DeviceRecord>(std::move(d));
 }
 
-Result<std::vector<DeviceRecord>> SqliteStore::ListDevices(
+Result<std::vector<std::string>> SqliteStore::DeviceSerials(
     int limit, const std::optional<std::string>& after_serial) {
-  // The connection goes back to the pool before GetDevice takes one.
-  const Result<std::vector<std::string>> serials = [&] {
-    Connection c = Acquire();
-    Statement s(c.get(), "SELECT serial FROM devices WHERE ?1 IS NULL OR serial > ?1 "
-                         "ORDER BY serial LIMIT ?2");
-    s.Bind(1, after_serial).Bind(2, std::int64_t{limit});
-    return ReadTexts(s, "listing devices");
-  }();
-  if (!serials.ok()) return serials.status();
-  std::vector<DeviceRecord> devices;
-  for (const std::string& serial : *serials) {
-    Result<std::optional<DeviceRecord>> d = GetDevice(serial);
-    if (!d.ok()) return d.status();
-    if (*d) devices.push_back(std::move(**d));
-  }
-  return devices;
+  Connection c = Acquire();
+  Statement s(c.get(), "SELECT serial FROM devices WHERE ?1 IS NULL OR serial > ?1 "
+                       "ORDER BY serial LIMIT ?2");
+  s.Bind(1, after_serial).Bind(2, std::int64_t{limit});
+  return ReadTexts(s, "list devices");
 }
 
 Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
@@ -528,12 +526,12 @@ Status SqliteStore::Release(const std::string& device, std::int64_t run_id,
   Statement update(db, "INSERT OR REPLACE INTO releases (device, kind, run_id) "
                        "SELECT device, kind, run_id FROM runs WHERE run_id = ?");
   update.Bind(1, run_id);
-  if (update.Step() != SQLITE_DONE) return update.status("releasing the run");
+  if (update.Step() != SQLITE_DONE) return update.status("release the run");
   const double now = NowUnixSeconds();
   Statement number(db, "INSERT OR IGNORE INTO certificates (run_id, issued_at, released_by) "
                        "VALUES (?, ?, ?)");
   number.Bind(1, run_id).Bind(2, now).Bind(3, actor);
-  if (number.Step() != SQLITE_DONE) return number.status("numbering the certificate");
+  if (number.Step() != SQLITE_DONE) return number.status("number the certificate");
   if (Status a = Audit(db, now, actor, "release", device, run_id, ""); !a.ok()) return a;
   return tx.Commit();
 }
@@ -549,13 +547,13 @@ Result<std::int64_t> SqliteStore::AddProfileVersion(const std::string& subject,
   if (!tx.begun().ok()) return tx.begun();
   Statement next(db, "SELECT COALESCE(MAX(version), 0) + 1 FROM profiles WHERE subject = ?");
   next.Bind(1, subject);
-  if (next.Step() != SQLITE_ROW) return next.status("numbering the profile version");
+  if (next.Step() != SQLITE_ROW) return next.status("number the profile version");
   const std::int64_t version = next.Int(0);
   const double now = NowUnixSeconds();
   Statement insert(db, "INSERT INTO profiles (subject, version, document, actor, created_at) "
                        "VALUES (?, ?, ?, ?, ?)");
   insert.Bind(1, subject).Bind(2, version).Bind(3, document_json).Bind(4, actor).Bind(5, now);
-  if (insert.Step() != SQLITE_DONE) return insert.status("storing the profile");
+  if (insert.Step() != SQLITE_DONE) return insert.status("store the profile");
   if (Status a = Audit(db, now, actor, "profile", ProfileDevice(subject), std::nullopt,
                        subject + " version " + std::to_string(version));
       !a.ok()) {
@@ -575,7 +573,7 @@ Result<std::vector<ProfileVersion>> SqliteStore::ProfileVersions(const std::stri
   while ((rc = s.Step()) == SQLITE_ROW) {
     versions.push_back({subject, s.Int(0), s.Text(1), s.Text(2), s.Double(3)});
   }
-  if (rc != SQLITE_DONE) return s.status("reading the profile");
+  if (rc != SQLITE_DONE) return s.status("read the profile");
   return versions;
 }
 
@@ -594,7 +592,7 @@ Status SqliteStore::Reject(const std::string& device, std::int64_t run_id,
   }
   Statement update(db, "UPDATE runs SET status = 'rejected', reject_reason = ? WHERE run_id = ?");
   update.Bind(1, reason).Bind(2, run_id);
-  if (update.Step() != SQLITE_DONE) return update.status("rejecting the run");
+  if (update.Step() != SQLITE_DONE) return update.status("reject the run");
   Statement unrelease(db, "DELETE FROM releases WHERE run_id = ?");
   unrelease.Bind(1, run_id);
   if (unrelease.Step() != SQLITE_DONE) return unrelease.status("withdrawing the release");
@@ -610,11 +608,11 @@ Result<bool> SqliteStore::ReadRawFile(const std::string& device, std::int64_t ru
   s.Bind(1, device).Bind(2, run_id).Bind(3, name);
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return false;
-  if (rc != SQLITE_ROW) return s.status("reading an uploaded file");
+  if (rc != SQLITE_ROW) return s.status("read an uploaded file");
   sqlite3_blob* opened = nullptr;
   if (sqlite3_blob_open(c.get(), "main", "raw_files", "zlib", s.Int(0), 0, &opened) != SQLITE_OK) {
     sqlite3_blob_close(opened);
-    return SqlError(c.get(), "reading an uploaded file");
+    return SqlError(c.get(), "read an uploaded file");
   }
   const std::unique_ptr<sqlite3_blob, int (*)(sqlite3_blob*)> blob(opened, sqlite3_blob_close);
   RawFileInflater inflater(static_cast<std::size_t>(s.Int(1)), piece);
@@ -623,7 +621,7 @@ Result<bool> SqliteStore::ReadRawFile(const std::string& device, std::int64_t ru
   for (int at = 0; at < total;) {
     const int n = std::min(static_cast<int>(part.size()), total - at);
     if (sqlite3_blob_read(blob.get(), part.data(), n, at) != SQLITE_OK) {
-      return SqlError(c.get(), "reading an uploaded file");
+      return SqlError(c.get(), "read an uploaded file");
     }
     if (Status added = inflater.Add(std::string_view(part.data(), n)); !added.ok()) return added;
     at += n;
@@ -641,7 +639,7 @@ Result<std::optional<std::string>> SqliteStore::KeptCertificate(std::int64_t run
   s.Bind(1, run_id);
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return std::optional<std::string>();
-  if (rc != SQLITE_ROW) return s.status("reading a kept certificate");
+  if (rc != SQLITE_ROW) return s.status("read a kept certificate");
   if (s.IsNull(0)) return std::optional<std::string>();
   return std::optional<std::string>(s.Blob(0));
 }
@@ -657,7 +655,7 @@ Result<std::string> SqliteStore::KeepCertificate(std::int64_t run_id, Certificat
                             column + " IS NULL";
     Statement s(c.get(), sql.c_str());
     s.BindBlob(1, document).Bind(2, run_id);
-    if (s.Step() != SQLITE_DONE) return s.status("keeping a certificate");
+    if (s.Step() != SQLITE_DONE) return s.status("keep a certificate");
   }
   Result<std::optional<std::string>> kept = KeptCertificate(run_id, form);
   if (!kept.ok()) return kept.status();
@@ -672,7 +670,7 @@ Result<std::optional<ApiKey>> SqliteStore::FindKey(const std::string& key_id) {
   s.Bind(1, key_id);
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return std::optional<ApiKey>();
-  if (rc != SQLITE_ROW) return s.status("reading a key");
+  if (rc != SQLITE_ROW) return s.status("read a key");
   ApiKey k{s.Text(0), s.Text(1), ParseScope(s.Text(2)).value(), s.Text(3), s.Double(4),
            std::nullopt};
   if (!s.IsNull(5)) k.revoked_at_unix_s = s.Double(5);
@@ -683,7 +681,7 @@ Result<bool> SqliteStore::VersionReader::Changed() {
   const int rc = sqlite3_step(stmt);
   const std::int64_t now = sqlite3_column_int64(stmt, 0);
   sqlite3_reset(stmt);
-  if (rc != SQLITE_ROW) return SqlError(db, "reading the data version");
+  if (rc != SQLITE_ROW) return SqlError(db, "read the data version");
   const bool changed = now != data_version;
   data_version = now;
   return changed;
@@ -744,7 +742,7 @@ Status SqliteStore::CheckReady() {
   {
     Connection c = Acquire();
     Statement s(c.get(), "PRAGMA user_version");
-    if (s.Step() != SQLITE_ROW) return s.status("reading the schema version");
+    if (s.Step() != SQLITE_ROW) return s.status("read the schema version");
     if (s.Int(0) != SchemaVersion()) {
       return Status::Unavailable("schema version " + std::to_string(s.Int(0)) + ", expected " +
                                  std::to_string(SchemaVersion()));
@@ -776,7 +774,7 @@ Status SqliteStore::AddKey(const ApiKey& key) {
   if ((sqlite3_errcode(c.get()) & 0xff) == SQLITE_CONSTRAINT) {
     return Status::Conflict("a key with id " + key.key_id + " exists");
   }
-  return s.status("storing the key");
+  return s.status("store the key");
 }
 
 Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
@@ -784,7 +782,7 @@ Result<std::vector<ApiKey>> SqliteStore::ListKeys() {
   const Result<std::vector<std::string>> ids = [&] {
     Connection c = Acquire();
     Statement s(c.get(), "SELECT key_id FROM api_keys ORDER BY created_at, key_id");
-    return ReadTexts(s, "listing keys");
+    return ReadTexts(s, "list keys");
   }();
   if (!ids.ok()) return ids.status();
   std::vector<ApiKey> keys;
@@ -818,7 +816,7 @@ Result<TableCounts> SqliteStore::Counts() {
               "(SELECT COUNT(*) FROM audit), "
               "(SELECT COUNT(*) FROM api_keys), (SELECT COUNT(*) FROM profiles), "
               "(SELECT COUNT(*) FROM certificates)");
-  if (s.Step() != SQLITE_ROW) return s.status("counting rows");
+  if (s.Step() != SQLITE_ROW) return s.status("count rows");
   return TableCounts{s.Int(0), s.Int(1), s.Int(2), s.Int(3), s.Int(4),
                      s.Int(5), s.Int(6), s.Int(7), s.Int(8), s.Int(9)};
 }
@@ -841,7 +839,7 @@ Status SqliteStore::IntegrityCheck() {
   std::string found;
   int rc;
   while ((rc = s.Step()) == SQLITE_ROW) found += (found.empty() ? "" : "; ") + s.Text(0);
-  if (rc != SQLITE_DONE) return s.status("checking integrity");
+  if (rc != SQLITE_DONE) return s.status("check integrity");
   return found == "ok" ? Status::Ok() : Status::Internal("integrity_check: " + found);
 }
 
@@ -878,7 +876,7 @@ Status SqliteStore::ReadRows(const TableSpec& table, const Page& visit) {
       rows.clear();
     }
   }
-  if (result.ok() && rc != SQLITE_DONE) result = s.status(std::string("reading ") + table.name);
+  if (result.ok() && rc != SQLITE_DONE) result = s.status(std::string("read ") + table.name);
   if (result.ok() && !rows.empty()) result = visit(rows);
   (void)Exec(c.get(), "COMMIT");
   return result;
@@ -912,7 +910,7 @@ Status SqliteStore::WriteRows(const TableSpec& table, const std::vector<Row>& ro
         case ColumnSpec::Type::kBlob: s.BindBlob(i + 1, *cell); break;
       }
     }
-    if (s.Step() != SQLITE_DONE) return s.status(std::string("writing a row of ") + table.name);
+    if (s.Step() != SQLITE_DONE) return s.status(std::string("write a row of ") + table.name);
   }
   return Status::Ok();
 }

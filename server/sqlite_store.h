@@ -47,10 +47,10 @@ class SqliteStore : public Store, public TableRows {
                                               const std::string& kind) override;
   Result<std::optional<StoredRun>> LatestRun(const std::string& device,
                                              const std::string& kind) override;
-  Result<std::optional<StoredRun>> CurrentRun(const std::string& device,
-                                              const std::string& kind) override;
+  Result<std::optional<StoredRun>> ReleasedRun(const std::string& device,
+                                               const std::string& kind) override;
   Result<std::optional<DeviceRecord>> GetDevice(const std::string& serial) override;
-  Result<std::vector<DeviceRecord>> ListDevices(
+  Result<std::vector<std::string>> DeviceSerials(
       int limit, const std::optional<std::string>& after_serial) override;
   Status Release(const std::string& device, std::int64_t run_id, const std::string& actor) override;
   Result<std::int64_t> AddProfileVersion(const std::string& subject, const std::string& document_json,

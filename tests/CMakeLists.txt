@@ -123,7 +123,7 @@ if(IMUCAL_SERVICE)
   set_tests_properties(postgresql_start PROPERTIES FIXTURES_SETUP postgresql LABELS postgres)
   set_tests_properties(postgresql_stop PROPERTIES FIXTURES_CLEANUP postgresql LABELS postgres)
   gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "postgresql."
-    TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*:LabRecordsTest.*:StoreGoneTest.*"
+    TEST_FILTER "ServiceTest.*:HttpEdgeTest.*:StoreTest.*:ReplicaTest.*:CopyStoreTest.*:LabRecordsTest.*:StoreGoneTest.*:MigrationTest.APostgres*"
     PROPERTIES FIXTURES_REQUIRED postgresql LABELS postgres
                ENVIRONMENT "IMUCAL_TEST_POSTGRES=${IMUCAL_TEST_PG_DIR}/uri")
 

@@ -1,0 +1,3 @@
+-- Nothing to do: 0001_schema already made SQLite's 0002 (api_keys, audit) in
+-- PostgreSQL's terms. The numbering is one for both engines: a migration's number
+-- is the same change.

@@ -1,0 +1,3 @@
+-- Nothing to do in SQLite: PostgreSQL's 0004 turns off TOAST's compression of the
+-- raw files, which are zlib streams already; SQLite never compresses a BLOB.
+-- The numbering is one for both engines: a migration's number is the same change.
