@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "domain/exports.h"
+#include "domain/run_kind.h"
 
 namespace imucal::cli {
 namespace {
@@ -75,7 +76,7 @@ int Export(int argc, char** argv) {
   if (const auto path = args->Get("allan")) {
     Result<nlohmann::json> allan = ReadJson(*path);
     if (!allan.ok()) return Fail("export", allan.status().message());
-    if ((*allan)["kind"] != "allan") return Fail("export", *path + ": not an allan --json result");
+    if ((*allan)["kind"] != AllanKind().name()) return Fail("export", *path + ": not an allan --json result");
     if (lookup["device"] == "") lookup["device"] = DeviceOf(*allan);
     lookup["noise"] = NoiseSummary(*allan);
   }

@@ -15,12 +15,13 @@
 #include "core/number_parse.h"
 #include "core/simulator.h"
 #include "domain/eigen_json.h"
+#include "domain/run_kind.h"
 
 namespace imucal::cli {
 namespace {
 
 constexpr const char* kSimulateUsage =
-    "usage: imucal simulate --out DIR [--kind six_position|allan|rate_table|multi_position|thermal]\n"
+    "usage: imucal simulate --out DIR [--kind KIND]\n"
     "                       [--seed N] [--unit U]\n"
     "                       [--seconds S] [--rate-hz R] [--grade mems|tactical]\n"
     "                       [--latitude-deg X] [--height-m H] [--gravity-m-s2 G]\n"
@@ -82,21 +83,22 @@ int Simulate(int argc, char** argv) {
   const std::optional<std::string> out = args->Get("out");
   if (!out || !args->positional().empty()) return Fail("simulate", kSimulateUsage, 2);
 
-  std::string kind = args->Get("kind").value_or("six_position");
-  if (kind == "static") {
+  // The kind of run the recordings are for, by its module (domain/kinds/).
+  std::string name = args->Get("kind").value_or(std::string(SixPositionKind().name()));
+  if (name == "static") {
     std::cerr << "imucal simulate: note: --kind static is now called --kind allan, as the kind "
                  "of run it is for\n";
-    kind = "allan";
+    name = AllanKind().name();
   }
-  if (kind != "six_position" && kind != "allan" && kind != "rate_table" &&
-      kind != "multi_position" && kind != "thermal") {
-    return Fail("simulate", "--kind must be six_position, allan, rate_table, multi_position or thermal", 2);
+  const RunKind* kind = FindKind(name);
+  if (kind == nullptr) {
+    return Fail("simulate", "--kind must be one of " + KindNames(), 2);
   }
   SixPositionSimulation sim;
-  const double default_seconds = kind == "allan"            ? StaticSimulation{}.seconds
-                                 : kind == "rate_table"     ? RateTableSimulation{}.seconds
-                                 : kind == "multi_position" ? 600
-                                 : kind == "thermal"        ? ThermalSimulation{}.seconds
+  const double default_seconds = kind == &AllanKind()            ? StaticSimulation{}.seconds
+                                 : kind == &RateTableKind()     ? RateTableSimulation{}.seconds
+                                 : kind == &MultiPositionKind() ? 600
+                                 : kind == &ThermalKind()       ? ThermalSimulation{}.seconds
                                                             : sim.seconds;
   Result<double> seed = args->Number("seed", 1);
   Result<double> unit = args->Number("unit", seed.ok() ? *seed : 0);
@@ -182,7 +184,7 @@ int Simulate(int argc, char** argv) {
 
   nlohmann::json files = nlohmann::json::object();
   std::size_t written = 0;
-  if (kind == "six_position") {
+  if (kind == &SixPositionKind()) {
     const std::vector<SimulatedPose> poses = SimulateSixPosition(imu, sim);
     std::vector<int> numbers(6);
     std::iota(numbers.begin(), numbers.end(), 1);
@@ -195,7 +197,7 @@ int Simulate(int argc, char** argv) {
       files[Name(poses[i].orientation)] = prefix + name;
     }
     written = poses.size();
-  } else if (kind == "allan") {
+  } else if (kind == &AllanKind()) {
     imu.spike_probability = 0;  // the noise figures alone
     StaticSimulation st;
     st.seconds = sim.seconds;
@@ -208,7 +210,7 @@ int Simulate(int argc, char** argv) {
     }
     files["static"] = prefix + "static.txt";
     written = 1;
-  } else if (kind == "thermal") {
+  } else if (kind == &ThermalKind()) {
     ThermalSimulation th;
     th.seconds = sim.seconds;
     th.rate_hz = sim.rate_hz;
@@ -218,7 +220,7 @@ int Simulate(int argc, char** argv) {
     th.truth = thermal;
     if (Status s = write("warmup.txt", SimulateThermal(imu, th)); !s.ok()) return Fail("simulate", s.message());
     const nlohmann::json truth = {
-        {"kind", kind}, {"seed", sim.seed}, {"unit", *unit},
+        {"kind", kind->name()}, {"seed", sim.seed}, {"unit", *unit},
         {"files", {{"warmup", prefix + "warmup.txt"}}},
         {"temperature", {{"start_c", th.start_c}, {"end_c", th.end_c}, {"time_constant_s", th.time_constant_s},
                          {"sensor_lag_s", th.sensor_lag_s}, {"sensor_noise_c", th.sensor_noise_c}}},
@@ -230,7 +232,7 @@ int Simulate(int argc, char** argv) {
     if (Status st = WriteFile(truth_path, truth.dump(2) + "\n"); !st.ok()) return Fail("simulate", st.message());
     std::cout << "wrote 1 recording and " << truth_path << "\n";
     return 0;
-  } else if (kind == "multi_position") {
+  } else if (kind == &MultiPositionKind()) {
     Result<double> poses = args->Number("poses", 40);
     if (!poses.ok() || !(*poses >= 1 && *poses <= 1000)) {
       return Fail("simulate", "--poses must be a number from 1 to 1000", 2);
@@ -259,7 +261,7 @@ int Simulate(int argc, char** argv) {
       return nlohmann::json{{"t", Mat(t.t)}, {"k", Vec(t.scale)}, {"b", Vec(t.bias)},
                             {"angles_rad", t.misalignment}};
     };
-    const nlohmann::json truth = {{"kind", kind},
+    const nlohmann::json truth = {{"kind", kind->name()},
                                   {"seed", sim.seed},
                                   {"poses", mp.poses},
                                   {"rate_hz", mp.rate_hz},
@@ -312,7 +314,7 @@ int Simulate(int argc, char** argv) {
   }
   const double g = sim.gravity_m_s2.value_or(NormalGravity(sim.latitude_deg, sim.height_m));
   nlohmann::json truth = {
-      {"kind", kind},
+      {"kind", kind->name()},
       {"grade", Name(*grade)},
       {"seed", sim.seed},
       {"unit", *unit},

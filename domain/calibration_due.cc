@@ -3,13 +3,15 @@
 #include "domain/json_text.h"
 #include "domain/profiles.h"
 #include "domain/rfc3339.h"
+#include "domain/run_kind.h"
 
 namespace imucal {
 namespace {
 
 using nlohmann::json;
 
-constexpr const char* kKind = "six_position";  // the kind a certificate, and so a due date, covers
+// The kind whose released run starts a device's calibration interval.
+std::string Kind() { return std::string(SixPositionKind().name()); }
 
 // Whether the document's `block` (as_found, as_left) was judged out of tolerance.
 bool Failed(const json& doc, const char* block) {
@@ -25,7 +27,7 @@ bool IsCalibrationStatus(std::string_view status) {
 
 Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   CalibrationDue due;
-  Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, kKind);
+  Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, Kind());
   if (!current.ok()) return current.status();
   const json current_doc = *current ? ParseWithoutDetail((*current)->calibration_json) : json();
   if (*current && (*current)->released) {
@@ -38,7 +40,7 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   if (due.calibrated_at_unix_s && due.interval_days) {
     due.due_at_unix_s = *due.calibrated_at_unix_s + 86400.0 * *due.interval_days;
   }
-  Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, kKind);
+  Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, Kind());
   if (!latest.ok()) return latest.status();
   // Unreleased, the latest run is the current one unless another is released.
   const bool latest_is_current = *latest && *current && (*latest)->run_id == (*current)->run_id;

@@ -119,7 +119,6 @@ json ToJson(const SixPositionCalibration& cal) {
   json positions = json::array();
   for (const CalibratedPosition& p : cal.positions) positions.push_back(PositionJson(p));
   return {
-      {"kind", "six_position"},
       {"mode", Name(cal.mode)},
       {"latitude_deg", cal.latitude_deg},
       {"height_m", cal.height_m},
@@ -209,8 +208,7 @@ json ToJson(const MultiPositionCalibration& cal) {
                          {"gravity_residual_m_s2", s.gravity_residual_m_s2},
                          {"gyro_residual_rad", Opt(s.gyro_residual_rad)}});
   }
-  return {{"kind", "multi_position"},
-          {"mode", "standard"},
+  return {{"mode", "standard"},
           {"method", "Tedaldi, Pretto, Menegatti, ICRA 2014 (imu_tk)"},
           {"gravity_m_s2", cal.gravity_m_s2},
           {"threshold_multiple", cal.threshold_multiple},

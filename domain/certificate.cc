@@ -6,6 +6,7 @@
 
 #include "core/messages.h"
 #include "domain/rfc3339.h"
+#include "domain/run_kind.h"
 
 namespace imucal {
 namespace {
@@ -140,10 +141,11 @@ Result<CertificateContent> BuildCertificate(const StoredRun& run, const std::str
                             "released run (POST .../release, admin)");
   }
   const json doc = json::parse(run.calibration_json, nullptr, false);
-  const bool rate_table = run.kind == "rate_table";
-  if ((run.kind != "six_position" && !rate_table) || !doc.is_object()) {
+  const RunKind* kind = FindKind(run.kind);
+  const bool rate_table = kind == &RateTableKind();
+  if (kind == nullptr || !kind->certified() || !doc.is_object()) {
     return Status::InvalidInput(which + " is a " + run.kind +
-                                " run: certificates cover six-position and rate-table runs");
+                                " run: certificates cover " + CertifiedKindNames() + " runs");
   }
   if (!Get(doc, "uncertainty").is_object()) {
     return Status::InvalidInput(which + " has no uncertainty budget (" +

@@ -86,7 +86,7 @@ Result<json> TemperatureJson(Store& store, const std::string& serial,
   } else {
     out["notes"].push_back("trend: " + trend.status().message());
   }
-  Result<std::optional<StoredRun>> thermal = store.CurrentRun(serial, "thermal");
+  Result<std::optional<StoredRun>> thermal = store.CurrentRun(serial, std::string(ThermalKind().name()));
   if (!thermal.ok()) return thermal.status();
   if (!*thermal) {
     out["notes"].push_back("thermal_model: the device has no accepted thermal run");

@@ -93,8 +93,7 @@ json ToJson(const RecordingAllan& allan) {
         {"points", points},
         {"noise_terms", terms}};
   }
-  json j = {{"kind", "allan"},
-            {"tau0_s", allan.tau0_s},
+  json j = {{"tau0_s", allan.tau0_s},
             {"samples", samples},
             {"statistic", "overlapping Allan deviation, 68 % chi-square intervals"},
             {"channels", channels}};
@@ -124,8 +123,7 @@ json ToJson(const RateTableCalibration& cal, double latitude_deg) {
                      {"measured_rad_s", Vec(s.measured_rad_s)},
                      {"residual_rad_s", Vec(s.residual_rad_s)}});
   }
-  return {{"kind", "rate_table"},
-          {"latitude_deg", latitude_deg},
+  return {{"latitude_deg", latitude_deg},
           {"earth_rate_up_rad_s", cal.earth_rate_up_rad_s},
           {"gyroscope", gyro},
           {"gyroscope_reason", cal.full_reason},

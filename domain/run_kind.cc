@@ -43,4 +43,12 @@ std::string KindsSupplying(Part part) {
   return names;
 }
 
+std::string CertifiedKindNames() {
+  std::string names;
+  for (const RunKind* k : RunKinds()) {
+    if (k->certified()) names += (names.empty() ? "" : " and ") + std::string(k->name());
+  }
+  return names;
+}
+
 }  // namespace imucal

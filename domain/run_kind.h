@@ -75,6 +75,10 @@ class RunKind {
   // Whether its recordings are Xsens exports, which the samples endpoint shows.
   virtual bool has_xsens_recordings() const { return true; }
 
+  // Whether a released run of it gets a certificate (its document has a lab
+  // record: uncertainty, as found / as left).
+  virtual bool certified() const { return false; }
+
   // Runs the core. Errors (kInvalidInput) say why the data cannot be calibrated
   // and name the file; kMalformed for fields that contradict one another.
   virtual Result<ComputedRun> Compute(const RunInputs& inputs) const = 0;
@@ -106,6 +110,8 @@ const RunKind* FindKind(std::string_view name);
 std::string KindNames();
 // The kinds that supply `part`, "six_position or multi_position".
 std::string KindsSupplying(Part part);
+// The kinds whose released runs get a certificate, "six_position and rate_table".
+std::string CertifiedKindNames();
 
 // The kinds, one per module (domain/kinds/).
 const RunKind& SixPositionKind();

@@ -65,8 +65,7 @@ json ToJson(const ThermalCalibration& c) {
                     {"gyro_rad_s", Vec(b.gyro_mean)},
                     {"samples", b.samples}});
   }
-  return {{"kind", "thermal"},
-          {"accelerometer", {{"thermal", ThermalModelJson(c.accelerometer, "m/s2")}}},
+  return {{"accelerometer", {{"thermal", ThermalModelJson(c.accelerometer, "m/s2")}}},
           {"gyroscope", {{"thermal", ThermalModelJson(c.gyroscope, "rad/s")}}},
           {"order_criterion", c.order_criterion},
           {"bin_width_c", c.bin_width_c},

@@ -3,6 +3,7 @@
 #include "domain/certificate.h"
 #include "domain/json_text.h"
 #include "domain/profiles.h"
+#include "domain/run_kind.h"
 #include "http/edge_status.h"
 #include "http/routes.h"
 
@@ -15,7 +16,7 @@ Result<std::string> Model(const Call& call) { return PathName(call, "model", "pr
 
 // The product code of the device's current six-position run's recordings, or "".
 Result<std::string> CurrentProductCode(ApiContext& c, const std::string& serial) {
-  Result<std::optional<StoredRun>> run = c.store.CurrentRun(serial, "six_position");
+  Result<std::optional<StoredRun>> run = c.store.CurrentRun(serial, std::string(SixPositionKind().name()));
   if (!run.ok()) return run.status();
   if (!*run) return std::string();
   return ProductCodeOf(ParseWithoutDetail((*run)->calibration_json));

@@ -3,6 +3,7 @@
 
 #include "domain/certificate.h"
 #include "domain/rfc3339.h"
+#include "domain/run_kind.h"
 
 namespace imucal {
 
@@ -38,7 +39,7 @@ json DeviceJson(const DeviceRecord& d) {
   return {{"serial", d.serial},
           {"created_at", FormatRfc3339(d.created_at_unix_s)},
           {"runs", d.runs},
-          {"released_run_id", released.value("six_position", json(nullptr))},
+          {"released_run_id", released.value(SixPositionKind().name(), json(nullptr))},
           {"released_runs", released},
           {"latest_run", d.latest ? RunJson(*d.latest, false) : json(nullptr)}};
 }

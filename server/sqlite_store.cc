@@ -235,7 +235,7 @@ Status Migrate(sqlite3* db, const std::string& path) {
       return s.WithContext(path + ": migration " + std::string(kSqliteMigrations[i].name));
     }
   }
-  for (const std::string pragma : {"PRAGMA user_version = " + std::to_string(known),
+  for (const std::string& pragma : {"PRAGMA user_version = " + std::to_string(known),
                                   "PRAGMA application_id = " + std::to_string(kSharedNumberingId)}) {
     if (Status s = Exec(db, pragma.c_str()); !s.ok()) return s;
   }

@@ -401,25 +401,28 @@ function thermalNodes(r) {
 // a rate table's are the gyroscope's, with its scale factors and misalignment.
 const AXES = ['x', 'y', 'z'];
 const OFF_DIAGONAL = [[0, 1], [0, 2], [1, 0], [1, 2], [2, 0], [2, 1]];
+// The lab record's parameters: each with the id its conformity statement uses
+// (sensor.field.axis, as the document writes it), its label, the unit and scale
+// shown, and where its value is in a block (as_found, as_left, expanded).
 function labParameters(kind) {
-  const gyroBias = AXES.map((a, i) => [`gyroscope bias ${a}`, 'deg/h', DEG_H, (b) => b.gyroscope.bias[i]]);
+  const row = (sensor, field, axis, unit, scale, pick) =>
+    ({ id: `${sensor}.${field}.${axis}`, label: `${sensor} ${field.replace('_', ' ')} ${axis}`, unit, scale, pick });
+  const gyroBias = AXES.map((a, i) => row('gyroscope', 'bias', a, 'deg/h', DEG_H, (b) => b.gyroscope.bias[i]));
+  const offDiagonal = (sensor) => OFF_DIAGONAL.map(([i, j]) =>
+    row(sensor, 'misalignment', `${AXES[i]}${AXES[j]}`, 'mrad', MRAD, (b) => b[sensor].misalignment[i][j]));
   if (kind === 'rate_table') {
     return [].concat(gyroBias,
-      AXES.map((a, i) => [`gyroscope scale factor ${a}`, 'ppm', PPM, (b) => b.gyroscope.scale_factor[i]]),
-      OFF_DIAGONAL.map(([i, j]) => [`gyroscope misalignment ${AXES[i]}${AXES[j]}`, 'mrad', MRAD,
-        (b) => b.gyroscope.misalignment[i][j]]));
+      AXES.map((a, i) => row('gyroscope', 'scale_factor', a, 'ppm', PPM, (b) => b.gyroscope.scale_factor[i])),
+      offDiagonal('gyroscope'));
   }
   return [].concat(
-    AXES.map((a, i) => [`accelerometer bias ${a}`, 'mg', MG, (b) => b.accelerometer.bias[i]]),
-    AXES.map((a, i) => [`accelerometer scale factor ${a}`, 'ppm', PPM, (b) => b.accelerometer.scale_factor[i]]),
-    OFF_DIAGONAL.map(([i, j]) => [`accelerometer misalignment ${AXES[i]}${AXES[j]}`, 'mrad', MRAD,
-      (b) => b.accelerometer.misalignment[i][j]]),
+    AXES.map((a, i) => row('accelerometer', 'bias', a, 'mg', MG, (b) => b.accelerometer.bias[i])),
+    AXES.map((a, i) => row('accelerometer', 'scale_factor', a, 'ppm', PPM, (b) => b.accelerometer.scale_factor[i])),
+    offDiagonal('accelerometer'),
     gyroBias);
 }
 
-function verdictOf(block, label) {
-  const id = label.replace(/^(accelerometer|gyroscope) (bias|scale factor|misalignment) (\w+)$/,
-    (_, s, f, a) => `${s}.${f.replace(' ', '_')}.${a}`);
+function verdictOf(block, id) {
   const p = block.conformity && block.conformity.parameters.find((q) => q.parameter === id);
   return p ? h('span', { class: p.verdict }, p.verdict) : '-';
 }
@@ -432,10 +435,10 @@ function labNodes(serial, runId, r) {
     return v === null || v === undefined ? '-' : Charts.fmt(v * scale);
   };
   const U = r.uncertainty && r.uncertainty.expanded;
-  const rows = labParameters(r.kind).map(([label, unit, scale, pick]) => h('tr', {},
+  const rows = labParameters(r.kind).map(({ id, label, unit, scale, pick }) => h('tr', {},
     h('td', {}, label), h('td', {}, unit),
-    h('td', { class: 'num' }, value(r.as_found, pick, scale)), h('td', {}, verdictOf(r.as_found, label)),
-    h('td', { class: 'num' }, value(r.as_left, pick, scale)), h('td', {}, verdictOf(r.as_left, label)),
+    h('td', { class: 'num' }, value(r.as_found, pick, scale)), h('td', {}, verdictOf(r.as_found, id)),
+    h('td', { class: 'num' }, value(r.as_left, pick, scale)), h('td', {}, verdictOf(r.as_left, id)),
     h('td', { class: 'num' }, U ? value(U, pick, scale) : '-')));
   const conformity = r.as_found.conformity || r.as_left.conformity;
   const nodes = [h('h2', {}, 'Lab record: as found and as left'),

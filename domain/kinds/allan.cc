@@ -79,6 +79,7 @@ class Allan final : public RunKind {
     Result<RecordingAllan> allan = AnalyzeRecordingAllan(std::move(recording.value()), *tau0);
     if (!allan.ok()) return allan.status();
     out.document = ToJson(*allan);
+    out.document["kind"] = name();
     out.document["mode"] = "standard";
     // The site and threshold do not enter an Allan analysis; they are kept in the
     // options for the content hash's sake (its form is older than kinds as modules).

@@ -104,6 +104,7 @@ class MultiPosition final : public RunKind {
     ComputedRun out;
     out.device_id = accel->device_id.empty() ? gyro->device_id : accel->device_id;
     out.document = ToJson(*cal);
+    out.document["kind"] = name();
     if (!site.gravity_m_s2) kinds::NoteSite(site, &out.document);
     const std::optional<double> temperature =
         accel->mean_temperature_c ? accel->mean_temperature_c : gyro->mean_temperature_c;

@@ -24,6 +24,8 @@ class RateTable final : public RunKind {
     return "one recording per step, each named in the manifest with its axis and rate";
   }
 
+  bool certified() const override { return true; }
+
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
         {.name = "manifest", .type = FieldSpec::Type::kText, .max_bytes = 1u << 20,
@@ -91,6 +93,7 @@ class RateTable final : public RunKind {
     Result<RateTableCalibration> cal = CalibrateRateTable(steps, options);
     if (!cal.ok()) return cal.status();
     out.document = ToJson(*cal, options.latitude_deg);
+    out.document["kind"] = name();
     out.document["mode"] = "standard";
     out.document["product_code"] = product_code.empty() ? json(nullptr) : json(product_code);
     out.document["device_id"] = out.device_id.empty() ? json(nullptr) : json(out.device_id);

@@ -30,6 +30,8 @@ class SixPosition final : public RunKind {
            "order and names)";
   }
 
+  bool certified() const override { return true; }
+
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
         {.name = "mode", .type = FieldSpec::Type::kChoice, .choices = {"standard", "seed"},
@@ -86,6 +88,7 @@ class SixPosition final : public RunKind {
     Result<SixPositionCalibration> cal = CalibrateSixPosition(std::move(poses), options);
     if (!cal.ok()) return cal.status();
     out.document = ToJson(*cal);
+    out.document["kind"] = name();
     out.document["product_code"] = product_code.empty() ? json(nullptr) : json(product_code);
     kinds::NoteSite(site, &out.document);
     out.options = kinds::CanonicalOptions(name(), Name(options.mode), site, units,

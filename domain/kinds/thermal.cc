@@ -61,6 +61,7 @@ class Thermal final : public RunKind {
     ComputedRun out;
     out.device_id = recording->device_id;
     out.document = ToJson(*fit);
+    out.document["kind"] = name();
     out.document["mode"] = "standard";
     const auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
     out.options = {{"kind", name()},
