@@ -82,7 +82,7 @@ struct LibraryRequest {
   bool started = false;
   std::chrono::steady_clock::time_point received;
   std::string request_id;
-  const char* route = "unmatched";
+  std::string_view route = "unmatched";
   std::optional<HttpApi::Admitted> admitted;
 };
 thread_local LibraryRequest t_request;
@@ -160,10 +160,12 @@ void HttpApi::EndBatch() { t_batch_version.reset(); }
 std::optional<HttpApi::Admitted> HttpApi::Admit(std::string_view method, std::string_view target,
                                                 const std::vector<HeaderField>& headers,
                                                 std::optional<std::int64_t> version,
-                                                bool from_memory, Reply* refusal) {
+                                                bool from_memory, Reply* refusal,
+                                                std::string_view* route_label) {
   const std::size_t q = target.find('?');
   const std::string_view path = target.substr(0, q);
   Router::Match match = router_.Find(method, path);
+  *route_label = match.path_template.empty() ? std::string_view("unmatched") : match.path_template;
   if (match.id < 0) {
     *refusal = match.allow.empty()
                    ? Problem(Status::NotFound("no such resource: " + std::string(method) + " " +
@@ -220,11 +222,10 @@ std::optional<Reply> HttpApi::AnswerFromMemory(const RequestHead& head, std::str
                                                std::chrono::steady_clock::time_point received) {
   if (!t_batch_version) return std::nullopt;
   Reply reply;
+  std::string_view route;
   std::optional<Admitted> admitted =
-      Admit(head.method, head.target, head.fields, t_batch_version, true, &reply);
-  const char* route = "unmatched";
+      Admit(head.method, head.target, head.fields, t_batch_version, true, &reply, &route);
   if (admitted) {
-    route = admitted->route->path;
     const std::vector<FormPart> no_parts;
     const Call call{head.method, admitted->params, admitted->query, head.fields, {},
                     no_parts,    admitted->actor,  admitted->version};
@@ -291,11 +292,9 @@ bool HttpApi::AdmitLibraryRequest(const httplib::Request& req, httplib::Response
   t_request.received = std::chrono::steady_clock::now();
   t_request.request_id = RequestId(FindField(fields, "X-Request-Id"));
   Reply refusal;
-  t_request.admitted = Admit(req.method, req.target, fields, std::nullopt, false, &refusal);
-  if (t_request.admitted) {
-    t_request.route = t_request.admitted->route->path;
-    return true;
-  }
+  t_request.admitted =
+      Admit(req.method, req.target, fields, std::nullopt, false, &refusal, &t_request.route);
+  if (t_request.admitted) return true;
   Decorate(refusal, t_request.request_id);
   ToResponse(refusal, res);
   return false;

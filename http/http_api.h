@@ -63,11 +63,12 @@ class HttpApi {
  private:
   // Routes `method target`, reads its query and checks its key at `version`:
   // the admitted request, or the reply that refuses it. With `from_memory`,
-  // nullopt when deciding would need the store.
+  // nullopt when deciding would need the store. `route` is set to the template
+  // the path matched (for any method), admitted or refused; "unmatched" when none.
   std::optional<Admitted> Admit(std::string_view method, std::string_view target,
                                 const std::vector<HeaderField>& headers,
                                 std::optional<std::int64_t> version, bool from_memory,
-                                Reply* refusal);
+                                Reply* refusal, std::string_view* route);
   // A cpp-httplib request admitted (once per request: by the Expect hook or the
   // pre-routing hook), or the refusal written to `res`.
   bool AdmitLibraryRequest(const httplib::Request& req, httplib::Response& res);

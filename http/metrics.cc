@@ -2,6 +2,7 @@
 #include "http/metrics.h"
 
 #include <cstdio>
+#include <utility>
 
 namespace imucal {
 
@@ -20,21 +21,23 @@ std::string_view MethodLabel(std::string_view method) {
 void Metrics::RecordRequest(std::string_view route, std::string_view method, int status,
                             double seconds) {
   // Keys are built before the lock is taken: many workers record at once.
-  std::tuple<std::string, std::string, int> key{route, MethodLabel(method), status};
-  const std::string route_name(route);
+  const std::string_view method_label = MethodLabel(method);
+  std::tuple<std::string, std::string, int> key{route, method_label, status};
+  std::pair<std::string, std::string> series{route, method_label};
   std::lock_guard<std::mutex> lock(mutex_);
   ++requests_[std::move(key)];
-  Histogram& h = latency_[route_name];
+  if (route == kUploadRoute && method_label == "POST") {
+    ++(status == 201   ? uploads_created_
+       : status == 200 ? uploads_duplicate_
+       : status < 500  ? uploads_refused_
+                       : uploads_failed_);
+  }
+  Histogram& h = latency_[std::move(series)];
   std::size_t b = 0;
   while (b < kBuckets.size() && seconds > kBuckets[b]) ++b;
   if (b < kBuckets.size()) ++h.counts[b];
   ++h.count;
   h.sum += seconds;
-}
-
-void Metrics::RecordUpload(bool created) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++(created ? uploads_created_ : uploads_duplicate_);
 }
 
 void Metrics::RecordCalibrationFailure() {
@@ -45,7 +48,7 @@ void Metrics::RecordCalibrationFailure() {
 std::string Metrics::Render(const PartCounters& parts, const ServerGauges& server) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::string out;
-  char line[512];
+  char line[1024];
   out += "# HELP imucal_http_requests_total HTTP requests by route, method and status.\n"
          "# TYPE imucal_http_requests_total counter\n";
   for (const auto& [key, n] : requests_) {
@@ -57,28 +60,34 @@ std::string Metrics::Render(const PartCounters& parts, const ServerGauges& serve
   }
   out += "# HELP imucal_http_request_duration_seconds Time from the request's headers to its "
          "response written.\n# TYPE imucal_http_request_duration_seconds histogram\n";
-  for (const auto& [route, h] : latency_) {
+  for (const auto& [series, h] : latency_) {
+    char labels[256];
+    std::snprintf(labels, sizeof labels, "route=\"%s\",method=\"%s\"", series.first.c_str(),
+                  series.second.c_str());
     std::uint64_t cumulative = 0;
     for (std::size_t b = 0; b < kBuckets.size(); ++b) {
       cumulative += h.counts[b];
       std::snprintf(line, sizeof line,
-                    "imucal_http_request_duration_seconds_bucket{route=\"%s\",le=\"%g\"} %llu\n",
-                    route.c_str(), kBuckets[b], static_cast<unsigned long long>(cumulative));
+                    "imucal_http_request_duration_seconds_bucket{%s,le=\"%g\"} %llu\n", labels,
+                    kBuckets[b], static_cast<unsigned long long>(cumulative));
       out += line;
     }
     std::snprintf(line, sizeof line,
-                  "imucal_http_request_duration_seconds_bucket{route=\"%s\",le=\"+Inf\"} %llu\n"
-                  "imucal_http_request_duration_seconds_sum{route=\"%s\"} %.9g\n"
-                  "imucal_http_request_duration_seconds_count{route=\"%s\"} %llu\n",
-                  route.c_str(), static_cast<unsigned long long>(h.count), route.c_str(), h.sum,
-                  route.c_str(), static_cast<unsigned long long>(h.count));
+                  "imucal_http_request_duration_seconds_bucket{%s,le=\"+Inf\"} %llu\n"
+                  "imucal_http_request_duration_seconds_sum{%s} %.9g\n"
+                  "imucal_http_request_duration_seconds_count{%s} %llu\n",
+                  labels, static_cast<unsigned long long>(h.count), labels, h.sum, labels,
+                  static_cast<unsigned long long>(h.count));
     out += line;
   }
   std::snprintf(line, sizeof line,
-                "# HELP imucal_uploads_total Uploads by result.\n"
+                "# HELP imucal_uploads_total Uploads by result: created, duplicate (the same "
+                "content again), refused (4xx: the request or its data), failed (5xx).\n"
                 "# TYPE imucal_uploads_total counter\n"
                 "imucal_uploads_total{result=\"created\"} %llu\n"
                 "imucal_uploads_total{result=\"duplicate\"} %llu\n"
+                "imucal_uploads_total{result=\"refused\"} %llu\n"
+                "imucal_uploads_total{result=\"failed\"} %llu\n"
                 "# HELP imucal_calibration_failures_total Inputs that could not be calibrated.\n"
                 "# TYPE imucal_calibration_failures_total counter\n"
                 "imucal_calibration_failures_total %llu\n"
@@ -87,6 +96,8 @@ std::string Metrics::Render(const PartCounters& parts, const ServerGauges& serve
                 "imucal_db_busy_waits_total %llu\n",
                 static_cast<unsigned long long>(uploads_created_),
                 static_cast<unsigned long long>(uploads_duplicate_),
+                static_cast<unsigned long long>(uploads_refused_),
+                static_cast<unsigned long long>(uploads_failed_),
                 static_cast<unsigned long long>(calibration_failures_),
                 static_cast<unsigned long long>(parts.db_write_waits));
   out += line;

@@ -1,5 +1,6 @@
 // The service's Prometheus metrics (text exposition format 0.0.4): requests by
-// route and status, a latency histogram per route, uploads, calibration failures,
+// route, method and status, a latency histogram per route and method, uploads by
+// result, calibration failures,
 // database busy waits, lookup cache evictions, and the HTTP server's open
 // connections and requests waiting for a worker. No label carries a device.
 #pragma once
@@ -32,11 +33,14 @@ struct ServerGauges {
 
 class Metrics {
  public:
-  // `route` is the route's template ("/v1/devices/{serial}/runs"), "unmatched", or
-  // "unparsed" for a request refused on its head; never a path. A method other
-  // than the nine of RFC 9110 is counted as "OTHER", so no client makes new series.
+  // `route` is the template the path matched ("/v1/devices/{serial}/runs"),
+  // whatever the answer, "unmatched" for a path no route has, or "unparsed" for a
+  // request refused on its head; never a path. A method other than the nine of RFC
+  // 9110 is counted as "OTHER", so no client makes new series. An upload (POST
+  // kUploadRoute) counts by its answer: 201 created, 200 duplicate (the same
+  // content again), another 4xx refused, 5xx failed.
   void RecordRequest(std::string_view route, std::string_view method, int status, double seconds);
-  void RecordUpload(bool created);
+  static constexpr std::string_view kUploadRoute = "/v1/devices/{serial}/runs";
   void RecordCalibrationFailure();
 
   std::string Render(const PartCounters& parts, const ServerGauges& server) const;
@@ -54,8 +58,9 @@ class Metrics {
 
   mutable std::mutex mutex_;
   std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
-  std::map<std::string, Histogram> latency_;
-  std::uint64_t uploads_created_ = 0, uploads_duplicate_ = 0, calibration_failures_ = 0;
+  std::map<std::pair<std::string, std::string>, Histogram> latency_;  // by route, method
+  std::uint64_t uploads_created_ = 0, uploads_duplicate_ = 0, uploads_refused_ = 0,
+                uploads_failed_ = 0, calibration_failures_ = 0;
 };
 
 }  // namespace imucal

@@ -34,7 +34,7 @@ const std::string& PathParams::operator[](std::string_view name) const {
 }
 
 void Router::Add(std::string_view method, std::string_view path_template, int id) {
-  Route route{std::string(method), {}, id};
+  Route route{std::string(method), std::string(path_template), {}, id};
   for (std::string_view s : Split(path_template)) route.segments.emplace_back(s);
   routes_.push_back(std::move(route));
 }
@@ -50,6 +50,7 @@ Router::Match Router::Find(std::string_view method, std::string_view raw_path) c
       same = IsParameter(route.segments[i]) ? !segments[i].empty() : route.segments[i] == segments[i];
     }
     if (!same) continue;
+    match.path_template = route.path_template;
     const bool method_matches = route.method == method || (route.method == "GET" && method == "HEAD");
     if (!method_matches) {
       allowed.push_back(route.method);

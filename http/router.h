@@ -33,6 +33,8 @@ class Router {
     // With no route for the method: the methods the path has, "GET, HEAD, POST",
     // or "" when no route has the path.
     std::string allow;
+    // The template the path matched, for any method ("" when none did).
+    std::string_view path_template;
   };
   // `raw_path` as the request sent it (percent-encoded); each segment is decoded
   // after the path is split, so "%2F" never makes a new one.
@@ -41,6 +43,7 @@ class Router {
  private:
   struct Route {
     std::string method;
+    std::string path_template;
     std::vector<std::string> segments;  // "{name}" for a parameter
     int id;
   };

@@ -141,7 +141,6 @@ Reply Upload(ApiContext& c, const Call& call) {
   stored.actor = call.actor;
   Result<Store::Inserted> inserted = c.store.InsertRun(stored);
   if (!inserted.ok()) return Problem(inserted.status());
-  c.metrics.RecordUpload(inserted->created);
   const json body = RunJson(inserted->run, true);
   if (inserted->created) return Reply::Created(body, RunPath(inserted->run));
   return std::move(Reply::Json(body).Header("Location", RunPath(inserted->run)));

@@ -47,7 +47,7 @@ Reply MetricsText(ApiContext& c, const Call&) {
                            .lookup_cache_evictions = c.lookups.Evictions(),
                            .fleet_reads = c.fleet.Reads()};
   return Reply::Content(c.metrics.Render(parts, server),
-                        "text/plain; version=0.0.4");
+                        "text/plain; version=0.0.4; charset=utf-8");
 }
 
 Reply OpenApi(ApiContext& c, const Call&) {

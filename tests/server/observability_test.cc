@@ -30,6 +30,12 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
   RunFiles five = SimulatedRunFiles(2);
   five.files.pop_back();
   ASSERT_EQ(Upload("SIM00001", five)->status, 422);
+  // Refused at admission, on routes they matched: no key (401), a read key on a
+  // write route (403), a method the path does not have (405).
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(3), {}, "imk_000000000000_" + std::string(64, '0'))->status,
+            401);
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(3), {}, reader_)->status, 403);
+  ASSERT_EQ(Client().Delete("/v1/devices/SIM00001/calibration", Auth(reader_))->status, 405);
 
   // Three idle keep-alive connections, open while the metrics are scraped.
   std::vector<std::unique_ptr<RawConnection>> idle;
@@ -41,7 +47,7 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
 
   httplib::Result r = Client().Get("/metrics");  // scraped without a key
   ASSERT_EQ(r->status, 200);
-  EXPECT_EQ(r->get_header_value("Content-Type"), "text/plain; version=0.0.4");
+  EXPECT_EQ(r->get_header_value("Content-Type"), "text/plain; version=0.0.4; charset=utf-8");
   const std::string& m = r->body;
   for (const char* expected : {
            "imucal_http_requests_total{route=\"/v1/devices/{serial}/runs\",method=\"POST\","
@@ -51,11 +57,23 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
            "imucal_http_requests_total{route=\"/v1/devices/{serial}/calibration\",method=\"GET\","
            "status=\"200\"} 3\n",
            "imucal_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"} 1\n",
-           "imucal_http_request_duration_seconds_count{route=\"/v1/devices/{serial}/calibration\"} 3\n",
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/runs\",method=\"POST\","
+           "status=\"401\"} 1\n",
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/runs\",method=\"POST\","
+           "status=\"403\"} 1\n",
+           "imucal_http_requests_total{route=\"/v1/devices/{serial}/calibration\",method=\"DELETE\","
+           "status=\"405\"} 1\n",
+           "imucal_http_request_duration_seconds_count{route=\"/v1/devices/{serial}/calibration\","
+           "method=\"GET\"} 3\n",
            "imucal_http_request_duration_seconds_bucket{route=\"/v1/devices/{serial}/calibration\","
-           "le=\"+Inf\"} 3\n",
+           "method=\"GET\",le=\"+Inf\"} 3\n",
+           "imucal_http_request_duration_seconds_count{route=\"/v1/devices/{serial}/runs\","
+           "method=\"POST\"} 5\n",
            "imucal_uploads_total{result=\"created\"} 1\n",
            "imucal_uploads_total{result=\"duplicate\"} 1\n",
+           // The five-file run (422) and the two refused keys.
+           "imucal_uploads_total{result=\"refused\"} 3\n",
+           "imucal_uploads_total{result=\"failed\"} 0\n",
            "imucal_calibration_failures_total 1\n",
            "# TYPE imucal_db_busy_waits_total counter\n",
            "imucal_lookup_cache_evictions_total 0\n"}) {
