@@ -9,8 +9,9 @@ DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
                 libcairo2-dev fonts-dejavu-core
 # The tests' own PostgreSQL server and load balancer (started and stopped by them),
-# poppler-utils to read back the certificates' PDF, curl for the documented examples.
-TEST_PACKAGES := postgresql-15 haproxy poppler-utils curl
+# poppler-utils to read back the certificates' PDF, curl for the documented examples,
+# prometheus for promtool, which lints the metrics.
+TEST_PACKAGES := postgresql-15 haproxy poppler-utils curl prometheus
 # What `make check` needs beyond the build: poppler-utils reads the certificates'
 # PDF back.
 CHECK_PACKAGES := poppler-utils

@@ -15,6 +15,7 @@ add_library(imucal_http
   metrics.cc
   paging.cc
   problem.cc
+  process_metrics.cc
   query.cc
   router.cc
   routes_devices.cc
@@ -24,6 +25,9 @@ add_library(imucal_http
   run_json.cc
   upload_form.cc
 )
+# imucal_build_info's version label.
+set_source_files_properties(process_metrics.cc PROPERTIES
+  COMPILE_DEFINITIONS "IMUCAL_VERSION=\"${PROJECT_VERSION}\"")
 target_link_libraries(imucal_http
   PUBLIC imucal_domain_store PkgConfig::HTTPLIB
   PRIVATE OpenSSL::Crypto)

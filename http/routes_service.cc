@@ -4,6 +4,7 @@
 
 #include "core/messages.h"
 #include "http/log.h"
+#include "http/process_metrics.h"
 #include "http/routes.h"
 
 namespace imucal::routes {
@@ -46,7 +47,7 @@ Reply MetricsText(ApiContext& c, const Call&) {
   const PartCounters parts{.db_write_waits = c.store.WriteWaits(),
                            .lookup_cache_evictions = c.lookups.Evictions(),
                            .fleet_reads = c.fleet.Reads()};
-  return Reply::Content(c.metrics.Render(parts, server),
+  return Reply::Content(c.metrics.Render(parts, server) + RenderProcessMetrics(),
                         "text/plain; version=0.0.4; charset=utf-8");
 }
 

@@ -1,5 +1,6 @@
 // /metrics in Prometheus text format and the JSON-lines access log.
 #include <chrono>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <utility>
@@ -76,10 +77,34 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
            "imucal_uploads_total{result=\"failed\"} 0\n",
            "imucal_calibration_failures_total 1\n",
            "# TYPE imucal_db_busy_waits_total counter\n",
+           "# TYPE process_cpu_seconds_total counter\n",
+           "# TYPE process_resident_memory_bytes gauge\n",
+           "\nimucal_build_info{version=\"",
            "imucal_lookup_cache_evictions_total 0\n"}) {
     EXPECT_NE(m.find(expected), std::string::npos) << expected << "\n" << m;
   }
   EXPECT_EQ(m.find("SIM00001"), std::string::npos) << "a device in a label";
+  // The process's figures are this process's (the service runs in the test's).
+  const auto value = [&m](const std::string& name) {
+    const std::size_t at = m.find("\n" + name + " ");
+    return at == std::string::npos ? -1.0 : std::stod(m.substr(at + name.size() + 2));
+  };
+  EXPECT_GT(value("process_resident_memory_bytes"), 1e6);
+  EXPECT_GE(value("process_open_fds"), 4);  // at least the idle connections
+  EXPECT_GT(value("process_max_fds"), value("process_open_fds"));
+  const double start = value("process_start_time_seconds");
+  EXPECT_GT(start, 1.7e9);
+  EXPECT_LE(start, std::chrono::duration<double>(
+                       std::chrono::system_clock::now().time_since_epoch()).count() + 1);
+  // Prometheus' own linter (the Debian package prometheus, in the Makefile's
+  // TEST_PACKAGES): silent and 0 for a clean exposition.
+  if (std::system("command -v promtool >/dev/null") != 0) {
+    GTEST_SKIP() << "promtool is not installed (apt-get install prometheus): the exposition "
+                    "was not linted";
+  }
+  const std::string scraped = (dir_ / "metrics.txt").string();
+  std::ofstream(scraped) << m;
+  EXPECT_EQ(std::system(("promtool check metrics < " + scraped).c_str()), 0) << m;
   // The three idle ones and the scrape's own (earlier ones may not be closed yet).
   const std::string open = "\nimucal_http_open_connections ";
   ASSERT_NE(m.find(open), std::string::npos) << m;
