@@ -11,6 +11,7 @@
 
 #include "domain/json_text.h"
 #include "domain/rfc3339.h"
+#include "http/keys.h"
 
 namespace imucal {
 namespace {
@@ -61,13 +62,43 @@ bool IsPlainToken(std::string_view s) {
   });
 }
 
+// The query with the values of parameters that could carry a secret hidden.
+std::string Redacted(std::string_view query) {
+  std::string out;
+  while (!query.empty()) {
+    const std::size_t amp = query.find('&');
+    const std::string_view pair = query.substr(0, amp);
+    query = amp == std::string_view::npos ? std::string_view() : query.substr(amp + 1);
+    const std::size_t eq = pair.find('=');
+    const std::string_view name = pair.substr(0, eq);
+    const bool secret = name == "key" || name == "token" || name == "api_key" ||
+                        name == "access_token" || name == "password" || name == "secret";
+    if (!out.empty()) out += '&';
+    out += (secret && eq != std::string_view::npos) ? std::string(name) + "=***" : std::string(pair);
+  }
+  return out;
+}
+
+// The id of the key in "Bearer imk_<id>_<secret>", or "".
+std::string KeyIdOf(std::string_view authorization) {
+  constexpr std::string_view kBearer = "Bearer ";
+  if (authorization.substr(0, kBearer.size()) != kBearer) return {};
+  const std::optional<KeyToken> token = ParseKeyToken(authorization.substr(kBearer.size()));
+  return token ? token->key_id : std::string();
+}
+
 }  // namespace
 
 std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
+  const std::size_t q = r.target.find('?');
+  const std::string_view path = r.target.substr(0, q);
+  const std::string query = q == std::string_view::npos ? "" : Redacted(r.target.substr(q + 1));
   std::string line;
-  line.reserve(256 + r.path.size());
+  line.reserve(320 + r.target.size() + r.user_agent.size());
   line += "{\"time\":\"";
   Time(line, now_unix_s);
+  line += "\",\"level\":\"";
+  line += r.status >= 500 ? "error" : r.status >= 400 ? "warn" : "info";
   line += "\",\"request_id\":";
   Quoted(line, r.request_id);
   line += ",\"remote\":";
@@ -75,7 +106,9 @@ std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   line += ",\"method\":";
   Quoted(line, r.method);
   line += ",\"path\":";
-  Quoted(line, r.path);
+  Quoted(line, path);
+  line += ",\"query\":";
+  Quoted(line, query);
   line += ",\"route\":";
   Quoted(line, r.route);
   line += ",\"status\":";
@@ -86,6 +119,10 @@ std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   Number(line, r.bytes_in);
   line += ",\"bytes_out\":";
   Number(line, r.bytes_out);
+  line += ",\"key_id\":";
+  Quoted(line, KeyIdOf(r.authorization));
+  line += ",\"user_agent\":";
+  Quoted(line, r.user_agent.substr(0, 256));
   line += '}';
   return line;
 }

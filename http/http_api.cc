@@ -237,7 +237,9 @@ std::optional<Reply> HttpApi::AnswerFromMemory(const RequestHead& head, std::str
   }
   const std::string request_id = RequestId(head.Field("X-Request-Id"));
   Decorate(reply, request_id);
-  Record(request_id, head.method, head.path, route, reply.status, 0, reply.body.size(), remote,
+  Record({request_id, remote, head.method, head.target, route, reply.status, 0, 0,
+          reply.body.size(), head.Field("User-Agent").value_or(""),
+          head.Field("Authorization").value_or("")},
          received);
   return reply;
 }
@@ -248,8 +250,11 @@ Reply HttpApi::Refusal(const Status& refusal, const RequestHead* head, std::stri
   const std::string request_id =
       RequestId(head ? head->Field("X-Request-Id") : std::optional<std::string_view>());
   Decorate(reply, request_id);
-  Record(request_id, head ? head->method : "", head ? head->path : "", "unparsed", reply.status,
-         head ? head->content_length : 0, reply.body.size(), remote, received);
+  Record({request_id, remote, head ? head->method : "", head ? head->target : "", "unparsed",
+          reply.status, 0, head ? head->content_length : 0, reply.body.size(),
+          head ? head->Field("User-Agent").value_or("") : "",
+          head ? head->Field("Authorization").value_or("") : ""},
+         received);
   return reply;
 }
 
@@ -268,16 +273,11 @@ void HttpApi::Decorate(Reply& reply, const std::string& request_id) {
   }
 }
 
-void HttpApi::Record(const std::string& request_id, std::string_view method, std::string_view path,
-                     std::string_view route, int status, std::uint64_t bytes_in,
-                     std::uint64_t bytes_out, std::string_view remote,
-                     std::chrono::steady_clock::time_point received) {
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count();
-  metrics_.RecordRequest(route, method, status, seconds);
-  const std::string line = AccessLogLine(
-      {request_id, remote, method, path, route, status, seconds, bytes_in, bytes_out},
-      context_.Now());
+void HttpApi::Record(const AccessRecord& record, std::chrono::steady_clock::time_point received) {
+  AccessRecord r = record;
+  r.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count();
+  metrics_.RecordRequest(r.route, r.method, r.status, r.duration_s);
+  const std::string line = AccessLogLine(r, context_.Now());
   if (options_.access_log) {
     options_.access_log(line);
   } else {
@@ -336,9 +336,11 @@ void HttpApi::Install(httplib::Server& server) {
       r.route = "unparsed";
     }
     const std::vector<HeaderField> fields = FieldsOf(req);
-    Record(r.request_id.empty() ? RequestId(std::nullopt) : r.request_id, req.method,
-           std::string_view(req.target).substr(0, req.target.find('?')), r.route, res.status,
-           DeclaredLength(fields), res.body.size(), req.remote_addr, r.received);
+    const std::string request_id = r.request_id.empty() ? RequestId(std::nullopt) : r.request_id;
+    Record({request_id, req.remote_addr, req.method, req.target, r.route, res.status, 0,
+            DeclaredLength(fields), res.body.size(), FindField(fields, "User-Agent").value_or(""),
+            FindField(fields, "Authorization").value_or("")},
+           r.received);
   });
   // What the library refuses itself (a body that stopped arriving, an unreadable
   // multipart body) gets a problem document too.

@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "http/access_log.h"
 #include "http/http.h"
 #include "http/routes.h"
 
@@ -76,9 +77,7 @@ class HttpApi {
   // The request id and nosniff on every reply.
   static void Decorate(Reply& reply, const std::string& request_id);
   // Metrics and the access-log line of one answered request.
-  void Record(const std::string& request_id, std::string_view method, std::string_view path,
-              std::string_view route, int status, std::uint64_t bytes_in, std::uint64_t bytes_out,
-              std::string_view remote, std::chrono::steady_clock::time_point received);
+  void Record(const AccessRecord& record, std::chrono::steady_clock::time_point received);
 
   Store& store_;
   ApiOptions options_;

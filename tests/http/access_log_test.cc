@@ -23,6 +23,27 @@ TEST(AccessLogTest, ALineIsOneJsonObjectWithMilliseconds) {
   EXPECT_EQ(line.find('\n'), std::string::npos);
 }
 
+TEST(AccessLogTest, ALineHasTheLevelTheQueryWithoutSecretsTheKeyIdAndTheUserAgent) {
+  const std::string token = "imk_0123456789ab_" + std::string(64, 'f');
+  const auto line = [&](int status, std::string_view target, std::string_view authorization) {
+    return nlohmann::json::parse(AccessLogLine(
+        {"id", "127.0.0.1", "GET", target, "/v1/devices/{serial}/calibration", status, 0.001, 0, 10,
+         "curl/7.88.1\n", authorization},
+        1710411721.25));
+  };
+  const nlohmann::json ok = line(200, "/v1/devices/A/calibration?format=px4&token=abc&key", "Bearer " + token);
+  EXPECT_EQ(ok["level"], "info");
+  EXPECT_EQ(ok["path"], "/v1/devices/A/calibration");
+  EXPECT_EQ(ok["query"], "format=px4&token=***&key");
+  EXPECT_EQ(ok["key_id"], "0123456789ab");
+  EXPECT_EQ(ok["user_agent"], "curl/7.88.1\n");
+  const nlohmann::json refused = line(401, "/v1/devices/A/calibration", "Bearer not-a-key");
+  EXPECT_EQ(refused["level"], "warn");
+  EXPECT_EQ(refused["query"], "");
+  EXPECT_EQ(refused["key_id"], "");
+  EXPECT_EQ(line(503, "/", "")["level"], "error");
+}
+
 TEST(AccessLogTest, RequestIdsAreTheClientsPlainTokensOrNewOnes) {
   EXPECT_EQ(RequestId("abc.DEF_1:2-3"), "abc.DEF_1:2-3");
   const std::string too_long(65, 'a');

@@ -96,6 +96,13 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
   EXPECT_GT(start, 1.7e9);
   EXPECT_LE(start, std::chrono::duration<double>(
                        std::chrono::system_clock::now().time_since_epoch()).count() + 1);
+  // The three idle ones and the scrape's own (earlier ones may not be closed yet).
+  const std::string open = "\nimucal_http_open_connections ";
+  ASSERT_NE(m.find(open), std::string::npos) << m;
+  EXPECT_GE(std::stoul(m.substr(m.find(open) + open.size())), 4u) << m;
+  EXPECT_NE(m.find("\nimucal_http_requests_waiting 0\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("\n# TYPE imucal_log_lines_dropped_total counter\nimucal_log_lines_dropped_total "),
+            std::string::npos) << m;
   // Prometheus' own linter (the Debian package prometheus, in the Makefile's
   // TEST_PACKAGES): silent and 0 for a clean exposition.
   if (std::system("command -v promtool >/dev/null") != 0) {
@@ -105,22 +112,16 @@ TEST_F(ServiceTest, MetricsCountRequestsByRouteAndStatusWithoutDeviceLabels) {
   const std::string scraped = (dir_ / "metrics.txt").string();
   std::ofstream(scraped) << m;
   EXPECT_EQ(std::system(("promtool check metrics < " + scraped).c_str()), 0) << m;
-  // The three idle ones and the scrape's own (earlier ones may not be closed yet).
-  const std::string open = "\nimucal_http_open_connections ";
-  ASSERT_NE(m.find(open), std::string::npos) << m;
-  EXPECT_GE(std::stoul(m.substr(m.find(open) + open.size())), 4u) << m;
-  EXPECT_NE(m.find("\nimucal_http_requests_waiting 0\n"), std::string::npos) << m;
-  EXPECT_NE(m.find("\n# TYPE imucal_log_lines_dropped_total counter\nimucal_log_lines_dropped_total "),
-            std::string::npos) << m;
 }
 
 TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
   StartService();
   httplib::Headers headers = Auth(reader_);
   headers.emplace("X-Request-Id", "lab-42");
+  headers.emplace("User-Agent", "lab-robot/2");
   httplib::Client client = Client();
   const auto sent = std::chrono::steady_clock::now();
-  httplib::Result given = client.Get("/v1/devices", headers);
+  httplib::Result given = client.Get("/v1/devices?limit=5", headers);
   const double round_trip_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
   ASSERT_EQ(given->status, 200);
@@ -144,6 +145,11 @@ TEST_F(ServiceTest, AccessLogHasOneJsonLinePerRequestWithItsRequestId) {
   EXPECT_EQ(first["method"], "GET");
   EXPECT_EQ(first["route"], "/v1/devices");
   EXPECT_EQ(first["status"], 200);
+  EXPECT_EQ(first["level"], "info");
+  EXPECT_EQ(first["path"], "/v1/devices");
+  EXPECT_EQ(first["query"], "limit=5");
+  EXPECT_EQ(first["user_agent"], "lab-robot/2");
+  EXPECT_EQ(first["key_id"], reader_.substr(4, 12));  // imk_<id>_<secret>
   // The server's time for the request lies within the client's round trip.
   EXPECT_GT(first["duration_ms"].get<double>(), 0);
   EXPECT_LT(first["duration_ms"].get<double>(), round_trip_ms);
