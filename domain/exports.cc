@@ -233,15 +233,24 @@ const AutopilotFormat kArduPilot = {
     ArduPilotThermal};
 
 // The largest of a term over a sensor's three axes (Kalibr takes one value per
-// sensor); an unresolved axis is an error.
-Result<double> Largest(const json& channels, const char* sensor, const char* term) {
+// sensor); an unresolved axis is an error that says which run it is (`source`, the
+// lookup's sources.noise) and what fixes it.
+Result<double> Largest(const json& channels, const json& source, const std::string& device,
+                       const char* sensor, const char* term) {
   double largest = 0;
   for (const char* axis : {"_X", "_Y", "_Z"}) {
     const std::string channel = std::string(sensor) + axis;
     if (!channels.contains(channel) || channels[channel][term].is_null()) {
-      return Status::InvalidInput("the Allan run did not resolve " + std::string(term) +
-                                  " of " + channel + " (see the run's noise_terms for why): "
-                                  "Kalibr needs it");
+      const bool released = source.is_object() && source.value("source", "") == "released";
+      const std::string run =
+          source.is_object() ? "run " + source.value("run_id", "?") : std::string("run");
+      return Status::InvalidInput(
+          "the device's current Allan run (" + run +
+          (released ? ", released" : ", its latest accepted; none is released") +
+          ") did not resolve " + std::string(term) + " of " + channel + " (its channels." +
+          channel + ".noise_terms." + term + " says why): Kalibr needs it. Release an Allan "
+          "run of the device that resolved it (POST /v1/devices/" + device +
+          "/runs/{run_id}/release, an admin key), or record a longer static run");
     }
     largest = std::max(largest, channels[channel][term].get<double>());
   }
@@ -269,7 +278,10 @@ Result<Exported> Kalibr(const json& lookup) {
   std::string out = Header(lookup, "#");
   out += "# From the Allan deviation (continuous-time values, the largest axis of each sensor).\n";
   for (const auto& r : rows) {
-    Result<double> v = Largest(c, r.sensor, r.term);
+    const json::json_pointer noise_source("/sources/noise");
+    Result<double> v =
+        Largest(c, lookup.contains(noise_source) ? lookup[noise_source] : json(),
+                lookup.value("device", "{serial}"), r.sensor, r.term);
     if (!v.ok()) return v.status();
     out += std::string(r.key) + ": " + YamlFloat(*v) + "  # " + r.comment + "\n";
   }

@@ -278,8 +278,14 @@ TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
   l["noise"] = NoiseSummary(Allan(false));
   e = ExportLookup(l, ExportFormat::kKalibr);
   ASSERT_FALSE(e.ok());
-  EXPECT_NE(e.status().message().find("did not resolve rate_random_walk of Acc_X"),
-            std::string::npos);
+  EXPECT_NE(e.status().message().find("did not resolve rate_random_walk of Acc_X (its "
+                                      "channels.Acc_X.noise_terms.rate_random_walk says why)"),
+            std::string::npos)
+      << e.status().message();
+  // What fixes it.
+  EXPECT_NE(e.status().message().find("Release an Allan run of the device that resolved it"),
+            std::string::npos)
+      << e.status().message();
   l["noise"] = nullptr;
   EXPECT_NE(ExportLookup(l, ExportFormat::kKalibr).status().message().find("no accepted Allan run"),
             std::string::npos);
