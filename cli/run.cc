@@ -3,20 +3,19 @@
 // kind's fields (FlagOf), read and bounded by the same RunFields::Read, so a value
 // gets the same verdict and words as in an upload; --json prints the document the
 // service stores for the same files and fields.
+#include "cli/run.h"
+
 #include <algorithm>
 #include <deque>
 #include <filesystem>
 #include <iostream>
 #include <variant>
 
-#include "cli/run.h"
-
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/file_io.h"
 #include "cli/report.h"
 #include "core/messages.h"
-#include "domain/calibration_json.h"
 
 namespace imucal::cli {
 namespace {
@@ -52,7 +51,7 @@ std::string FieldHelp(const FieldSpec& f) {
   line += std::string(f.help);
   std::string notes;
   if (f.type == FieldSpec::Type::kNumber) {
-    notes = FieldNumber(f.bounds.min) + " to " + FieldNumber(f.bounds.max);
+    notes = OptionNumber(f.bounds.min) + " to " + OptionNumber(f.bounds.max);
   }
   if (!f.default_value.empty()) notes += (notes.empty() ? "" : "; ") + ("default " + f.default_value);
   return line + (notes.empty() ? "" : " (" + notes + ")") + "\n";
@@ -116,10 +115,7 @@ int RunOnFiles(const char* command, const RunKind& kind, const Args& args,
     // Named as an upload names it: the file's own name, without its folder.
     const std::string name = std::filesystem::path(file->first).filename().string();
     for (const RecordingText& r : recordings) {
-      if (r.name == name) {
-        return Fail(command, "two recordings are named " + text::Quote(name) +
-                                 ": give each file a name of its own", 2);
-      }
+      if (r.name == name) return Fail(command, TwoRecordingsNamed(name).message(), 2);
     }
     recordings.push_back({name, {}, file->second,
                           [held](const RecordingText::PieceSink& sink) { return held->Read(sink); },

@@ -5,11 +5,13 @@
 
 namespace imucal {
 
+std::string OptionNumber(double value) { return text::Format("%.10g", value); }
+
 Status CheckBounds(std::string_view field, double value, const Bounds& bounds) {
   if (bounds.Contains(value)) return Status::Ok();
-  return Status::InvalidInput("field " + std::string(field) + ": " +
-                              text::Format("%.10g is outside %.10g to %.10g", value, bounds.min,
-                                           bounds.max));
+  return Status::InvalidInput("field " + std::string(field) + ": " + OptionNumber(value) +
+                              " is outside " + OptionNumber(bounds.min) + " to " +
+                              OptionNumber(bounds.max));
 }
 
 }  // namespace imucal

@@ -4,6 +4,7 @@
 // that a value is refused with the same words whichever way it came in.
 #pragma once
 
+#include <string>
 #include <string_view>
 
 #include "core/status.h"
@@ -14,6 +15,10 @@ struct Bounds {
   double min = 0, max = 0;
   bool Contains(double v) const { return v >= min && v <= max; }  // false for NaN
 };
+
+// An option's number as refusals, forms and help texts spell it: the shortest of
+// up to 10 significant digits.
+std::string OptionNumber(double value);
 
 // kInvalidInput "field NAME: VALUE is outside MIN to MAX" unless `bounds` holds it.
 Status CheckBounds(std::string_view field, double value, const Bounds& bounds);

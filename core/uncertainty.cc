@@ -511,7 +511,7 @@ Result<UncertaintyContribution> StepTemperature(const std::vector<RateStep>& ste
 
 Status UncertaintyInputs::Check() const {
   for (const Status& s :
-       {gravity_m_s2 ? CheckBounds("gravity_uncertainty_m_s2", *gravity_m_s2, kGravityBounds)
+       {gravity_m_s2 ? CheckBounds("gravity_uncertainty_m_s2", *gravity_m_s2, kGravityUncertaintyBounds)
                      : Status::Ok(),
         CheckBounds("fixture_uncertainty_deg", fixture_deg, kFixtureBounds),
         CheckBounds("reference_rate_uncertainty_ppm", reference_rate_ppm, kReferenceRateBounds),

@@ -40,7 +40,7 @@ struct UncertaintyInputs {
   // non-orthogonality, about 0.1 deg for a factory-calibrated MEMS IMU. mrad.
   double gyro_misalignment_mrad = 2;
 
-  static constexpr Bounds kGravityBounds{0, 0.1};
+  static constexpr Bounds kGravityUncertaintyBounds{0, 0.1};
   static constexpr Bounds kFixtureBounds{0, 5};
   static constexpr Bounds kReferenceRateBounds{0, 10000};
   static constexpr Bounds kGyroMisalignmentBounds{0, 50};

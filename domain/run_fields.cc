@@ -29,8 +29,6 @@ std::string FlagOf(std::string_view field_name) {
   return flag;
 }
 
-std::string FieldNumber(double value) { return text::Format("%.10g", value); }
-
 const std::vector<FieldSpec>& CommonFields() {
   static const std::vector<FieldSpec> fields = {
       {.name = "kind", .type = Type::kText, .max_bytes = 64, .help = "the kind of run"},

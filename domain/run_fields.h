@@ -37,8 +37,6 @@ struct FieldSpec {
 
 // The command-line flag of a field: "--height-m" for height_m.
 std::string FlagOf(std::string_view field_name);
-// A number as fields spell it: the shortest of up to 10 significant digits.
-std::string FieldNumber(double value);
 
 // The fields every kind takes: kind, recorded_at (RFC 3339), operator, rig, notes.
 const std::vector<FieldSpec>& CommonFields();

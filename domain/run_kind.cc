@@ -3,7 +3,14 @@
 
 #include <algorithm>
 
+#include "core/messages.h"
+
 namespace imucal {
+
+Status TwoRecordingsNamed(std::string_view name) {
+  return Status::Malformed("two recordings are named " + text::Quote(name) +
+                           ": give each file a name of its own");
+}
 
 std::string_view Name(Part part) {
   switch (part) {

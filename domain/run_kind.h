@@ -41,6 +41,10 @@ struct RunInputs {
 using KindResult = std::variant<SixPositionCalibration, RecordingAllan, RateTableCalibration,
                                 MultiPositionCalibration, ThermalCalibration>;
 
+// The refusal of a second recording called `name` (kMalformed): an upload's and
+// the command line's recordings are known by name.
+Status TwoRecordingsNamed(std::string_view name);
+
 struct ComputedRun {
   KindResult result;
   nlohmann::json document;  // the calibration object, with "kind" and "mode"

@@ -26,7 +26,7 @@ void Metrics::RecordRequest(std::string_view route, std::string_view method, int
   std::pair<std::string, std::string> series{route, method_label};
   std::lock_guard<std::mutex> lock(mutex_);
   ++requests_[std::move(key)];
-  if (route == kUploadRoute && method_label == "POST") {
+  if (route == std::string_view(kUploadRoute) && method_label == "POST") {
     ++(status == 201   ? uploads_created_
        : status == 200 ? uploads_duplicate_
        : status < 500  ? uploads_refused_

@@ -40,7 +40,9 @@ class Metrics {
   // kUploadRoute) counts by its answer: 201 created, 200 duplicate (the same
   // content again), another 4xx refused, 5xx failed.
   void RecordRequest(std::string_view route, std::string_view method, int status, double seconds);
-  static constexpr std::string_view kUploadRoute = "/v1/devices/{serial}/runs";
+  // The path template of a device's runs, which the route table registers its
+  // upload (and history) under.
+  static constexpr const char* kUploadRoute = "/v1/devices/{serial}/runs";
   void RecordCalibrationFailure();
 
   std::string Render(const PartCounters& parts, const ServerGauges& server) const;

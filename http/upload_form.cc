@@ -126,10 +126,7 @@ Result<UploadRequest> ReadMultipartUpload(const std::vector<FormPart>& parts) {
   for (const FormPart& part : parts) {
     if (!part.filename.empty()) {
       for (const RawFile& f : r.files) {
-        if (f.name == part.filename) {
-          return Status::Malformed("two recordings are named " + text::Quote(part.filename) +
-                                   ": give each file a name of its own");
-        }
+        if (f.name == part.filename) return TwoRecordingsNamed(part.filename);
       }
       r.files.push_back({std::string(part.filename), part.content, Sha256Hex(part.content)});
       continue;

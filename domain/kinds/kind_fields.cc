@@ -10,12 +10,13 @@ using nlohmann::json;
 
 FieldSpec LatitudeField() {
   return {.name = "latitude_deg", .type = FieldType::kNumber, .bounds = kLatitudeBounds,
-          .unit = "deg", .default_value = FieldNumber(kSeedLatitude_deg),
+          .unit = "deg", .default_value = OptionNumber(kSeedLatitude_deg),
           .help = "the site's geodetic latitude, for local gravity and the Earth rate"};
 }
 FieldSpec HeightField() {
   return {.name = "height_m", .type = FieldType::kNumber, .bounds = kHeightBounds, .unit = "m",
-          .default_value = "0", .help = "the site's height above the WGS-84 ellipsoid"};
+          .default_value = OptionNumber(SixPositionOptions{}.height_m),
+          .help = "the site's height above the WGS-84 ellipsoid"};
 }
 FieldSpec GravityField() {
   return {.name = "gravity_m_s2", .type = FieldType::kNumber, .bounds = kGravityBounds,
@@ -24,7 +25,7 @@ FieldSpec GravityField() {
 FieldSpec OutlierThresholdField() {
   return {.name = "outlier_threshold", .type = FieldType::kNumber,
           .bounds = SummaryOptions::kOutlierThresholdBounds,
-          .default_value = FieldNumber(SummaryOptions{}.outlier_threshold),
+          .default_value = OptionNumber(SummaryOptions{}.outlier_threshold),
           .help = "Z-score beyond which a sample is dropped (0: off)"};
 }
 Result<LabContext> ReadLabContext(const RunInputs& in, const std::string& product_code) {
@@ -34,7 +35,7 @@ Result<LabContext> ReadLabContext(const RunInputs& in, const std::string& produc
 FieldSpec FixtureUncertaintyField() {
   return {.name = "fixture_uncertainty_deg", .type = FieldType::kNumber,
           .bounds = UncertaintyInputs::kFixtureBounds, .unit = "deg",
-          .default_value = FieldNumber(UncertaintyInputs{}.fixture_deg),
+          .default_value = OptionNumber(UncertaintyInputs{}.fixture_deg),
           .help = "standard uncertainty of each pose's (or mounting's) angle, for the budget"};
 }
 void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
@@ -46,13 +47,15 @@ void ReadFixtureUncertainty(const RunFields& fields, UncertaintyInputs* inputs,
 }
 FieldSpec AccelUnitField(bool counts) {
   FieldSpec f{.name = "accel_unit", .type = FieldType::kChoice, .choices = {"m/s2", "g"},
-              .default_value = "m/s2", .help = "the unit of the accelerometer's columns"};
+              .default_value = std::string(Name(InputUnits{}.accel)),
+              .help = "the unit of the accelerometer's columns"};
   if (counts) f.choices.push_back("counts");
   return f;
 }
 FieldSpec GyroUnitField(bool counts) {
   FieldSpec f{.name = "gyro_unit", .type = FieldType::kChoice, .choices = {"rad/s", "deg/s"},
-              .default_value = "rad/s", .help = "the unit of the gyroscope's columns"};
+              .default_value = std::string(Name(InputUnits{}.gyro)),
+              .help = "the unit of the gyroscope's columns"};
   if (counts) f.choices.push_back("counts");
   return f;
 }
@@ -62,7 +65,7 @@ Site ReadSite(const RunFields& fields) {
   const std::optional<double> latitude = fields.Number("latitude_deg");
   site.latitude_deg = latitude.value_or(kSeedLatitude_deg);
   site.latitude_source = latitude ? "given" : "default";
-  site.height_m = fields.Number("height_m").value_or(0);
+  site.height_m = fields.Number("height_m").value_or(SixPositionOptions{}.height_m);
   site.gravity_m_s2 = fields.Number("gravity_m_s2");
   return site;
 }

@@ -46,7 +46,7 @@ class MultiPosition final : public RunKind {
          .help = "the recording with the gyroscope (needed with two recordings)"},
         {.name = "init_static_s", .type = FieldSpec::Type::kNumber,
          .bounds = MultiPositionOptions::kInitStaticBounds, .unit = "s",
-         .default_value = FieldNumber(MultiPositionOptions{}.init_static_s),
+         .default_value = OptionNumber(MultiPositionOptions{}.init_static_s),
          .help = "the still period the recording starts with"},
         kinds::AccelUnitField(true),
         kinds::GyroUnitField(true),

@@ -38,7 +38,7 @@ class RateTable final : public RunKind {
         kinds::FixtureUncertaintyField(),
         {.name = "reference_rate_uncertainty_ppm", .type = FieldSpec::Type::kNumber,
          .bounds = UncertaintyInputs::kReferenceRateBounds, .unit = "ppm",
-         .default_value = FieldNumber(UncertaintyInputs{}.reference_rate_ppm),
+         .default_value = OptionNumber(UncertaintyInputs{}.reference_rate_ppm),
          .help = "relative standard uncertainty of the table's rates"},
     };
     return fields;

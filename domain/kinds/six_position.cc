@@ -35,7 +35,7 @@ class SixPosition final : public RunKind {
   const std::vector<FieldSpec>& fields() const override {
     static const std::vector<FieldSpec> fields = {
         {.name = "mode", .type = FieldSpec::Type::kChoice, .choices = {"standard", "seed"},
-         .default_value = "standard",
+         .default_value = std::string(Name(SixPositionOptions{}.mode)),
          .help = "seed: the student report's formulas, exactly; standard: imucal's"},
         kinds::LatitudeField(),
         kinds::HeightField(),
@@ -46,11 +46,11 @@ class SixPosition final : public RunKind {
         // The lab's statements for the uncertainty budget (core/uncertainty.h).
         kinds::FixtureUncertaintyField(),
         {.name = "gravity_uncertainty_m_s2", .type = FieldSpec::Type::kNumber,
-         .bounds = UncertaintyInputs::kGravityBounds, .unit = "m/s2",
+         .bounds = UncertaintyInputs::kGravityUncertaintyBounds, .unit = "m/s2",
          .help = "standard uncertainty of the gravity used (default: its source's)"},
         {.name = "gyro_misalignment_mrad", .type = FieldSpec::Type::kNumber,
          .bounds = UncertaintyInputs::kGyroMisalignmentBounds, .unit = "mrad",
-         .default_value = FieldNumber(UncertaintyInputs{}.gyro_misalignment_mrad),
+         .default_value = OptionNumber(UncertaintyInputs{}.gyro_misalignment_mrad),
          .help = "bound of the gyroscope's misalignment, which six poses cannot estimate"},
     };
     return fields;

@@ -32,7 +32,7 @@ class Thermal final : public RunKind {
          .bounds = ThermalOptions::kTemperatureLagBounds, .unit = "s",
          .help = "the reading's lag (default: estimated from heating and cooling, else none)"},
         {.name = "bin_width_c", .type = FieldType::kNumber, .bounds = ThermalOptions::kBinWidthBounds,
-         .unit = "degC", .default_value = FieldNumber(ThermalOptions{}.bin_width_c),
+         .unit = "degC", .default_value = OptionNumber(ThermalOptions{}.bin_width_c),
          .help = "the temperature bins the samples are averaged in"},
         kinds::GyroUnitField(false),
         kinds::AccelUnitField(false),

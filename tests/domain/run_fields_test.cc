@@ -106,7 +106,7 @@ TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
     }
     if (!f.default_value.empty() && p.contains("default")) {
       EXPECT_EQ(p["default"].is_string() ? p["default"].get<std::string>()
-                                         : FieldNumber(p["default"].get<double>()),
+                                         : OptionNumber(p["default"].get<double>()),
                 f.default_value)
           << name;
     }

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <map>
 
 #include "domain/run_kind.h"
@@ -61,11 +62,11 @@ std::vector<FieldCase> CasesOf(const FieldSpec& f) {
   std::vector<FieldCase> cases;
   switch (f.type) {
     case FieldSpec::Type::kNumber:
-      cases.push_back({name, FieldNumber(JustOutside(f.bounds.min, false))});
-      cases.push_back({name, FieldNumber(JustOutside(f.bounds.max, true))});
+      cases.push_back({name, OptionNumber(JustOutside(f.bounds.min, false))});
+      cases.push_back({name, OptionNumber(JustOutside(f.bounds.max, true))});
       cases.push_back({name, "five"});
       cases.push_back({name, f.default_value.empty()
-                                 ? FieldNumber(f.bounds.min + 0.25 * (f.bounds.max - f.bounds.min))
+                                 ? OptionNumber(f.bounds.min + 0.25 * (f.bounds.max - f.bounds.min))
                                  : f.default_value});
       break;
     case FieldSpec::Type::kChoice:
@@ -199,6 +200,30 @@ TEST_P(FrontEndsTest, RunJsonPrintsTheDocumentTheServiceStores) {
   Result<std::optional<StoredRun>> stored = service_->store().GetRun(serial, run_id);
   ASSERT_TRUE(stored.ok() && *stored) << stored.status().message();
   EXPECT_EQ(printed, json::parse((*stored)->calibration_json));
+}
+
+// Recordings are known by name in both front ends: two of one name are refused
+// alike (the command line takes a file's name without its folder, as an upload does).
+TEST_F(ServiceTest, TwoRecordingsOfOneNameAreRefusedAlikeByTheCliAndTheApi) {
+  ASSERT_NO_FATAL_FAILURE(StartService());
+  const std::string text = "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n";
+  for (const char* folder : {"a", "b"}) {
+    std::filesystem::create_directories(dir_ / folder);
+    std::ofstream(dir_ / folder / "pose.txt") << text;
+  }
+  const Printed cli = RunCommandLine(std::string(IMUCAL) + " run six_position " +
+                                         ShellQuote((dir_ / "a" / "pose.txt").string()) + " " +
+                                         ShellQuote((dir_ / "b" / "pose.txt").string()),
+                                     dir_);
+  httplib::MultipartFormDataItems items = {{"recording", text, "pose.txt", "text/plain"},
+                                           {"recording", text, "pose.txt", "text/plain"}};
+  const httplib::Result api = Client().Post("/v1/calibrate", Auth(writer_), items);
+  ASSERT_TRUE(api);
+  EXPECT_EQ(api->status, 400);
+  const std::string detail = json::parse(api->body).value("detail", "");
+  EXPECT_NE(detail.find("two recordings are named 'pose.txt'"), std::string::npos) << detail;
+  EXPECT_EQ(cli.exit_code, 2);
+  EXPECT_EQ(cli.err, "imucal run six_position: " + detail + "\n");
 }
 
 std::vector<std::string> KindNameList() {
