@@ -11,7 +11,8 @@ Status CheckBounds(std::string_view field, double value, const Bounds& bounds) {
   if (bounds.Contains(value)) return Status::Ok();
   return Status::InvalidInput("field " + std::string(field) + ": " + OptionNumber(value) +
                               " is outside " + OptionNumber(bounds.min) + " to " +
-                              OptionNumber(bounds.max));
+                              OptionNumber(bounds.max))
+      .At("/" + std::string(field));
 }
 
 }  // namespace imucal

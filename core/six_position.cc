@@ -228,7 +228,8 @@ Status SixPositionOptions::Check() const {
   }
   if (gravity_m_s2 && mode == Mode::kSeed) {
     return Status::InvalidInput(
-        "field gravity_m_s2 cannot be used with mode seed, which uses standard g = 9.80665 m/s2");
+        "field gravity_m_s2 cannot be used with mode seed, which uses standard g = 9.80665 m/s2")
+        .At("/gravity_m_s2");
   }
   return Status::Ok();
 }

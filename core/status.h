@@ -62,8 +62,19 @@ class [[nodiscard]] Status {
 
   // Returns a copy whose message starts with `context`: "context: message".
   Status WithContext(const std::string& context) const {
-    return Status(code_, context + ": " + message_);
+    Status s(code_, context + ": " + message_);
+    s.pointer_ = pointer_;
+    return s;
   }
+
+  // The field of a request at fault, as a JSON Pointer (RFC 6901) into the
+  // request's fields ("/height_m", "/positions/2/accel"); "" when no one field is.
+  // A front end names it beside the message (http/problem.cc: `errors`).
+  Status At(std::string pointer) && {
+    pointer_ = std::move(pointer);
+    return std::move(*this);
+  }
+  const std::string& pointer() const { return pointer_; }
 
  private:
   Status(StatusCode code, std::string message)
@@ -71,6 +82,7 @@ class [[nodiscard]] Status {
 
   StatusCode code_ = StatusCode::kOk;
   std::string message_;
+  std::string pointer_;
 };
 
 // A value or the Status saying why there is none.

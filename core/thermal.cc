@@ -377,7 +377,8 @@ Status RemoveThermalChange(const ThermalModel& accel, const ThermalModel& gyro,
 Status ThermalOptions::Check() const {
   if (order && (*order < 1 || *order > 5)) {
     return Status::InvalidInput("field order: " + std::to_string(*order) +
-                                " is not one of 1, 2, 3, 4, 5, auto");
+                                " is not one of 1, 2, 3, 4, 5, auto")
+        .At("/order");
   }
   for (const Status& s :
        {reference_temperature_c ? CheckBounds("reference_temperature_c", *reference_temperature_c,

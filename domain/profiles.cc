@@ -95,17 +95,23 @@ Status CheckNode(const json& node, const std::string& prefix, bool device, json*
       if (m.path.substr(0, path.size() + 1) == path + ".") is_parent = true;
     }
     if (member != nullptr) {
-      if (Status s = CheckMember(*member, value, device); !s.ok()) return s;
+      if (Status s = CheckMember(*member, value, device); !s.ok()) {
+        return std::move(s).At(Pointer(path).to_string());
+      }
       (*out)[Pointer(path)] = value;
     } else if (is_parent) {
-      if (!value.is_object()) return Status::Malformed("profile field " + path + " must be an object");
+      if (!value.is_object()) {
+        return Status::Malformed("profile field " + path + " must be an object")
+            .At(Pointer(path).to_string());
+      }
       if (Status s = CheckNode(value, path, device, out); !s.ok()) return s;
     } else {
       std::string known;
       for (const Member& m : Members()) {
         if (!m.device_only || device) known += (known.empty() ? "" : ", ") + std::string(m.path);
       }
-      return Status::Malformed("profile field " + path + " is not known; the fields are " + known);
+      return Status::Malformed("profile field " + path + " is not known; the fields are " + known)
+          .At(Pointer(path).to_string());
     }
   }
   return Status::Ok();

@@ -57,20 +57,22 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
                            " is neither a recording (a part with a filename, as curl -F "
                            "'name=@file.txt' sends) nor a field of kind "
                      : "field " + text::Quote(name) + " is not one of kind ") +
-          std::string(kind) + " (" + Names(specs) + ")");
+          std::string(kind) + " (" + Names(specs) + ")")
+          .At("/" + name);
     }
     const FieldSpec& f = **spec;
     const std::string where = "field " + std::string(f.name);
+    const std::string pointer = "/" + std::string(f.name);
     if (value.is_null()) continue;
     if (f.type == Type::kNumber) {
       double v = 0;
       if (text_form) {
         const std::string& s = value.get_ref<const std::string&>();
         if (!text::ParseDouble(text::Trim(s), &v) || !std::isfinite(v)) {
-          return Status::Malformed(where + ": " + text::Quote(s) + " is not a number");
+          return Status::Malformed(where + ": " + text::Quote(s) + " is not a number").At(pointer);
         }
       } else if (!value.is_number()) {
-        return Status::Malformed(where + " must be a number");
+        return Status::Malformed(where + " must be a number").At(pointer);
       } else {
         v = value.get<double>();
       }
@@ -78,27 +80,30 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
       out.values_[std::string(f.name)] = v;
       continue;
     }
-    if (!value.is_string()) return Status::Malformed(where + " must be a string");
+    if (!value.is_string()) return Status::Malformed(where + " must be a string").At(pointer);
     const std::string& s = value.get_ref<const std::string&>();
     if (const std::optional<std::size_t> bad = utf8::FirstInvalid(s)) {
       return Status::Malformed(where + ": byte " + std::to_string(*bad + 1) + " (" +
                                text::ByteHex(static_cast<unsigned char>(s[*bad])) +
-                               ") is not UTF-8; send text as UTF-8");
+                               ") is not UTF-8; send text as UTF-8")
+          .At(pointer);
     }
     if (f.type == Type::kChoice) {
       if (std::find(f.choices.begin(), f.choices.end(), s) == f.choices.end()) {
         std::string list;
         for (std::string_view c : f.choices) list += (list.empty() ? "" : ", ") + std::string(c);
-        return Status::Malformed(where + ": " + text::Quote(s) + " is not one of " + list);
+        return Status::Malformed(where + ": " + text::Quote(s) + " is not one of " + list)
+            .At(pointer);
       }
     } else if (f.type == Type::kTime) {
       Result<double> t = ParseRfc3339(s);
-      if (!t.ok()) return Status::Malformed(where + ": " + t.status().message());
+      if (!t.ok()) return Status::Malformed(where + ": " + t.status().message()).At(pointer);
       out.times_[std::string(f.name)] = *t;
     } else if (s.size() > f.max_bytes) {
       return Status::InvalidInput(where + " is " + std::to_string(s.size()) +
                                   " bytes long; at most " + std::to_string(f.max_bytes) +
-                                  " are accepted");
+                                  " are accepted")
+          .At(pointer);
     }
     out.values_[std::string(f.name)] = s;
   }

@@ -87,6 +87,35 @@ std::string KeyIdOf(std::string_view authorization) {
   return token ? token->key_id : std::string();
 }
 
+// 16 random hex digits, never all zeros (a W3C span id must not be).
+std::string NewHexId() {
+  thread_local std::mt19937_64 rng(std::random_device{}());
+  std::uint64_t bits = 0;
+  while (bits == 0) bits = rng();
+  std::string id(16, '0');
+  for (int i = 15; i >= 0; --i, bits >>= 4) id[i] = "0123456789abcdef"[bits & 15];
+  return id;
+}
+
+bool IsLowerHex(std::string_view s) {
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+// W3C Trace Context §3.2: "VERSION-TRACE_ID-PARENT_ID-FLAGS", lowercase hex, the
+// ids not all zeros, version ff invalid; a later version may add "-..." after.
+bool IsTraceparent(std::string_view v) {
+  if (v.size() < 55 || v[2] != '-' || v[35] != '-' || v[52] != '-') return false;
+  const std::string_view version = v.substr(0, 2), trace = v.substr(3, 32),
+                         parent = v.substr(36, 16), flags = v.substr(53, 2);
+  if (!IsLowerHex(version) || version == "ff" || !IsLowerHex(trace) || !IsLowerHex(parent) ||
+      !IsLowerHex(flags)) {
+    return false;
+  }
+  if (trace == std::string(32, '0') || parent == std::string(16, '0')) return false;
+  return version == "00" ? v.size() == 55 : (v.size() == 55 || v[55] == '-');
+}
+
 }  // namespace
 
 std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
@@ -100,7 +129,7 @@ std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   line += "\",\"level\":\"";
   line += r.status >= 500 ? "error" : r.status >= 400 ? "warn" : "info";
   line += "\",\"request_id\":";
-  Quoted(line, r.request_id);
+  Quoted(line, r.ids.request_id);
   line += ",\"remote\":";
   Quoted(line, r.remote);
   line += ",\"method\":";
@@ -123,17 +152,49 @@ std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   Quoted(line, KeyIdOf(r.authorization));
   line += ",\"user_agent\":";
   Quoted(line, r.user_agent.substr(0, 256));
+  line += ",\"trace_id\":";
+  Quoted(line, r.ids.trace_id);
+  line += ",\"parent_id\":";
+  Quoted(line, r.ids.parent_id);
+  line += ",\"span_id\":";
+  Quoted(line, r.ids.span_id);
   line += '}';
   return line;
 }
 
-std::string RequestId(std::optional<std::string_view> given) {
-  if (given && IsPlainToken(*given)) return std::string(*given);
-  thread_local std::mt19937_64 rng(std::random_device{}());
-  std::uint64_t bits = rng();
-  std::string id(16, '0');
-  for (int i = 15; i >= 0; --i, bits >>= 4) id[i] = "0123456789abcdef"[bits & 15];
-  return id;
+RequestIds RequestIds::Of(std::optional<std::string_view> request_id,
+                          std::optional<std::string_view> traceparent) {
+  RequestIds ids;
+  ids.request_id = request_id && IsPlainToken(*request_id) ? std::string(*request_id) : NewHexId();
+  if (traceparent && IsTraceparent(*traceparent)) {
+    ids.trace_id = traceparent->substr(3, 32);
+    ids.parent_id = traceparent->substr(36, 16);
+    ids.flags = traceparent->substr(53, 2);
+    ids.span_id = NewHexId();
+  }
+  return ids;
+}
+
+std::string RequestIds::TraceResponse() const {
+  return trace_id.empty() ? std::string() : "00-" + trace_id + "-" + span_id + "-" + flags;
+}
+
+std::string ServerErrorLine(const RequestIds& ids, int status, std::string_view cause,
+                            double now_unix_s) {
+  std::string line = "{\"time\":\"";
+  Time(line, now_unix_s);
+  line += "\",\"level\":\"error\",\"message\":";
+  Quoted(line, status == 503 ? "unavailable" : "server error");
+  line += ",\"request_id\":";
+  Quoted(line, ids.request_id);
+  line += ",\"status\":";
+  Number(line, status);
+  line += ",\"cause\":";
+  Quoted(line, cause);
+  line += ",\"trace_id\":";
+  Quoted(line, ids.trace_id);
+  line += '}';
+  return line;
 }
 
 }  // namespace imucal

@@ -46,6 +46,7 @@ const std::vector<HttpApi::Route>& Table() {
       {"GET", "/readyz", Readyz, ReadyzFromMemory, std::nullopt, {}},
       {"GET", "/metrics", MetricsText, Always<MetricsText>, std::nullopt, {}},
       {"GET", "/openapi.json", OpenApi, nullptr, std::nullopt, {}},
+      {"GET", "/problems/{name}", ProblemTypePage, Always<ProblemTypePage>, std::nullopt, {}},
       {"POST", "/v1/calibrate", Calibrate, nullptr, Scope::kWrite, {}},
       {"GET", "/v1/devices", ListDevices, nullptr, Scope::kRead,
        {"limit", "cursor", "due_before", "status"}},
@@ -81,7 +82,7 @@ const std::vector<HttpApi::Route>& Table() {
 struct LibraryRequest {
   bool started = false;
   std::chrono::steady_clock::time_point received;
-  std::string request_id;
+  RequestIds ids;
   std::string_view route = "unmatched";
   std::optional<HttpApi::Admitted> admitted;
 };
@@ -108,6 +109,20 @@ std::uint64_t DeclaredLength(const std::vector<HeaderField>& fields) {
   if (const auto v = FindField(fields, "Content-Length")) std::from_chars(v->data(), v->data() + v->size(), n);
   return n;
 }
+
+std::string_view PathOf(std::string_view target) { return target.substr(0, target.find('?')); }
+
+RequestIds IdsOf(const std::vector<HeaderField>& fields) {
+  return RequestIds::Of(FindField(fields, "X-Request-Id"), FindField(fields, "traceparent"));
+}
+
+// What a browser on an allowed origin may send (CORS preflights) and read.
+constexpr const char* kCorsRequestHeaders =
+    "Authorization, Content-Type, If-None-Match, X-Request-Id, traceparent";
+constexpr const char* kCorsExposedHeaders =
+    "ETag, Location, X-Request-Id, Retry-After, Content-Disposition, WWW-Authenticate, Allow, "
+    "traceresponse";
+constexpr const char* kCorsMaxAge_s = "600";
 
 void ToResponse(const Reply& reply, httplib::Response& res) {
   res.status = reply.status;
@@ -166,6 +181,10 @@ std::optional<HttpApi::Admitted> HttpApi::Admit(std::string_view method, std::st
   const std::string_view path = target.substr(0, q);
   Router::Match match = router_.Find(method, path);
   *route_label = match.path_template.empty() ? std::string_view("unmatched") : match.path_template;
+  if (match.id < 0 && method == "OPTIONS" && !match.allow.empty()) {
+    *refusal = Options(match.allow, headers);
+    return std::nullopt;
+  }
   if (match.id < 0) {
     *refusal = match.allow.empty()
                    ? Problem(Status::NotFound("no such resource: " + std::string(method) + " " +
@@ -235,11 +254,10 @@ std::optional<Reply> HttpApi::AnswerFromMemory(const RequestHead& head, std::str
   } else if (reply.status == 0) {
     return std::nullopt;
   }
-  const std::string request_id = RequestId(head.Field("X-Request-Id"));
-  Decorate(reply, request_id);
-  Record({request_id, remote, head.method, head.target, route, reply.status, 0, 0,
-          reply.body.size(), head.Field("User-Agent").value_or(""),
-          head.Field("Authorization").value_or("")},
+  const RequestIds ids = IdsOf(head.fields);
+  Decorate(reply, ids, head.path, head.fields);
+  Record({ids, remote, head.method, head.target, route, reply.status, 0, 0, reply.body.size(),
+          head.Field("User-Agent").value_or(""), head.Field("Authorization").value_or("")},
          received);
   return reply;
 }
@@ -247,20 +265,60 @@ std::optional<Reply> HttpApi::AnswerFromMemory(const RequestHead& head, std::str
 Reply HttpApi::Refusal(const Status& refusal, const RequestHead* head, std::string_view remote,
                        std::chrono::steady_clock::time_point received) {
   Reply reply = Problem(refusal);
-  const std::string request_id =
-      RequestId(head ? head->Field("X-Request-Id") : std::optional<std::string_view>());
-  Decorate(reply, request_id);
-  Record({request_id, remote, head ? head->method : "", head ? head->target : "", "unparsed",
-          reply.status, 0, head ? head->content_length : 0, reply.body.size(),
-          head ? head->Field("User-Agent").value_or("") : "",
-          head ? head->Field("Authorization").value_or("") : ""},
+  static const std::vector<HeaderField> kNoFields;
+  const std::vector<HeaderField>& fields = head ? head->fields : kNoFields;
+  const RequestIds ids = IdsOf(fields);
+  std::string_view route = "unparsed";  // no request line could be read
+  if (head) {
+    const std::string_view matched = router_.Find(head->method, head->path).path_template;
+    route = matched.empty() ? std::string_view("unmatched") : matched;
+  }
+  Decorate(reply, ids, head ? head->path : "", fields);
+  Record({ids, remote, head ? head->method : "", head ? head->target : "", route, reply.status,
+          0, head ? head->content_length : 0, reply.body.size(),
+          FindField(fields, "User-Agent").value_or(""),
+          FindField(fields, "Authorization").value_or("")},
          received);
   return reply;
 }
 
-void HttpApi::Decorate(Reply& reply, const std::string& request_id) {
-  reply.Header("X-Request-Id", request_id);
+bool HttpApi::CorsAllows(std::string_view origin) const {
+  const std::vector<std::string>& allowed = options_.cors_origins;
+  return std::find(allowed.begin(), allowed.end(), "*") != allowed.end() ||
+         std::find(allowed.begin(), allowed.end(), origin) != allowed.end();
+}
+
+Reply HttpApi::Options(const std::string& allow, const std::vector<HeaderField>& headers) const {
+  Reply reply{kHttpNoContent, "", "", {}};
+  reply.Header("Allow", allow);
+  const std::optional<std::string_view> origin = FindField(headers, "Origin");
+  if (origin && FindField(headers, "Access-Control-Request-Method") && CorsAllows(*origin)) {
+    reply.Header("Access-Control-Allow-Methods", allow);
+    reply.Header("Access-Control-Allow-Headers", kCorsRequestHeaders);
+    reply.Header("Access-Control-Max-Age", kCorsMaxAge_s);
+  }
+  return reply;
+}
+
+void HttpApi::Decorate(Reply& reply, const RequestIds& ids, std::string_view path,
+                       const std::vector<HeaderField>& fields) {
+  reply.Header("X-Request-Id", ids.request_id);
+  if (!ids.trace_id.empty()) reply.Header("traceresponse", ids.TraceResponse());
   reply.Header("X-Content-Type-Options", "nosniff");
+  if (reply.content_type == "application/problem+json" && reply.body.ends_with('}')) {
+    reply.body.pop_back();
+    if (!path.empty()) reply.body += ",\"instance\":" + Dump(nlohmann::json(std::string(path)));
+    reply.body += ",\"request_id\":" + Dump(nlohmann::json(ids.request_id)) + "}";
+  }
+  if (!options_.cors_origins.empty()) {
+    const bool any = CorsAllows("*");
+    if (!any) reply.AddVary("Origin");  // the answer names the origin it allows
+    if (const auto origin = FindField(fields, "Origin"); origin && CorsAllows(*origin)) {
+      reply.Header("Access-Control-Allow-Origin", any ? "*" : std::string(*origin));
+      reply.Header("Access-Control-Expose-Headers", kCorsExposedHeaders);
+    }
+  }
+  if (!reply.cause.empty()) WriteLine(ServerErrorLine(ids, reply.status, reply.cause, context_.Now()));
   // What cpp-httplib gzips for a client that accepts it (its
   // can_compress_content_type): a shared cache must key such answers, and the
   // 304s that stand for them, on Accept-Encoding.
@@ -277,7 +335,10 @@ void HttpApi::Record(const AccessRecord& record, std::chrono::steady_clock::time
   AccessRecord r = record;
   r.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - received).count();
   metrics_.RecordRequest(r.route, r.method, r.status, r.duration_s);
-  const std::string line = AccessLogLine(r, context_.Now());
+  WriteLine(AccessLogLine(r, context_.Now()));
+}
+
+void HttpApi::WriteLine(const std::string& line) {
   if (options_.access_log) {
     options_.access_log(line);
   } else {
@@ -290,12 +351,12 @@ bool HttpApi::AdmitLibraryRequest(const httplib::Request& req, httplib::Response
   const std::vector<HeaderField> fields = FieldsOf(req);
   t_request.started = true;
   t_request.received = std::chrono::steady_clock::now();
-  t_request.request_id = RequestId(FindField(fields, "X-Request-Id"));
+  t_request.ids = IdsOf(fields);
   Reply refusal;
   t_request.admitted =
       Admit(req.method, req.target, fields, std::nullopt, false, &refusal, &t_request.route);
   if (t_request.admitted) return true;
-  Decorate(refusal, t_request.request_id);
+  Decorate(refusal, t_request.ids, PathOf(req.target), fields);
   ToResponse(refusal, res);
   return false;
 }
@@ -307,7 +368,7 @@ void HttpApi::Dispatch(const httplib::Request& req, httplib::Response& res) {
   for (const auto& [name, part] : req.files) parts.push_back({name, part.filename, part.content});
   const Call call{req.method, a.params, a.query, fields, req.body, parts, a.actor, a.version};
   Reply reply = a.route->handler(context_, call);
-  Decorate(reply, t_request.request_id);
+  Decorate(reply, t_request.ids, PathOf(req.target), fields);
   ToResponse(reply, res);
 }
 
@@ -336,15 +397,15 @@ void HttpApi::Install(httplib::Server& server) {
       r.route = "unparsed";
     }
     const std::vector<HeaderField> fields = FieldsOf(req);
-    const std::string request_id = r.request_id.empty() ? RequestId(std::nullopt) : r.request_id;
-    Record({request_id, req.remote_addr, req.method, req.target, r.route, res.status, 0,
+    if (r.ids.request_id.empty()) r.ids = IdsOf(fields);
+    Record({r.ids, req.remote_addr, req.method, req.target, r.route, res.status, 0,
             DeclaredLength(fields), res.body.size(), FindField(fields, "User-Agent").value_or(""),
             FindField(fields, "Authorization").value_or("")},
            r.received);
   });
   // What the library refuses itself (a body that stopped arriving, an unreadable
   // multipart body) gets a problem document too.
-  server.set_error_handler([this](const httplib::Request&, httplib::Response& res) {
+  server.set_error_handler([this](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
     const bool timed_out = options_.request_timed_out && options_.request_timed_out();
     const bool stopping = options_.stopping && options_.stopping();
@@ -358,12 +419,14 @@ void HttpApi::Install(httplib::Server& server) {
             ? Status::Internal("the HTTP library answered " + std::to_string(res.status))
             : Status::Malformed("the request's body could not be read as its Content-Type "
                                 "says (a multipart body needs its boundary)"));
-    Decorate(reply, t_request.request_id.empty() ? RequestId(std::nullopt) : t_request.request_id);
+    const std::vector<HeaderField> fields = FieldsOf(req);
+    if (t_request.ids.request_id.empty()) t_request.ids = IdsOf(fields);
+    Decorate(reply, t_request.ids, PathOf(req.target), fields);
     res.headers.clear();
     ToResponse(reply, res);
   });
   server.set_exception_handler(
-      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+      [this](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
         std::string what = "unknown exception";
         try {
           std::rethrow_exception(ep);
@@ -372,7 +435,7 @@ void HttpApi::Install(httplib::Server& server) {
         } catch (...) {
         }
         Reply reply = Problem(Status::Internal("exception in a handler: " + what));
-        Decorate(reply, t_request.request_id);
+        Decorate(reply, t_request.ids, PathOf(req.target), FieldsOf(req));
         ToResponse(reply, res);
       });
   server.set_payload_max_length(options_.max_upload_bytes);

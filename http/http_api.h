@@ -44,8 +44,8 @@ class HttpApi {
                                         std::chrono::steady_clock::time_point received);
 
   // The answer to a request the server's framing refused (`refusal`, from
-  // ParseRequestHead or the body limit), logged and counted once. `head` when the
-  // head was read whole.
+  // ParseRequestHead or the body limit), logged and counted once. `head` when its
+  // request line was read (the head may stop at the field refused).
   Reply Refusal(const Status& refusal, const RequestHead* head, std::string_view remote,
                 std::chrono::steady_clock::time_point received);
 
@@ -74,8 +74,17 @@ class HttpApi {
   // pre-routing hook), or the refusal written to `res`.
   bool AdmitLibraryRequest(const httplib::Request& req, httplib::Response& res);
   void Dispatch(const httplib::Request& req, httplib::Response& res);
-  // The request id and nosniff on every reply.
-  static void Decorate(Reply& reply, const std::string& request_id);
+  // On every reply: the request id, the trace response, nosniff, Vary, the CORS
+  // fields for an allowed Origin, a problem's instance (`path`) and request_id;
+  // and for a 500 or 503, its event line in the log.
+  void Decorate(Reply& reply, const RequestIds& ids, std::string_view path,
+                const std::vector<HeaderField>& fields);
+  // The answer to OPTIONS on a known path (`allow`: its methods): 204 with Allow,
+  // and what a CORS preflight from an allowed origin asks.
+  Reply Options(const std::string& allow, const std::vector<HeaderField>& headers) const;
+  bool CorsAllows(std::string_view origin) const;  // ApiOptions::cors_origins
+  // One line to the access log's sink.
+  void WriteLine(const std::string& line);
   // Metrics and the access-log line of one answered request.
   void Record(const AccessRecord& record, std::chrono::steady_clock::time_point received);
 

@@ -51,7 +51,10 @@ struct RequestHead {
 struct HeadParse {
   enum Outcome { kIncomplete, kComplete, kRefused };
   Outcome outcome = kIncomplete;
-  RequestHead head;  // when kComplete
+  // When kComplete; when kRefused, what was read before the refusal: the method
+  // and target once the request line was valid (else empty), the fields before
+  // the one at fault.
+  RequestHead head;
   // When kRefused: what is wrong, and where. kMalformed (the syntax: a bare LF or
   // CR, obs-fold, whitespace before a colon, a bad target, a missing or second
   // Host, a Content-Length that is not one number), kNotImplemented (an unknown

@@ -29,7 +29,7 @@ void Log(LogLevel level, std::string_view message,
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   nlohmann::json line = {{"time", FormatRfc3339(now, 3)},
                          {"level", level == LogLevel::kInfo      ? "info"
-                                   : level == LogLevel::kWarning ? "warning"
+                                   : level == LogLevel::kWarning ? "warn"
                                                                  : "error"},
                          {"message", message}};
   for (const auto& [name, value] : fields) line[name] = value;

@@ -1,10 +1,10 @@
 // Problem documents and the status map.
 #include "http/problem.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "http/edge_status.h"
-#include "http/log.h"
 
 namespace imucal {
 
@@ -42,6 +42,7 @@ const char* StatusTitle(int status) {
     case kHttpContinue: return "Continue";
     case kHttpOk: return "OK";
     case kHttpCreated: return "Created";
+    case kHttpNoContent: return "No Content";
     case kHttpNotModified: return "Not Modified";
     case 400: return "Bad Request";
     case 401: return "Unauthorized";
@@ -51,11 +52,11 @@ const char* StatusTitle(int status) {
     case 408: return "Request Timeout";
     case 409: return "Conflict";
     case 411: return "Length Required";
-    case 413: return "Content Too Large";
+    case 413: return "Payload Too Large";
     case 414: return "URI Too Long";
     case 415: return "Unsupported Media Type";
     case 417: return "Expectation Failed";
-    case 422: return "Unprocessable Content";
+    case 422: return "Unprocessable Entity";
     case 431: return "Request Header Fields Too Large";
     case 501: return "Not Implemented";
     case 503: return "Service Unavailable";
@@ -103,16 +104,77 @@ std::string_view Reply::HeaderValue(std::string_view name) const {
   return {};
 }
 
+const std::vector<ProblemType>& ProblemTypes() {
+  static const std::vector<ProblemType> types = {
+      {StatusCode::kMalformed, "malformed",
+       "The request is not well-formed: its head, its query, the framing of its body, or a "
+       "field or document in it. The detail says what and where; send it corrected."},
+      {edge::kUnauthenticated, "unauthenticated",
+       "No API key was sent, or the one sent is not valid (unknown, revoked or mistyped). "
+       "Send Authorization: Bearer imk_... with a key from `imucald keys add`."},
+      {edge::kPermissionDenied, "permission-denied",
+       "The key is valid but its scope does not allow this: reads need read, uploads write, "
+       "release, reject and profiles admin."},
+      {StatusCode::kNotFound, "not-found",
+       "No such resource: an unknown path, device, run or file. The API is described at "
+       "/openapi.json."},
+      {edge::kMethodNotAllowed, "method-not-allowed",
+       "The path exists but not with this method; the Allow header lists the methods it takes."},
+      {edge::kTimeout, "timeout",
+       "The request did not arrive in time: its head or body stalled, or came slower than the "
+       "server's minimum rate. Send it again."},
+      {StatusCode::kConflict, "conflict",
+       "The request contradicts what is stored (a run released or rejected already, say). "
+       "Read the resource again and decide."},
+      {edge::kLengthRequired, "length-required",
+       "A body was sent without a Content-Length (chunked): send its length."},
+      {edge::kTooLarge, "too-large",
+       "The body is larger than the server accepts (imucald --max-upload-mb)."},
+      {edge::kTargetTooLong, "target-too-long", "The request line is longer than 8192 bytes."},
+      {edge::kUnsupportedMedia, "unsupported-media-type",
+       "The body's Content-Type or Content-Encoding is not one this route accepts: "
+       "uploads are multipart/form-data or application/json, uncompressed."},
+      {edge::kExpectationFailed, "expectation-failed",
+       "An Expect field other than 100-continue was sent."},
+      {StatusCode::kInvalidInput, "invalid-input",
+       "The request is well-formed but its data cannot be used: a field out of bounds, or "
+       "recordings that cannot be calibrated. The detail says why; `errors` points at the "
+       "field at fault when there is one."},
+      {edge::kHeadTooLarge, "head-too-large",
+       "The request has too many header fields (over 100), a field line over 8192 bytes, or a "
+       "head over 64 KiB."},
+      {StatusCode::kInternal, "internal",
+       "A fault of the server's. Its log has the cause under the answer's request id; report "
+       "it with that id."},
+      {edge::kNotImplemented, "not-implemented", "The method is not one this server knows."},
+      {StatusCode::kUnavailable, "unavailable",
+       "The server cannot answer now (its database is busy, full or gone, it has as many "
+       "connections as it takes, or it is stopping). Retry after Retry-After seconds."},
+      {edge::kVersionNotSupported, "version-not-supported",
+       "The request is not HTTP/1.1 or HTTP/1.0."},
+  };
+  return types;
+}
+
 Reply Problem(const Status& status) {
-  std::string detail = status.message();
-  if (status.code() == StatusCode::kInternal) {
-    Log(LogLevel::kError, "internal error", {{"cause", status.message()}});
-    detail = "internal error; the server's log has the cause";
-  }
   const int code = HttpStatus(status.code());
-  const nlohmann::json problem = {
-      {"type", "about:blank"}, {"title", StatusTitle(code)}, {"status", code}, {"detail", detail}};
+  const auto type = std::find_if(ProblemTypes().begin(), ProblemTypes().end(),
+                                 [&](const ProblemType& t) { return t.code == status.code(); });
+  nlohmann::json problem = {
+      {"type", type == ProblemTypes().end() ? std::string("about:blank")
+                                            : std::string("/problems/") + type->name},
+      {"title", StatusTitle(code)},
+      {"status", code},
+      {"detail", status.code() == StatusCode::kInternal
+                     ? "internal error; the server's log has the cause under this request_id"
+                     : status.message()}};
+  if (!status.pointer().empty() && status.code() != StatusCode::kInternal) {
+    problem["errors"] = {{{"detail", status.message()}, {"pointer", "#" + status.pointer()}}};
+  }
   Reply r{code, "application/problem+json", Dump(problem), {}};
+  if (status.code() == StatusCode::kInternal || status.code() == StatusCode::kUnavailable) {
+    r.cause = status.message();  // the server's own trouble, not the client's request
+  }
   if (status.code() == edge::kUnauthenticated) {
     r.Header("WWW-Authenticate", "Bearer realm=\"imucal\"");
   } else if (status.code() == StatusCode::kUnavailable) {

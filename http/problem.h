@@ -18,7 +18,7 @@ namespace imucal {
 // The statuses of answers that are not errors; errors have theirs from a
 // StatusCode (HttpStatus).
 inline constexpr int kHttpContinue = 100, kHttpOk = 200, kHttpCreated = 201,
-                     kHttpNotModified = 304;
+                     kHttpNoContent = 204, kHttpNotModified = 304;
 
 // A response before any HTTP library sees it. Content-Length and the connection
 // fields are the server's to add.
@@ -27,6 +27,7 @@ struct Reply {
   std::string content_type;
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  std::string cause = {};  // a 500's or 503's cause, for the server's log; never sent
 
   static Reply Json(const nlohmann::json& body);                            // 200
   static Reply Created(const nlohmann::json& body, std::string location);   // 201, Location
@@ -42,12 +43,27 @@ struct Reply {
 // The HTTP status of an error code (kOk: 200).
 int HttpStatus(StatusCode code);
 
-// Standard reason phrase of an HTTP status ("Unprocessable Content", ...).
+// The reason phrase of an HTTP status, as cpp-httplib writes it on the status
+// lines it sends ("Unprocessable Entity", "Payload Too Large"), so that every
+// status line and every problem's title agree.
 const char* StatusTitle(int status);
 
-// A problem document for `status`, which must be an error. Its message is the
-// detail, except for kInternal, whose message goes to the server's log and is
-// replaced by a generic detail. 401 carries WWW-Authenticate, 503 Retry-After.
+// A kind of problem: its `type` URI, served as a page that says what it means and
+// what to do (GET /problems/{name}).
+struct ProblemType {
+  StatusCode code;
+  const char* name;  // "invalid-input": the type is "/problems/invalid-input"
+  const char* meaning;  // what it means and what to do, for the page
+};
+const std::vector<ProblemType>& ProblemTypes();
+
+// A problem document (RFC 9457) for `status`, which must be an error: `type` (the
+// problem type's URI), `title` (the status line's phrase), `status`, `detail`
+// (the message, except for kInternal's, which only the server's log gets) and,
+// when one field is at fault, `errors`: [{detail, pointer}] with the field as a
+// JSON Pointer in URI fragment form ("#/height_m"). The answer's `instance` and
+// `request_id` are added as it leaves (HttpApi). 401 carries WWW-Authenticate,
+// 503 Retry-After.
 Reply Problem(const Status& status);
 
 }  // namespace imucal

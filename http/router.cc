@@ -51,6 +51,7 @@ Router::Match Router::Find(std::string_view method, std::string_view raw_path) c
     }
     if (!same) continue;
     match.path_template = route.path_template;
+    allowed.push_back("OPTIONS");  // every known path answers it (HttpApi: CORS preflights)
     const bool method_matches = route.method == method || (route.method == "GET" && method == "HEAD");
     if (!method_matches) {
       allowed.push_back(route.method);

@@ -45,6 +45,10 @@ struct ApiOptions {
   // Whether the server is stopping: a body it cut short is answered 503 (come
   // again, to another replica or after the restart), not 400.
   std::function<bool()> stopping = nullptr;
+  // Origins whose browsers may call the API (CORS): "scheme://host[:port]" each,
+  // or "*" for any (never with credentials: the API takes keys, not cookies).
+  // Empty: CORS off, no Access-Control-* field on any answer.
+  std::vector<std::string> cors_origins = {};
 };
 
 // Readiness as last checked (Store::CheckReady), kept for a second so that the
@@ -92,6 +96,7 @@ Reply Readyz(ApiContext&, const Call&);
 std::optional<Reply> ReadyzFromMemory(ApiContext&, const Call&);
 Reply MetricsText(ApiContext&, const Call&);
 Reply OpenApi(ApiContext&, const Call&);
+Reply ProblemTypePage(ApiContext&, const Call&);  // what a problem document's `type` names
 Reply DashboardPage(ApiContext&, const Call&);
 Reply WebAsset(ApiContext&, const Call&);
 

@@ -35,12 +35,14 @@ constexpr double kRecordedAtSkew_s = 3600;
 Status CheckRecordedAt(double recorded_at, double now) {
   if (recorded_at < 0) {
     return Status::InvalidInput("field recorded_at: " + FormatRfc3339(recorded_at) +
-                                " is before 1970-01-01T00:00:00Z");
+                                " is before 1970-01-01T00:00:00Z")
+        .At("/recorded_at");
   }
   if (recorded_at > now + kRecordedAtSkew_s) {
     return Status::InvalidInput("field recorded_at: " + FormatRfc3339(recorded_at) +
                                 " is later than the server's clock (" + FormatRfc3339(now) +
-                                ") by more than an hour: a run is uploaded after it is recorded");
+                                ") by more than an hour: a run is uploaded after it is recorded")
+        .At("/recorded_at");
   }
   return Status::Ok();
 }

@@ -55,6 +55,20 @@ Reply OpenApi(ApiContext& c, const Call&) {
   return Reply::Content(c.options.openapi_json, "application/json");
 }
 
+Reply ProblemTypePage(ApiContext&, const Call& call) {
+  const std::string& name = call.params["name"];
+  for (const ProblemType& t : ProblemTypes()) {
+    if (name != t.name) continue;
+    const int status = HttpStatus(t.code);
+    return Reply::Content("/problems/" + name + ": " + std::to_string(status) + " " +
+                              StatusTitle(status) + "\n\n" + t.meaning + "\n",
+                          "text/plain; charset=utf-8");
+  }
+  std::string names;
+  for (const ProblemType& t : ProblemTypes()) names += (names.empty() ? "" : ", ") + std::string(t.name);
+  return Problem(Status::NotFound("no problem type " + text::Quote(name) + "; they are " + names));
+}
+
 // The dashboard is one page; its script reads the address to show a view. No key
 // is needed for the page itself: it asks for one and calls the API with it.
 Reply DashboardPage(ApiContext& c, const Call&) {

@@ -17,21 +17,26 @@ using nlohmann::json;
 // The kind a request names (six_position when it names none).
 Result<const RunKind*> KindOf(const json* value) {
   if (value == nullptr || value->is_null()) return &SixPositionKind();
-  if (!value->is_string()) return Status::Malformed("field kind must be a string");
+  if (!value->is_string()) return Status::Malformed("field kind must be a string").At("/kind");
   const RunKind* kind = FindKind(value->get<std::string>());
   if (kind == nullptr) {
     return Status::Malformed("field kind: " + text::Quote(value->get<std::string>()) +
-                             " is not one of " + KindNames());
+                             " is not one of " + KindNames())
+        .At("/kind");
   }
   return kind;
 }
 
-Result<Eigen::Vector3d> PoseVector(const json& pose, const char* field, const std::string& where) {
-  if (!pose.contains(field)) return Status::Malformed("field " + where + "." + field + " is missing");
+Result<Eigen::Vector3d> PoseVector(const json& pose, const char* field, const std::string& where,
+                                   const std::string& pointer) {
+  if (!pose.contains(field)) {
+    return Status::Malformed("field " + where + "." + field + " is missing").At(pointer + "/" + field);
+  }
   const json& v = pose[field];
   if (!v.is_array() || v.size() != 3 ||
       !std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); })) {
-    return Status::Malformed("field " + where + "." + field + " must be an array of 3 numbers");
+    return Status::Malformed("field " + where + "." + field + " must be an array of 3 numbers")
+        .At(pointer + "/" + field);
   }
   return Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
 }
@@ -40,7 +45,8 @@ Result<Eigen::Vector3d> PoseVector(const json& pose, const char* field, const st
 // orientation and file; bounded as a recording's summary is (CheckSummary).
 Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
   const std::string where = "positions[" + std::to_string(index) + "]";
-  if (!pose.is_object()) return Status::Malformed("field " + where + " must be an object");
+  const std::string pointer = "/positions/" + std::to_string(index);
+  if (!pose.is_object()) return Status::Malformed("field " + where + " must be an object").At(pointer);
   for (const auto& [key, value] : pose.items()) {
     static const std::vector<std::string> kKnown = {"file",     "orientation", "samples",
                                                     "accel_mean", "gyro_mean", "accel_std",
@@ -48,14 +54,16 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
     if (std::find(kKnown.begin(), kKnown.end(), key) == kKnown.end()) {
       return Status::Malformed("field " + where + "." + key + " is not one a pose summary has "
                                "(file, orientation, samples, accel_mean, gyro_mean, accel_std, "
-                               "gyro_std, temperature_c)");
+                               "gyro_std, temperature_c)")
+          .At(pointer + "/" + key);
     }
   }
   PositionSummary p;
   p.file = where;
   if (pose.contains("file")) {
     if (!pose["file"].is_string() || pose["file"].get<std::string>().size() > 256) {
-      return Status::Malformed("field " + where + ".file must be a name of at most 256 bytes");
+      return Status::Malformed("field " + where + ".file must be a name of at most 256 bytes")
+          .At(pointer + "/file");
     }
     p.file = pose["file"].get<std::string>();
   }
@@ -63,7 +71,8 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
     const json& o = pose["orientation"];
     p.label = o.is_string() ? ParseOrientation(o.get<std::string>()) : std::nullopt;
     if (!p.label) {
-      return Status::Malformed("field " + where + ".orientation must be one of +x -x +y -y +z -z");
+      return Status::Malformed("field " + where + ".orientation must be one of +x -x +y -y +z -z")
+          .At(pointer + "/orientation");
     }
   }
   std::optional<std::size_t> samples;
@@ -71,24 +80,26 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
     const json& n = pose["samples"];
     if (!n.is_number_integer() || n.get<long long>() < 2 || n.get<long long>() > 1000000000000LL) {
       return Status::InvalidInput("field " + where + ".samples must be a whole number from 2 "
-                                  "to 10^12");
+                                  "to 10^12")
+          .At(pointer + "/samples");
     }
     samples = n.get<std::size_t>();
     p.rows = *samples;
   }
   if (pose.contains("temperature_c")) {
     if (!pose["temperature_c"].is_number()) {
-      return Status::Malformed("field " + where + ".temperature_c must be a number (°C)");
+      return Status::Malformed("field " + where + ".temperature_c must be a number (°C)")
+          .At(pointer + "/temperature_c");
     }
     p.temperature_c = pose["temperature_c"].get<double>();
   }
   for (int sensor = 0; sensor < 2; ++sensor) {
-    Result<Eigen::Vector3d> mean = PoseVector(pose, sensor ? "gyro_mean" : "accel_mean", where);
+    Result<Eigen::Vector3d> mean = PoseVector(pose, sensor ? "gyro_mean" : "accel_mean", where, pointer);
     if (!mean.ok()) return mean.status();
     std::optional<Eigen::Vector3d> std_dev;
     const char* std_field = sensor ? "gyro_std" : "accel_std";
     if (pose.contains(std_field)) {
-      Result<Eigen::Vector3d> s = PoseVector(pose, std_field, where);
+      Result<Eigen::Vector3d> s = PoseVector(pose, std_field, where, pointer);
       if (!s.ok()) return s.status();
       std_dev = *s;
     }
@@ -132,7 +143,8 @@ Result<UploadRequest> ReadMultipartUpload(const std::vector<FormPart>& parts) {
       continue;
     }
     if (!fields.emplace(std::string(part.name), std::string(part.content)).second) {
-      return Status::Malformed("field " + std::string(part.name) + " is given twice");
+      return Status::Malformed("field " + std::string(part.name) + " is given twice")
+          .At("/" + std::string(part.name));
     }
   }
   const auto kind = fields.find("kind");
@@ -171,7 +183,8 @@ Result<UploadRequest> ReadJsonUpload(std::string_view body) {
   if (!doc.contains("positions") || !doc["positions"].is_array() || doc["positions"].empty() ||
       doc["positions"].size() > 64) {
     return Status::Malformed("field positions must be an array of 1 to 64 pose summaries "
-                             "({accel_mean, gyro_mean, accel_std?, gyro_std?, samples?, temperature_c?})");
+                             "({accel_mean, gyro_mean, accel_std?, gyro_std?, samples?, temperature_c?})")
+        .At("/positions");
   }
   for (std::size_t i = 0; i < doc["positions"].size(); ++i) {
     Result<PositionSummary> p = ReadPose(doc["positions"][i], i);

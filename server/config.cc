@@ -2,6 +2,7 @@
 #include "server/config.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "core/messages.h"
@@ -27,6 +28,39 @@ Result<bool> Boolean(const std::string& what, const std::string& text) {
   if (text == "1" || text == "true" || text == "yes") return true;
   if (text == "0" || text == "false" || text == "no" || text.empty()) return false;
   return Status::InvalidInput(what + ": " + text::Quote(text) + " must be 1/true/yes or 0/false/no");
+}
+
+// "scheme://host[:port]" as a browser sends it in Origin: http or https, a host
+// of letters, digits, '.', '-' (or an IPv6 literal in brackets), no path.
+bool IsOrigin(const std::string& o) {
+  const std::size_t sep = o.find("://");
+  if (sep == std::string::npos || (o.substr(0, sep) != "http" && o.substr(0, sep) != "https")) {
+    return false;
+  }
+  const std::string host = o.substr(sep + 3);
+  return !host.empty() && std::all_of(host.begin(), host.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == ':' ||
+           c == '[' || c == ']';
+  }) && std::none_of(host.begin(), host.end(), [](char c) { return std::isupper(static_cast<unsigned char>(c)); });
+}
+
+Result<std::vector<std::string>> CorsOrigins(const std::string& what, const std::string& text) {
+  std::vector<std::string> origins;
+  for (std::size_t pos = 0; pos <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string origin = text.substr(pos, comma - pos);
+    if (origin != "*" && !IsOrigin(origin)) {
+      return Status::InvalidInput(what + ": " + text::Quote(origin) +
+                                  " is not an origin: scheme://host[:port] in lower case, http "
+                                  "or https, no path or trailing '/' (or * for any)");
+    }
+    origins.push_back(origin);
+    pos = comma + 1;
+  }
+  if (origins.size() > 1 && std::find(origins.begin(), origins.end(), "*") != origins.end()) {
+    return Status::InvalidInput(what + ": * allows every origin; give it alone");
+  }
+  return origins;
 }
 
 }  // namespace
@@ -62,7 +96,9 @@ Result<ParsedFlags> ParseFlags(const std::vector<std::string>& args,
 
 Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env) {
   Result<ParsedFlags> flags =
-      ParseFlags(args, {"db", "db-pool", "listen", "max-connections", "max-upload-mb", "threads"}, {"anonymous-read"});
+      ParseFlags(args, {"cors-origins", "db", "db-pool", "listen", "max-connections", "max-upload-mb",
+                        "threads"},
+                 {"anonymous-read"});
   if (!flags.ok()) return flags.status();
   if (!flags->positional.empty()) {
     return Status::InvalidInput("unexpected argument '" + flags->positional[0] + "'");
@@ -119,6 +155,11 @@ Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const
     Result<long> n = WholeNumber(what, *v, 1, 65536);
     if (!n.ok()) return n.status();
     config.max_connections = static_cast<std::size_t>(*n);
+  }
+  if (auto v = get("cors-origins", "IMUCAL_CORS_ORIGINS", &what)) {
+    Result<std::vector<std::string>> origins = CorsOrigins(what, *v);
+    if (!origins.ok()) return origins.status();
+    config.cors_origins = std::move(origins.value());
   }
   if (auto v = get("threads", "IMUCAL_THREADS", &what)) {
     Result<long> n = WholeNumber(what, *v, 1, 1024);

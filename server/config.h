@@ -22,10 +22,11 @@ struct ServeConfig {
 };
 
 // `serve` flags: --db DB, --db-pool N, --listen HOST:PORT, --anonymous-read,
-// --max-connections N, --max-upload-mb N, --threads N. Each may instead come from
-// IMUCAL_DB, IMUCAL_DB_POOL, IMUCAL_LISTEN, IMUCAL_ANONYMOUS_READ (1/true/yes or
-// 0/false/no), IMUCAL_MAX_CONNECTIONS, IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS; a flag
-// wins over its variable.
+// --cors-origins ORIGIN[,ORIGIN...], --max-connections N, --max-upload-mb N,
+// --threads N. Each may instead come from IMUCAL_DB, IMUCAL_DB_POOL, IMUCAL_LISTEN,
+// IMUCAL_ANONYMOUS_READ (1/true/yes or 0/false/no), IMUCAL_CORS_ORIGINS,
+// IMUCAL_MAX_CONNECTIONS, IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS; a flag wins over
+// its variable.
 Result<ServeConfig> ParseServeConfig(const std::vector<std::string>& args, const Environment& env);
 
 // Flags of the form --name VALUE or --name=VALUE (names in `with_value`), and

@@ -189,6 +189,10 @@ Status TooLarge(std::uint64_t declared, std::uint64_t limit) {
                         " MB (imucald --max-upload-mb)");
 }
 
+// What a refused head's log line can name: the head read up to the refusal, once
+// its request line was valid.
+const RequestHead* ReadSoFar(const HeadParse& p) { return p.head.method.empty() ? nullptr : &p.head; }
+
 bool ReadsOnly(std::string_view method) { return method == "GET" || method == "HEAD"; }
 
 }  // namespace
@@ -495,7 +499,7 @@ void EventServer::Dispatch(Connection& c) {
     const HeadParse p = ParseRequestHead(c.Unread(), options_.head_limits);
     if (p.outcome == HeadParse::kIncomplete) return Return(c);  // the rest is still to come
     const Clock::time_point received = Clock::now();
-    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, nullptr, false);
+    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, ReadSoFar(p), false);
     const RequestHead& head = p.head;
     if (head.content_length > options_.max_body_bytes) {
       return Refuse(c, TooLarge(head.content_length, options_.max_body_bytes), &head, false);
@@ -538,7 +542,7 @@ void EventServer::ServeOnWorker(Connection& c) {
     const HeadParse p = ParseRequestHead(c.Unread(), options_.head_limits);
     if (p.outcome == HeadParse::kIncomplete) return Return(c);
     const Clock::time_point received = Clock::now();
-    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, nullptr, true);
+    if (p.outcome == HeadParse::kRefused) return Refuse(c, p.refusal, ReadSoFar(p), true);
     const RequestHead& head = p.head;
     if (head.content_length > options_.max_body_bytes) {
       return Refuse(c, TooLarge(head.content_length, options_.max_body_bytes), &head, true);

@@ -25,7 +25,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: imucald serve [--db DB] [--db-pool N] [--listen HOST:PORT] [--anonymous-read]\n"
-    "                     [--max-connections N] [--max-upload-mb N] [--threads N]\n"
+    "                     [--cors-origins ORIGIN[,ORIGIN...]] [--max-connections N]\n"
+    "                     [--max-upload-mb N] [--threads N]\n"
     "       imucald keys add --db DB --scope read|write|admin [--name NAME]\n"
     "       imucald keys list --db DB\n"
     "       imucald keys revoke --db DB KEY_ID\n"
@@ -34,9 +35,10 @@ constexpr const char* kUsage =
     "       imucald healthcheck [--listen HOST:PORT]   (exit 0 when /readyz answers 200)\n"
     "DB is an SQLite file path or a postgresql:// URI.\n"
     "serve flags may also be set as IMUCAL_DB, IMUCAL_DB_POOL, IMUCAL_LISTEN,\n"
-    "IMUCAL_ANONYMOUS_READ, IMUCAL_MAX_CONNECTIONS, IMUCAL_MAX_UPLOAD_MB, IMUCAL_THREADS.\n"
+    "IMUCAL_ANONYMOUS_READ, IMUCAL_CORS_ORIGINS, IMUCAL_MAX_CONNECTIONS, IMUCAL_MAX_UPLOAD_MB,\n"
+    "IMUCAL_THREADS.\n"
     "Defaults: --db imucal.db --db-pool 8 --listen 127.0.0.1:8080 --max-connections 1024\n"
-    "--max-upload-mb 64 --threads 64";
+    "--max-upload-mb 64 --threads 64; no CORS origin (browsers on other origins are refused)";
 
 int Fail(const std::string& message, int code = 1) {
   std::cerr << "imucald: " << message << "\n";

@@ -51,7 +51,8 @@ Service::Service(Store& store, const ServiceConfig& config)
                                                         StderrWriter::Get().Dropped()};
                                   },
                               .request_timed_out = &EventServer::RequestTimedOut,
-                              .stopping = [this] { return server_.Stopping(); }}),
+                              .stopping = [this] { return server_.Stopping(); },
+                              .cors_origins = config_.cors_origins}),
       library_(static_cast<int>(kKeepAliveTimeout.count()), kKeepAliveMaxRequests),
       server_(EventServerOptions{.workers = config_.threads,
                                  .keep_alive_timeout = kKeepAliveTimeout,

@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "http/http_api.h"
 #include "server/event_server.h"
@@ -29,6 +30,9 @@ struct ServiceConfig {
   // How long a worker waits for more of a request's body, and after how long it
   // must have arrived at 1 KB/s at least.
   std::chrono::seconds body_timeout{10};
+  // --cors-origins, IMUCAL_CORS_ORIGINS: the origins whose browsers may call the
+  // API (ApiOptions::cors_origins); none by default.
+  std::vector<std::string> cors_origins;
   // One JSON line per request, without its newline; to stderr (by StderrWriter's
   // thread, a batch's lines together) when empty.
   std::function<void(const std::string& line)> access_log;

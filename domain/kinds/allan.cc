@@ -72,7 +72,7 @@ class Allan final : public RunKind {
                    });
     if (!recording.ok()) return recording.status();
     Result<double> tau0 = rate_hz ? Result<double>(1 / *rate_hz) : SampleInterval(*recording);
-    if (!tau0.ok()) return tau0.status().WithContext("field rate_hz is missing");
+    if (!tau0.ok()) return tau0.status().WithContext("field rate_hz is missing").At("/rate_hz");
     const std::string product_code = recording->product_code;
     ComputedRun out;
     out.device_id = recording->device_id;

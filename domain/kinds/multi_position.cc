@@ -20,13 +20,15 @@ Result<const RecordingText*> Named(const std::vector<RecordingText>& texts,
   if (!name) {
     if (texts.size() == 1) return &texts[0];
     return Status::Malformed("kind multi_position with " + std::to_string(texts.size()) +
-                             " recordings: name the " + sensor + "'s with the field " + field);
+                             " recordings: name the " + sensor + "'s with the field " + field)
+        .At(std::string("/") + field);
   }
   for (const RecordingText& t : texts) {
     if (t.name == *name) return &t;
   }
   return Status::InvalidInput(std::string("field ") + field + ": no recording called " +
-                              text::Quote(*name) + " was uploaded");
+                              text::Quote(*name) + " was uploaded")
+      .At(std::string("/") + field);
 }
 
 class MultiPosition final : public RunKind {

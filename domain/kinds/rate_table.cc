@@ -49,11 +49,12 @@ class RateTable final : public RunKind {
     if (!manifest_text) {
       return Status::Malformed("kind rate_table needs the field manifest: a JSON array of "
                                "{\"file\": ..., \"axis\": \"+z\", \"rate_deg_s\": 30}, one per "
-                               "recording");
+                               "recording")
+          .At("/manifest");
     }
     Result<std::vector<RateTableManifestEntry>> manifest =
         ParseRateTableManifest(*manifest_text, "field manifest");
-    if (!manifest.ok()) return manifest.status();
+    if (!manifest.ok()) return Status(manifest.status()).At("/manifest");
     // Every recording is in the manifest and every manifest entry was uploaded.
     std::vector<const RateTableManifestEntry*> entries;
     for (const RecordingText& t : in.recordings) {

@@ -85,12 +85,15 @@ TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
     tabled.insert(name);
     ASSERT_TRUE(form.contains(name)) << kind << "'s field " << name << " is not in the spec";
     const json& p = form[name];
+    // Every part of a multipart form is text: a number is a string whose pattern
+    // admits a number, its bounds in words.
+    EXPECT_EQ(p["type"], "string") << name;
     if (f.type == FieldSpec::Type::kNumber) {
-      EXPECT_EQ(p["type"], "number") << name;
-      EXPECT_EQ(p["minimum"], f.bounds.min) << name;
-      EXPECT_EQ(p["maximum"], f.bounds.max) << name;
-    } else {
-      EXPECT_EQ(p["type"], "string") << name;
+      EXPECT_TRUE(p.contains("pattern")) << name;
+      const std::string bounds =
+          "a number from " + OptionNumber(f.bounds.min) + " to " + OptionNumber(f.bounds.max);
+      EXPECT_EQ(p["description"].get<std::string>().rfind(bounds, 0), 0u)
+          << name << ": " << p["description"] << " does not start with " << bounds;
     }
     if (f.type == FieldSpec::Type::kChoice) {
       for (std::string_view c : f.choices) {
@@ -116,8 +119,10 @@ TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
     for (const FieldSpec& f : k->fields()) check(f, k->name());
   }
   for (const auto& [name, p] : form.items()) {
+    if (name == "recording") continue;  // the recordings' parts
     EXPECT_TRUE(tabled.count(name)) << "the spec's field " << name << " is no kind's";
   }
+  EXPECT_EQ(form["recording"]["items"]["format"], "binary");
 }
 
 }  // namespace

@@ -39,9 +39,13 @@ function templateOf(p) {
 
 const pointer = (parts) => '#/' + parts.map((s) => String(s).replace(/~/g, '~0').replace(/\//g, '~1')).join('/');
 
+// Fields of any HTTP answer's framing, which the spec need not list.
+const framing = new Set(['content-type', 'content-length', 'connection', 'keep-alive',
+                         'content-encoding', 'transfer-encoding', 'date']);
+
 // Validates a response against the operation's response for its status (exact,
-// else 4XX/5XX), by its media type.
-function validate(method, p, status, type, body) {
+// else 4XX/5XX): its header fields (each one declared) and its body, by its media type.
+function validate(method, p, status, type, body, headers) {
   const template = templateOf(p);
   let where, response;
   if (template && spec.paths[template][method.toLowerCase()]) {
@@ -62,6 +66,10 @@ function validate(method, p, status, type, body) {
   const media = (type || '').split(';')[0].trim();
   const key = `${method} ${template || p} ${status} ${media || '-'}`;
   checked.set(key, (checked.get(key) || 0) + 1);
+  const declared = new Set(Object.keys(response.headers || {}).map((h) => h.toLowerCase()));
+  for (const name of headers.keys()) {
+    assert.ok(framing.has(name) || declared.has(name), `${key}: header ${name} is not declared`);
+  }
   if (!response.content) {
     assert.equal(body.length, 0, `${key}: the spec says no body`);
     return;
@@ -79,8 +87,13 @@ function validate(method, p, status, type, body) {
 }
 
 // A request through fetch, its response validated; the parsed response.
+// Every call comes from an allowed origin and carries a trace: the CORS and trace
+// fields of every answer are validated too.
+const origin = 'https://lab.example';
+const traceparent = '00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01';
+
 async function call(method, p, { key, json, form, headers = {} } = {}) {
-  const h = { ...headers };
+  const h = { Origin: origin, traceparent, ...headers };
   if (key) h.Authorization = `Bearer ${key}`;
   let body;
   if (json !== undefined) {
@@ -91,7 +104,7 @@ async function call(method, p, { key, json, form, headers = {} } = {}) {
   }
   const r = await fetch(base + p, { method, headers: h, body });
   const text = await r.text();
-  validate(method, p.split('?')[0], r.status, r.headers.get('content-type'), text);
+  validate(method, p.split('?')[0], r.status, r.headers.get('content-type'), text, r.headers);
   return { status: r.status, headers: r.headers, text,
            json: (r.headers.get('content-type') || '').includes('json') ? JSON.parse(text) : null };
 }
@@ -109,7 +122,11 @@ function raw(bytes) {
       const status = Number(head.slice(9, 12));
       const type = (head.match(/\r\nContent-Type: ([^\r]*)/i) || [])[1];
       const length = Number((head.match(/\r\nContent-Length: (\d+)/i) || [])[1] || 0);
-      resolve({ status, type, body: Buffer.from(text.slice(head.length + 4), 'latin1').subarray(0, length).toString() });
+      const headers = new Map(head.split('\r\n').slice(1).map((line) => {
+        const colon = line.indexOf(':');
+        return [line.slice(0, colon).toLowerCase(), line.slice(colon + 1).trim()];
+      }));
+      resolve({ status, type, headers, body: Buffer.from(text.slice(head.length + 4), 'latin1').subarray(0, length).toString() });
     });
     socket.write(bytes);
     setTimeout(() => socket.end(), 200);
@@ -135,7 +152,8 @@ before(async () => {
   for (const scope of ['read', 'write', 'admin']) {
     keys[scope] = execFileSync(imucald, ['keys', 'add', '--db', db, '--scope', scope]).toString().trim();
   }
-  server = spawn(imucald, ['serve', '--db', db, '--listen', '127.0.0.1:0', '--max-upload-mb', '32'],
+  server = spawn(imucald, ['serve', '--db', db, '--listen', '127.0.0.1:0', '--max-upload-mb', '32',
+                           '--cors-origins', origin],
                  { stdio: ['ignore', 'ignore', 'pipe'] });
   base = await new Promise((resolve, reject) => {
     let seen = '';
@@ -319,7 +337,18 @@ test('errors of every kind match the spec', async () => {
     const res = await call(method, p, options);
     assert.equal(res.status, status, `${method} ${p}: ${res.text}`);
     assert.equal(res.headers.get('content-type'), 'application/problem+json', `${method} ${p}`);
+    assert.equal(res.json.instance, p.split('?')[0], `${method} ${p}`);
+    assert.equal(res.json.request_id, res.headers.get('x-request-id'), `${method} ${p}`);
+    assert.match(res.headers.get('traceresponse'), /^00-4bf92f3577b34da6a3ce929d0e0e4736-[0-9a-f]{16}-01$/);
+    assert.equal(res.headers.get('access-control-allow-origin'), origin, `${method} ${p}`);
+    // The problem's type is a page that says what it means.
+    const page = await call('GET', res.json.type);
+    assert.equal(page.status, 200, res.json.type);
+    assert.ok(page.text.startsWith(`${res.json.type}: ${status} ${res.json.title}\n`), page.text);
   }
+  // A field out of bounds is pointed at.
+  const bounds = await call('POST', '/v1/devices/SIM00001/runs', { key: w, form: formOf(six, { latitude_deg: '95' }) });
+  assert.deepEqual(bounds.json.errors, [{ detail: bounds.json.detail, pointer: '#/latitude_deg' }]);
   // Refused on the head: no route to document them, the spec's error responses do.
   const rawCases = [
     ['POST /v1/calibrate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n', 411],
@@ -334,6 +363,6 @@ test('errors of every kind match the spec', async () => {
   for (const [bytes, status] of rawCases) {
     const res = await raw(bytes);
     assert.equal(res.status, status, bytes.slice(0, 60));
-    validate('RAW', '/-', res.status, res.type, res.body);
+    validate('RAW', '/-', res.status, res.type, res.body, res.headers);
   }
 });

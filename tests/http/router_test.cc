@@ -54,9 +54,9 @@ TEST(RouterTest, SaysWhichMethodsAKnownPathHas) {
     const char* path;
     const char* allow;  // "" for an unknown path
   } cases[] = {
-      {"DELETE", "/v1/devices", "GET, HEAD"},
-      {"PUT", "/v1/devices/A1/runs", "GET, HEAD, POST"},
-      {"POST", "/v1/devices/A1/runs/7", "GET, HEAD"},
+      {"DELETE", "/v1/devices", "GET, HEAD, OPTIONS"},
+      {"PUT", "/v1/devices/A1/runs", "GET, HEAD, OPTIONS, POST"},
+      {"POST", "/v1/devices/A1/runs/7", "GET, HEAD, OPTIONS"},
       {"GET", "/v2/devices", ""},
       {"GET", "/v1/devices/", ""},        // an empty serial is no segment
       {"GET", "/v1/devices//runs", ""},

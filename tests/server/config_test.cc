@@ -46,6 +46,21 @@ TEST(ConfigTest, VariablesApplyAndFlagsWin) {
   EXPECT_EQ(flag->db_pool, 12);
 }
 
+TEST(ConfigTest, CorsOriginsAreAListOfOriginsOrAStar) {
+  Result<ServeConfig> none = ParseServeConfig({}, Env({}));
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->service.cors_origins.empty());  // off by default
+  Result<ServeConfig> two = ParseServeConfig(
+      {"--cors-origins", "https://lab.example,http://127.0.0.1:5173"},
+      Env({{"IMUCAL_CORS_ORIGINS", "*"}}));
+  ASSERT_TRUE(two.ok()) << two.status().message();
+  EXPECT_EQ(two->service.cors_origins,
+            (std::vector<std::string>{"https://lab.example", "http://127.0.0.1:5173"}));
+  Result<ServeConfig> any = ParseServeConfig({}, Env({{"IMUCAL_CORS_ORIGINS", "*"}}));
+  ASSERT_TRUE(any.ok()) << any.status().message();
+  EXPECT_EQ(any->service.cors_origins, std::vector<std::string>{"*"});
+}
+
 TEST(ConfigTest, BadValuesNameTheirSource) {
   const struct {
     std::vector<std::string> args;
@@ -60,6 +75,12 @@ TEST(ConfigTest, BadValuesNameTheirSource) {
       {{"--db"}, {}, "flag --db needs a value"},
       {{}, {{"IMUCAL_DB_POOL", "0"}}, "IMUCAL_DB_POOL: '0' must be a whole number from 1 to 256"},
       {{"--max-connections", "0"}, {}, "--max-connections: '0' must be a whole number from 1 to 65536"},
+      {{"--cors-origins", "https://lab.example/"}, {}, "--cors-origins: 'https://lab.example/' is not an origin"},
+      {{}, {{"IMUCAL_CORS_ORIGINS", "lab.example"}}, "IMUCAL_CORS_ORIGINS: 'lab.example' is not an origin"},
+      {{"--cors-origins", "HTTPS://Lab.example"}, {}, "is not an origin: scheme://host[:port] in lower case"},
+      {{"--cors-origins", "ftp://lab.example"}, {}, "'ftp://lab.example' is not an origin"},
+      {{"--cors-origins", "https://a.example,,https://b.example"}, {}, "'' is not an origin"},
+      {{"--cors-origins", "*,https://a.example"}, {}, "* allows every origin; give it alone"},
   };
   for (const auto& c : cases) {
     Result<ServeConfig> r = ParseServeConfig(c.args, Env(c.env));

@@ -244,12 +244,18 @@ TEST_F(HttpEdgeTest, UnknownMethodsAndUnreadableHeadsMakeNoNewMetricSeries) {
   }
   EXPECT_NE(metrics.find("imucal_http_requests_total{route=\"unparsed\",method=\"OTHER\","
                          "status=\"501\"} 4\n"), std::string::npos) << metrics;
-  EXPECT_NE(metrics.find("imucal_http_requests_total{route=\"unparsed\",method=\"OTHER\","
+  // Its request line was valid: the route it names is counted, and logged.
+  EXPECT_NE(metrics.find("imucal_http_requests_total{route=\"/\",method=\"GET\","
                          "status=\"400\"} 1\n"), std::string::npos) << metrics;
   // Latency buckets from 50 microseconds.
   EXPECT_NE(metrics.find("le=\"5e-05\""), std::string::npos);
   std::lock_guard<std::mutex> lock(log_mutex_);
-  EXPECT_EQ(access_log_.size(), 6u);  // one line per refused request, and the scrape's
+  ASSERT_EQ(access_log_.size(), 6u);  // one line per refused request, and the scrape's
+  const nlohmann::json bare_lf = nlohmann::json::parse(access_log_[4]);
+  EXPECT_EQ(bare_lf["method"], "GET");
+  EXPECT_EQ(bare_lf["path"], "/");
+  EXPECT_EQ(bare_lf["route"], "/");
+  EXPECT_EQ(bare_lf["status"], 400);
 }
 
 TEST_F(HttpEdgeTest, SerialsOfDotsAreRefused) {
@@ -283,9 +289,9 @@ TEST_F(HttpEdgeTest, EveryResponseSaysNosniffAndBearerIsCaseInsensitive) {
 TEST_F(HttpEdgeTest, AWrongMethodOnAKnownPathIs405WithAllow) {
   StartService();
   for (const auto& [request, allow] :
-       {std::pair{"DELETE /v1/devices HTTP/1.1", "GET, HEAD"},
-        std::pair{"PUT /v1/devices/SIM00001/runs HTTP/1.1", "GET, HEAD, POST"},
-        std::pair{"GET /v1/calibrate HTTP/1.1", "POST"}}) {
+       {std::pair{"DELETE /v1/devices HTTP/1.1", "GET, HEAD, OPTIONS"},
+        std::pair{"PUT /v1/devices/SIM00001/runs HTTP/1.1", "GET, HEAD, OPTIONS, POST"},
+        std::pair{"GET /v1/calibrate HTTP/1.1", "OPTIONS, POST"}}) {
     SCOPED_TRACE(request);
     const std::string reply =
         Exchange(port_, std::string(request) + "\r\nHost: x\r\nConnection: close\r\n\r\n");
@@ -395,6 +401,18 @@ TEST_F(HttpEdgeTest, AStopWhileABodyArrivesAnswers503SoTheClientSendsItAgain) {
   EXPECT_EQ(HeaderOf(reply, "Retry-After"), "1") << reply;
   EXPECT_EQ(HeaderOf(reply, "Connection"), "close") << reply;
   EXPECT_NE(reply.find("the server is stopping"), std::string::npos) << reply;
+  // The cause has its event line, before the access line of the same request.
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  std::vector<json> events;
+  for (const std::string& line : access_log_) {
+    const json j = json::parse(line);
+    if (j.contains("cause")) events.push_back(j);
+  }
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0]["level"], "error");
+  EXPECT_EQ(events[0]["status"], 503);
+  EXPECT_NE(events[0]["cause"].get<std::string>().find("the server is stopping"), std::string::npos);
+  EXPECT_EQ(events[0]["request_id"], json::parse(reply.substr(reply.find("\r\n\r\n") + 4))["request_id"]);
 }
 
 TEST_F(HttpEdgeTest, ABodyThatStallsIsAnswered408) {
@@ -423,6 +441,133 @@ TEST_F(HttpEdgeTest, TheAccessLogCountsUploadBytesInMilliseconds) {
   EXPECT_TRUE(std::regex_match(line["time"].get<std::string>(),
                                std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")))
       << line["time"];
+}
+
+// The status line's phrase and the problem's title, whichever path answered: the
+// library (a 422 from a worker), the event server (a 413 on the declared length,
+// a 404 from memory) or the head reader (a 400).
+TEST_F(HttpEdgeTest, AProblemsTitleIsItsStatusLinesPhraseAndItsTypeIsAPage) {
+  StartService();
+  const std::string auth = "Authorization: Bearer " + writer_ + "\r\n";
+  const std::string form = "--b\r\nContent-Disposition: form-data; name=\"latitude_deg\"\r\n\r\n95\r\n"
+                           "--b\r\nContent-Disposition: form-data; name=\"r\"; filename=\"a.txt\"\r\n\r\n"
+                           "x\r\n--b--\r\n";
+  for (const auto& [request, status] : {
+           std::pair{"POST /v1/devices/SIM00001/runs HTTP/1.1\r\nHost: x\r\n" + auth +
+                         "Content-Type: multipart/form-data; boundary=b\r\nContent-Length: " +
+                         std::to_string(form.size()) + "\r\nConnection: close\r\n\r\n" + form,
+                     422},
+           std::pair{"POST /v1/devices/SIM00001/runs HTTP/1.1\r\nHost: x\r\n" + auth +
+                         "Content-Length: 999999999\r\n\r\n",
+                     413},
+           std::pair{"GET /v1/devices/NOPE/calibration HTTP/1.1\r\nHost: x\r\n" + auth +
+                         "Connection: close\r\n\r\n",
+                     404},
+           std::pair{std::string("GET / HTTP/1.1\r\nHost: x\n\n"), 400}}) {
+    SCOPED_TRACE(status);
+    const std::string reply = Exchange(port_, request);
+    const std::size_t space = reply.find(' ', 9);
+    ASSERT_EQ(reply.substr(9, 3), std::to_string(status)) << reply;
+    const std::string phrase = reply.substr(space + 1, reply.find("\r\n") - space - 1);
+    const json problem = json::parse(reply.substr(reply.find("\r\n\r\n") + 4));
+    EXPECT_EQ(problem["title"], phrase);
+    EXPECT_EQ(problem["request_id"], HeaderOf(reply, "X-Request-Id"));
+    httplib::Result page = Client().Get(problem["type"].get<std::string>());
+    ASSERT_EQ(page->status, 200) << problem["type"];
+    EXPECT_EQ(page->body.rfind(problem["type"].get<std::string>() + ": " + std::to_string(status) +
+                                   " " + phrase + "\n\n", 0),
+              0u)
+        << page->body;
+    if (status == 422) {
+      EXPECT_EQ(problem["instance"], "/v1/devices/SIM00001/runs");
+      EXPECT_EQ(problem["errors"], json::parse(R"([{"detail": "field latitude_deg: 95 is outside )"
+                                               R"(-90 to 90", "pointer": "#/latitude_deg"}])"));
+    } else {
+      EXPECT_FALSE(problem.contains("errors")) << problem;
+    }
+  }
+  EXPECT_EQ(Client().Get("/problems/nope")->status, 404);
+}
+
+TEST_F(HttpEdgeTest, ATraceparentIsLoggedAndAnsweredWithTheServersSpan) {
+  StartService();
+  const std::string trace = "4bf92f3577b34da6a3ce929d0e0e4736";
+  httplib::Headers headers = Auth(reader_);
+  headers.emplace("traceparent", "00-" + trace + "-00f067aa0ba902b7-01");
+  httplib::Result traced = Client().Get("/v1/devices", headers);
+  ASSERT_EQ(traced->status, 200);
+  const std::string answered = traced->get_header_value("traceresponse");
+  ASSERT_TRUE(std::regex_match(answered, std::regex("00-" + trace + "-[0-9a-f]{16}-01"))) << answered;
+  httplib::Result plain = Get("/v1/devices", reader_);
+  EXPECT_FALSE(plain->has_header("traceresponse"));
+  StopService();
+  std::lock_guard<std::mutex> lock(log_mutex_);
+  ASSERT_EQ(access_log_.size(), 2u);
+  json line = json::parse(access_log_[0]), other = json::parse(access_log_[1]);
+  if (line["trace_id"] != trace) std::swap(line, other);
+  EXPECT_EQ(line["trace_id"], trace);
+  EXPECT_EQ(line["parent_id"], "00f067aa0ba902b7");
+  EXPECT_EQ(line["span_id"], answered.substr(36, 16));
+  EXPECT_EQ(other["trace_id"], "");
+}
+
+TEST_F(HttpEdgeTest, CorsIsOffByDefault) {
+  StartService();
+  StoreRun();
+  for (const std::string& request :
+       {std::string("OPTIONS /v1/devices HTTP/1.1\r\nHost: x\r\nOrigin: https://lab.example\r\n"
+                    "Access-Control-Request-Method: GET\r\nConnection: close\r\n\r\n"),
+        "GET /v1/devices HTTP/1.1\r\nHost: x\r\nOrigin: https://lab.example\r\nAuthorization: "
+        "Bearer " + reader_ + "\r\nConnection: close\r\n\r\n"}) {
+    const std::string reply = Exchange(port_, request);
+    EXPECT_EQ(reply.find("Access-Control-"), std::string::npos) << reply;
+    EXPECT_EQ(HeaderOf(reply, "Vary").find("Origin"), std::string::npos) << reply;
+  }
+  const std::string options = Exchange(port_, "OPTIONS /v1/devices HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(options.rfind("HTTP/1.1 204 ", 0), 0u) << options;
+  EXPECT_EQ(HeaderOf(options, "Allow"), "GET, HEAD, OPTIONS");
+  EXPECT_EQ(Exchange(port_, "OPTIONS /nowhere HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+                .rfind("HTTP/1.1 404 ", 0), 0u);
+}
+
+TEST_F(HttpEdgeTest, AnAllowedOriginIsAnsweredForCorsAndAnotherIsNot) {
+  config_.cors_origins = {"https://lab.example", "http://127.0.0.1:5173"};
+  StartService();
+  StoreRun();
+  const auto preflight = [&](const std::string& origin, const std::string& path) {
+    return Exchange(port_, "OPTIONS " + path + " HTTP/1.1\r\nHost: x\r\nOrigin: " + origin +
+                               "\r\nAccess-Control-Request-Method: POST\r\n"
+                               "Access-Control-Request-Headers: authorization, content-type\r\n"
+                               "Connection: close\r\n\r\n");
+  };
+  const std::string allowed = preflight("https://lab.example", "/v1/devices/SIM00001/runs");
+  EXPECT_EQ(allowed.rfind("HTTP/1.1 204 ", 0), 0u) << allowed;
+  EXPECT_EQ(HeaderOf(allowed, "Access-Control-Allow-Origin"), "https://lab.example");
+  EXPECT_EQ(HeaderOf(allowed, "Access-Control-Allow-Methods"), "GET, HEAD, OPTIONS, POST");
+  EXPECT_NE(HeaderOf(allowed, "Access-Control-Allow-Headers").find("Authorization"), std::string::npos);
+  EXPECT_EQ(HeaderOf(allowed, "Access-Control-Max-Age"), "600");
+  EXPECT_NE(HeaderOf(allowed, "Vary").find("Origin"), std::string::npos) << allowed;
+  EXPECT_EQ(allowed.find("Access-Control-Allow-Credentials"), std::string::npos);
+  for (const std::string& other : {"https://evil.example", "https://lab.example:8443", "null"}) {
+    const std::string refused = preflight(other, "/v1/devices/SIM00001/runs");
+    EXPECT_EQ(refused.rfind("HTTP/1.1 204 ", 0), 0u) << refused;
+    EXPECT_EQ(refused.find("Access-Control-"), std::string::npos) << refused;
+  }
+  // Answers, from a worker and from memory (the lookup, asked twice), to each origin.
+  for (const std::string& path : {std::string("/v1/devices"), std::string("/v1/devices/SIM00001/calibration"),
+                                  std::string("/v1/devices/SIM00001/calibration")}) {
+    for (const auto& [origin, allow] : {std::pair{"http://127.0.0.1:5173", true},
+                                        std::pair{"https://evil.example", false}}) {
+      SCOPED_TRACE(path + " from " + origin);
+      const std::string reply = Exchange(
+          port_, "GET " + path + " HTTP/1.1\r\nHost: x\r\nOrigin: " + origin +
+                     "\r\nAuthorization: Bearer " + reader_ + "\r\nConnection: close\r\n\r\n");
+      EXPECT_EQ(reply.rfind("HTTP/1.1 200 ", 0), 0u) << reply;
+      EXPECT_EQ(HeaderOf(reply, "Access-Control-Allow-Origin"), allow ? origin : "");
+      EXPECT_EQ(HeaderOf(reply, "Access-Control-Expose-Headers").find("ETag") != std::string::npos, allow);
+      EXPECT_NE(HeaderOf(reply, "Vary").find("Origin"), std::string::npos) << reply;
+    }
+  }
 }
 
 }  // namespace

@@ -39,8 +39,12 @@ class CopyStoreTest : public testing::ServiceTest {
       httplib::Result r = Get(path, reader_);
       EXPECT_TRUE(r) << path;
       if (!r) return nlohmann::json();
-      bodies[path] = std::to_string(r->status) + " " + r->body;
-      return nlohmann::json::parse(r->body, nullptr, false);
+      nlohmann::json body = nlohmann::json::parse(r->body, nullptr, false);
+      // A problem's request_id names the request, not what is stored.
+      const bool problem = r->get_header_value("Content-Type") == "application/problem+json";
+      if (problem) body.erase("request_id");
+      bodies[path] = std::to_string(r->status) + " " + (problem ? body.dump() : r->body);
+      return body;
     };
     const nlohmann::json devices = get("/v1/devices");
     for (const nlohmann::json& device : devices["devices"]) {
