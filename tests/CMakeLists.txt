@@ -140,6 +140,16 @@ if(IMUCAL_SERVICE)
              COMMAND ${IMUCAL_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/openapi.test.mjs)
     set_tests_properties(openapi_contract PROPERTIES
       ENVIRONMENT "IMUCAL_BUILD=${PROJECT_BINARY_DIR}" TIMEOUT 300 LABELS spec)
+    # A TypeScript client generated from the served spec, type-checked strictly, run.
+    add_test(NAME typed_client
+             COMMAND ${IMUCAL_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/typed_client.test.mjs)
+    set_tests_properties(typed_client PROPERTIES
+      ENVIRONMENT "IMUCAL_BUILD=${PROJECT_BINARY_DIR}" TIMEOUT 300 LABELS spec)
+    # Browsers on other origins (CORS): chromium, a page on an allowed origin and one not.
+    add_test(NAME cors_browser
+             COMMAND ${IMUCAL_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cors.test.mjs)
+    set_tests_properties(cors_browser PROPERTIES
+      ENVIRONMENT "IMUCAL_BUILD=${PROJECT_BINARY_DIR}" TIMEOUT 300 LABELS browser)
     # The spec itself, linted clean by Redocly's recommended rules and Spectral's.
     set(IMUCAL_NPM_BIN "${CMAKE_CURRENT_SOURCE_DIR}/e2e/node_modules/.bin")
     add_test(NAME openapi_lint_redocly

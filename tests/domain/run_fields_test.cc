@@ -107,11 +107,15 @@ TEST(RunFieldsTest, TheSpecsUploadFormStatesTheFieldTables) {
     if (f.type == FieldSpec::Type::kText && p.contains("maxLength")) {
       EXPECT_EQ(p["maxLength"], f.max_bytes) << name;
     }
-    if (!f.default_value.empty() && p.contains("default")) {
-      EXPECT_EQ(p["default"].is_string() ? p["default"].get<std::string>()
-                                         : OptionNumber(p["default"].get<double>()),
-                f.default_value)
-          << name;
+    // A default in words: as `default`, a generated client would make the field
+    // required (openapi-typescript's defaultNonNullable).
+    EXPECT_FALSE(p.contains("default")) << name;
+    if (!f.default_value.empty()) {
+      const std::string description = p.value("description", "");
+      const std::string said = "default " + f.default_value;
+      EXPECT_TRUE(description.size() >= said.size() &&
+                  description.compare(description.size() - said.size(), said.size(), said) == 0)
+          << name << ": " << description << " does not end with " << said;
     }
   };
   for (const FieldSpec& f : CommonFields()) check(f, "every kind");

@@ -4,26 +4,17 @@
 // Usage: node --test tests/e2e/dashboard.test.mjs   (IMUCAL_BUILD=build)
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, mkdirSync, readdirSync, readFileSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync, readdirSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
+import { build, root, startImucald } from './imucald.mjs';
 
-const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
-const build = path.resolve(root, process.env.IMUCAL_BUILD || 'build');
 const shots = path.resolve(root, process.env.IMUCAL_SCREENSHOTS || path.join(build, 'e2e-screenshots'));
-const imucald = path.join(build, 'server/imucald');
-const imucal = path.join(build, 'cli/imucal');
-const work = mkdtempSync(path.join(tmpdir(), 'imucal-e2e-'));
-const db = path.join(work, 'imucal.db');
-let server, base, browser, page;
-const keys = {};
+let imucald, keys, base, browser, page;
 
 function simulate(name, seed) {
-  const dir = path.join(work, name);
-  execFileSync(imucal, ['simulate', '--out', dir, '--seed', String(seed), '--seconds', '20']);
-  return readdirSync(dir).filter((f) => f.endsWith('.txt')).map((f) => path.join(dir, f));
+  const { dir, files } = imucald.simulate(name, '--seed', String(seed), '--seconds', '20');
+  return files.map((f) => path.join(dir, f));
 }
 
 async function shot(name) {
@@ -40,19 +31,8 @@ async function useKey(key) {
 
 before(async () => {
   mkdirSync(shots, { recursive: true });
-  for (const scope of ['read', 'write', 'admin']) {
-    keys[scope] = execFileSync(imucald, ['keys', 'add', '--db', db, '--scope', scope]).toString().trim();
-  }
-  server = spawn(imucald, ['serve', '--db', db, '--listen', '127.0.0.1:0'], { stdio: ['ignore', 'ignore', 'pipe'] });
-  base = await new Promise((resolve, reject) => {
-    let seen = '';
-    const timer = setTimeout(() => reject(new Error(`imucald did not start: ${seen}`)), 10000);
-    server.stderr.on('data', (d) => {
-      seen += d;
-      const m = seen.match(/http:\/\/127\.0\.0\.1:\d+/);
-      if (m) { clearTimeout(timer); resolve(m[0]); }
-    });
-  });
+  imucald = await startImucald('e2e');
+  ({ keys, base } = imucald);
   browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
                                     args: ['--no-sandbox'] });
   page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
@@ -60,8 +40,7 @@ before(async () => {
 
 after(async () => {
   if (browser) await browser.close();
-  if (server) server.kill('SIGTERM');
-  rmSync(work, { recursive: true, force: true });
+  imucald.stop();
 });
 
 test('an upload through the form shows the stored run, and the device page its charts', async () => {
@@ -142,14 +121,12 @@ async function uploadDir(dir, fields = {}) {
 
 test('a thermal run shows its bias against temperature, and the device its biases against run temperature', async () => {
   for (const t of ['5', '20', '35']) {
-    const dir = path.join(work, `hot${t}`);
-    execFileSync(imucal, ['simulate', '--out', dir, '--unit', '9', '--seed', t, '--seconds', '20',
-                          '--temperature-c', t, '--device-id', 'SIM00009']);
+    const { dir } = imucald.simulate(`hot${t}`, '--unit', '9', '--seed', t, '--seconds', '20',
+                                     '--temperature-c', t, '--device-id', 'SIM00009');
     await uploadDir(dir);
   }
-  const warm = path.join(work, 'warm');
-  execFileSync(imucal, ['simulate', '--kind', 'thermal', '--out', warm, '--unit', '9', '--seconds', '1800',
-                        '--rate-hz', '10', '--device-id', 'SIM00009']);
+  const { dir: warm } = imucald.simulate('warm', '--kind', 'thermal', '--unit', '9', '--seconds', '1800',
+                                         '--rate-hz', '10', '--device-id', 'SIM00009');
   const thermal = await uploadDir(warm, { kind: 'thermal' });
 
   await page.goto(`${base}/devices/SIM00009`);
@@ -329,9 +306,8 @@ test('the run page shows the lab record and the certificate, printable and as PD
 });
 
 test('a rate-table run shows the gyroscope\'s lab record, with the uncertainty of each parameter', async () => {
-  const dir = path.join(work, 'table');
-  execFileSync(imucal, ['simulate', '--kind', 'rate_table', '--out', dir, '--unit', '9', '--seconds', '12',
-                        '--rate-hz', '50', '--device-id', 'SIM00009']);
+  const { dir } = imucald.simulate('table', '--kind', 'rate_table', '--unit', '9', '--seconds', '12',
+                                   '--rate-hz', '50', '--device-id', 'SIM00009');
   const manifest = readFileSync(path.join(dir, 'manifest.json'), 'utf8');
   const run = await uploadDir(dir, { kind: 'rate_table', manifest });
   await page.goto(`${base}/devices/SIM00009/runs/${run}`);
@@ -350,9 +326,8 @@ test('a rate-table run shows the gyroscope\'s lab record, with the uncertainty o
 test('an Allan run shows its noise terms against the limits of the device\'s profile', async () => {
   await post('/v1/devices/SIM00009/profile', JSON.stringify({ decision_rule: 'simple',
     tolerances: { gyroscope: { random_walk: 1e-2 }, accelerometer: { random_walk: 1e-6 } } }), keys.admin);
-  const dir = path.join(work, 'static');
-  execFileSync(imucal, ['simulate', '--kind', 'static', '--out', dir, '--unit', '9', '--seconds', '1200',
-                        '--rate-hz', '10', '--device-id', 'SIM00009']);
+  const { dir } = imucald.simulate('static', '--kind', 'allan', '--unit', '9', '--seconds', '1200',
+                                   '--rate-hz', '10', '--device-id', 'SIM00009');
   const run = await uploadDir(dir, { kind: 'allan' });
   await page.goto(`${base}/devices/SIM00009/runs/${run}`);
   await useKey(keys.read);

@@ -6,26 +6,18 @@
 // Usage: node --test tests/e2e/openapi.test.mjs   (IMUCAL_BUILD=build)
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, readdirSync, rmSync } from 'node:fs';
+import { readFileSync, readdirSync } from 'node:fs';
 import net from 'node:net';
-import { tmpdir } from 'node:os';
 import path from 'node:path';
 import Ajv2020 from 'ajv/dist/2020.js';
 import addFormats from 'ajv-formats';
+import { root, startImucald } from './imucald.mjs';
 
-const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
-const build = path.resolve(root, process.env.IMUCAL_BUILD || 'build');
-const imucald = path.join(build, 'server/imucald');
-const imucal = path.join(build, 'cli/imucal');
-const work = mkdtempSync(path.join(tmpdir(), 'imucal-openapi-'));
-const db = path.join(work, 'imucal.db');
 const spec = JSON.parse(readFileSync(path.join(root, 'http/openapi.json'), 'utf8'));
 const ajv = new Ajv2020({ strict: false, allErrors: true });
 addFormats(ajv);
 ajv.addSchema(spec, 'openapi.json');
-const keys = {};
-let server, base, port;
+let imucald, keys, work, base, port;
 const checked = new Map();  // "METHOD path status media" -> count, for the summary
 
 // The spec's path template that a concrete path matches.
@@ -133,11 +125,7 @@ function raw(bytes) {
   });
 }
 
-function simulate(name, ...args) {
-  const dir = path.join(work, name);
-  execFileSync(imucal, ['simulate', '--out', dir, ...args]);
-  return dir;
-}
+const simulate = (name, ...args) => imucald.simulate(name, ...args).dir;
 
 function formOf(dir, fields = {}, filter = (f) => f.endsWith('.txt')) {
   const form = new FormData();
@@ -149,27 +137,12 @@ function formOf(dir, fields = {}, filter = (f) => f.endsWith('.txt')) {
 }
 
 before(async () => {
-  for (const scope of ['read', 'write', 'admin']) {
-    keys[scope] = execFileSync(imucald, ['keys', 'add', '--db', db, '--scope', scope]).toString().trim();
-  }
-  server = spawn(imucald, ['serve', '--db', db, '--listen', '127.0.0.1:0', '--max-upload-mb', '32',
-                           '--cors-origins', origin],
-                 { stdio: ['ignore', 'ignore', 'pipe'] });
-  base = await new Promise((resolve, reject) => {
-    let seen = '';
-    const timer = setTimeout(() => reject(new Error(`imucald did not start: ${seen}`)), 10000);
-    server.stderr.on('data', (d) => {
-      seen += d;
-      const m = seen.match(/http:\/\/127\.0\.0\.1:\d+/);
-      if (m) { clearTimeout(timer); resolve(m[0]); }
-    });
-  });
-  port = Number(base.split(':')[2]);
+  imucald = await startImucald('openapi', ['--max-upload-mb', '32', '--cors-origins', origin]);
+  ({ keys, work, base, port } = imucald);
 });
 
 after(() => {
-  if (server) server.kill('SIGTERM');
-  rmSync(work, { recursive: true, force: true });
+  imucald.stop();
   const lines = [...checked.entries()].map(([k, n]) => `  ${k}${n > 1 ? ` (x${n})` : ''}`);
   console.log(`responses validated against http/openapi.json (${lines.length} kinds):\n${lines.join('\n')}`);
 });
@@ -189,7 +162,7 @@ test('runs of every kind, through every route, match the spec', async () => {
                                                              gyro_std: p.gyro_std, samples: p.samples })) };
   const summaries = await call('POST', '/v1/devices/SIM00001/runs', { key: w, json: poses });
   assert.equal(summaries.status, 201, summaries.text);
-  const stat = simulate('static', '--kind', 'static', '--seconds', '600');
+  const stat = simulate('static', '--kind', 'allan', '--seconds', '600');
   const allan = await call('POST', '/v1/devices/SIM00001/runs', { key: w, form: formOf(stat, { kind: 'allan' }) });
   assert.equal(allan.status, 201, allan.text);
   const rt = simulate('rt', '--kind', 'rate_table', '--seconds', '10');
