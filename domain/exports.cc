@@ -28,19 +28,38 @@ std::string YamlFloat(double v) {
   return e == std::string::npos ? s + ".0" : s.insert(e, ".0");
 }
 
+// The run that supplies a part of the lookup ("accelerometer", "noise", ...), as
+// refusals name it: "run 3, six_position, released", or "..., its latest accepted;
+// none is released".
+std::string RunOf(const json& lookup, const char* part) {
+  const json::json_pointer at("/sources/" + std::string(part));
+  const json source = lookup.contains(at) && lookup[at].is_object() ? lookup[at] : json::object();
+  return "run " + source.value("run_id", "?") + ", " + source.value("kind", "?") +
+         (source.value("source", "") == "released" ? ", released"
+                                                    : ", its latest accepted; none is released");
+}
+
+// How a refusal ends: what the device should have instead, and how to serve it.
+std::string ReleaseOr(const json& lookup, const std::string& instead) {
+  return "release a run of the device that has it (POST /v1/devices/" +
+         lookup.value("device", std::string("{serial}")) +
+         "/runs/{run_id}/release, an admin key), or upload " + instead;
+}
+
 // The diagonal scale and offset of a sensor's correction x = C (raw − offset), and
 // the largest off-diagonal term of C, which the autopilots cannot hold.
 struct Diagonal {
   double scale[3], offset[3];
   double dropped = 0;
 };
-Result<Diagonal> DiagonalOf(const json& sensor, const char* what) {
+Result<Diagonal> DiagonalOf(const json& lookup, const char* what) {
+  const json& sensor = lookup[what];
   const json& c = sensor["correction"];
   const std::string unit = sensor.value("unit", "");
   if (unit == "counts") {
-    return Status::InvalidInput(std::string("the ") + what + " calibration is in ADC counts; "
-                                "autopilots apply offsets in SI units: calibrate with the "
-                                "readings in SI");
+    return Status::InvalidInput(std::string("the ") + what + " calibration (" + RunOf(lookup, what) +
+                                ") is in ADC counts, and autopilots apply offsets in SI units: " +
+                                ReleaseOr(lookup, "one computed from readings in SI units"));
   }
   Diagonal d;
   for (int i = 0; i < 3; ++i) {
@@ -86,10 +105,12 @@ Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
     Result<ThermalModel> m = ThermalModelFromJson(models.contains(sensor) ? models[sensor] : json());
     if (!m.ok()) return m.status();
     if (m->order > 3) {
-      return Status::InvalidInput("the " + std::string(sensor) + "'s thermal model is of order " +
+      return Status::InvalidInput("the " + std::string(sensor) + "'s thermal model (" +
+                                  RunOf(lookup, "thermal") + ") is of order " +
                                   std::to_string(m->order) + "; PX4 and ArduPilot correct with "
-                                  "polynomials of order 3 at most: fit the thermal run with "
-                                  "order 1 to 3 (imucal does not truncate a model)");
+                                  "polynomials of order 3 at most, and imucal does not truncate "
+                                  "a model: " +
+                                  ReleaseOr(lookup, "the warm-up again with order=1, 2 or 3"));
     }
     const json source = sources.is_object() && sources.contains(sensor) && sources[sensor].is_object()
                             ? sources[sensor]
@@ -97,9 +118,8 @@ Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
     if (!source.contains("temperature_c") || !source["temperature_c"].is_number()) {
       return Status::InvalidInput(
           "the thermal model corrects from the temperature at which the " + std::string(sensor) +
-          "'s biases were measured, and its run (" + source.value("run_id", "?") + ", " +
-          source.value("kind", "?") + ") has none: record that run's files with their "
-          "Temperature column");
+          "'s biases were measured, and their run (" + RunOf(lookup, sensor) + ") has none: " +
+          ReleaseOr(lookup, "its files again with their Temperature column"));
     }
     t.model[s] = std::move(m.value());
     t.calibration_c[s] = source["temperature_c"].get<double>();
@@ -182,9 +202,9 @@ struct AutopilotFormat {
 };
 
 Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
-  Result<Diagonal> a = DiagonalOf(lookup["accelerometer"], "accelerometer");
+  Result<Diagonal> a = DiagonalOf(lookup, "accelerometer");
   if (!a.ok()) return a.status();
-  Result<Diagonal> g = DiagonalOf(lookup["gyroscope"], "gyroscope");
+  Result<Diagonal> g = DiagonalOf(lookup, "gyroscope");
   if (!g.ok()) return g.status();
   Result<std::optional<ThermalExport>> thermal = ThermalOf(lookup);
   if (!thermal.ok()) return thermal.status();
@@ -233,24 +253,18 @@ const AutopilotFormat kArduPilot = {
     ArduPilotThermal};
 
 // The largest of a term over a sensor's three axes (Kalibr takes one value per
-// sensor); an unresolved axis is an error that says which run it is (`source`, the
-// lookup's sources.noise) and what fixes it.
-Result<double> Largest(const json& channels, const json& source, const std::string& device,
-                       const char* sensor, const char* term) {
+// sensor); an unresolved axis is an error that says which run it is and what fixes it.
+Result<double> Largest(const json& lookup, const char* sensor, const char* term) {
+  const json& channels = lookup["noise"]["channels"];
   double largest = 0;
   for (const char* axis : {"_X", "_Y", "_Z"}) {
     const std::string channel = std::string(sensor) + axis;
     if (!channels.contains(channel) || channels[channel][term].is_null()) {
-      const bool released = source.is_object() && source.value("source", "") == "released";
-      const std::string run =
-          source.is_object() ? "run " + source.value("run_id", "?") : std::string("run");
       return Status::InvalidInput(
-          "the device's current Allan run (" + run +
-          (released ? ", released" : ", its latest accepted; none is released") +
-          ") did not resolve " + std::string(term) + " of " + channel + " (its channels." +
-          channel + ".noise_terms." + term + " says why): Kalibr needs it. Release an Allan "
-          "run of the device that resolved it (POST /v1/devices/" + device +
-          "/runs/{run_id}/release, an admin key), or record a longer static run");
+          "the device's current Allan run (" + RunOf(lookup, "noise") + ") did not resolve " +
+          std::string(term) + " of " + channel + " (its channels." + channel + ".noise_terms." +
+          term + " says why): Kalibr needs it. " +
+          ReleaseOr(lookup, "a longer static recording as kind allan"));
     }
     largest = std::max(largest, channels[channel][term].get<double>());
   }
@@ -260,10 +274,11 @@ Result<double> Largest(const json& channels, const json& source, const std::stri
 Result<Exported> Kalibr(const json& lookup) {
   const json& noise = lookup["noise"];
   if (!noise.is_object()) {
-    return Status::InvalidInput("the device has no accepted Allan run: Kalibr's imu.yaml needs "
-                                "the noise densities and random walks");
+    return Status::InvalidInput(
+        "the device has no accepted Allan run: Kalibr's imu.yaml needs the noise densities and "
+        "random walks. Upload a static recording of an hour or more as kind allan (POST /v1/devices/" +
+        lookup.value("device", std::string("{serial}")) + "/runs with kind=allan)");
   }
-  const json& c = noise["channels"];
   const struct {
     const char* key;
     const char* sensor;
@@ -278,10 +293,7 @@ Result<Exported> Kalibr(const json& lookup) {
   std::string out = Header(lookup, "#");
   out += "# From the Allan deviation (continuous-time values, the largest axis of each sensor).\n";
   for (const auto& r : rows) {
-    const json::json_pointer noise_source("/sources/noise");
-    Result<double> v =
-        Largest(c, lookup.contains(noise_source) ? lookup[noise_source] : json(),
-                lookup.value("device", "{serial}"), r.sensor, r.term);
+    Result<double> v = Largest(lookup, r.sensor, r.term);
     if (!v.ok()) return v.status();
     out += std::string(r.key) + ": " + YamlFloat(*v) + "  # " + r.comment + "\n";
   }

@@ -212,11 +212,20 @@ TEST(ExportsTest, ThermalExportsRefuseAnOrderAbove3AndAnUnknownCalibrationTemper
   for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
     Result<Exported> order4 = ExportLookup(ThermalLookup(Model(4, 20, 0.05), Model(3, 20, 0.005), 20, 20), f);
     EXPECT_EQ(order4.status().code(), StatusCode::kInvalidInput);
-    EXPECT_NE(order4.status().message().find("accelerometer's thermal model is of order 4"), std::string::npos)
+    EXPECT_NE(order4.status().message().find("accelerometer's thermal model (run 9, thermal, its "
+                                             "latest accepted; none is released) is of order 4"),
+              std::string::npos)
+        << order4.status().message();
+    EXPECT_NE(order4.status().message().find(
+                  "release a run of the device that has it (POST /v1/devices/SIM1/runs/{run_id}/"
+                  "release, an admin key), or upload the warm-up again with order=1, 2 or 3"),
+              std::string::npos)
         << order4.status().message();
     Result<Exported> unknown = ExportLookup(ThermalLookup(Model(3, 20, 0.05), Model(3, 20, 0.005), 20, nullptr), f);
     EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidInput);
-    EXPECT_NE(unknown.status().message().find("gyroscope's biases were measured, and its run (8, rate_table) has none"),
+    EXPECT_NE(unknown.status().message().find("gyroscope's biases were measured, and their run (run 8, "
+                                              "rate_table, its latest accepted; none is released) "
+                                              "has none: release a run of the device that has it"),
               std::string::npos)
         << unknown.status().message();
   }
@@ -225,10 +234,18 @@ TEST(ExportsTest, ThermalExportsRefuseAnOrderAbove3AndAnUnknownCalibrationTemper
 TEST(ExportsTest, AutopilotsRefuseACalibrationInCounts) {
   json l = SampleLookup();
   l["accelerometer"]["unit"] = "counts";
+  l["sources"] = {{"accelerometer", {{"run_id", "4"}, {"kind", "multi_position"}, {"source", "released"}}}};
   for (ExportFormat f : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
     Result<Exported> e = ExportLookup(l, f);
     ASSERT_FALSE(e.ok());
-    EXPECT_NE(e.status().message().find("ADC counts"), std::string::npos);
+    EXPECT_NE(e.status().message().find("the accelerometer calibration (run 4, multi_position, "
+                                        "released) is in ADC counts"),
+              std::string::npos)
+        << e.status().message();
+    EXPECT_NE(e.status().message().find("POST /v1/devices/SIM1/runs/{run_id}/release, an admin "
+                                        "key), or upload one computed from readings in SI units"),
+              std::string::npos)
+        << e.status().message();
   }
 }
 
@@ -283,11 +300,15 @@ TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
             std::string::npos)
       << e.status().message();
   // What fixes it.
-  EXPECT_NE(e.status().message().find("Release an Allan run of the device that resolved it"),
+  EXPECT_NE(e.status().message().find("release a run of the device that has it (POST "
+                                      "/v1/devices/SIM1/runs/{run_id}/release, an admin key), or "
+                                      "upload a longer static recording as kind allan"),
             std::string::npos)
       << e.status().message();
   l["noise"] = nullptr;
-  EXPECT_NE(ExportLookup(l, ExportFormat::kKalibr).status().message().find("no accepted Allan run"),
+  EXPECT_NE(ExportLookup(l, ExportFormat::kKalibr).status().message().find(
+                "no accepted Allan run: Kalibr's imu.yaml needs the noise densities and random "
+                "walks. Upload a static recording of an hour or more as kind allan"),
             std::string::npos);
 }
 
