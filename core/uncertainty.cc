@@ -149,58 +149,125 @@ UncertaintyContribution Temperature(const SixPositionCalibration& cal,
   return c;
 }
 
-// The walk's means over the poses, their covariance per unit K²: for Brownian
-// motion Cov(W(s), W(t)) = min(s, t), so two poses' means covary by the earlier
-// one's mid time and a pose's mean varies by its start + length/3 (times from the
-// first pose's start; the estimates' coefficients sum to zero, so the origin does
-// not matter).
-using PoseMatrix = Eigen::Matrix<double, 6, 6>;
-using PoseVector = Eigen::Matrix<double, 6, 1>;
-PoseMatrix WalkCovariance(const PoseVector& start, const PoseVector& length) {
-  PoseMatrix c;
-  for (int p = 0; p < 6; ++p) {
-    for (int q = 0; q < 6; ++q) {
-      const int earlier = start[p] <= start[q] ? p : q;
+// The walk's means over recordings starting at `start` with `length` (seconds,
+// any origin), their covariance per unit K²: for Brownian motion Cov(W(s), W(t)) =
+// min(s, t), so two recordings' means covary by the earlier one's mid time and a
+// recording's mean varies by its start + length/3. Estimates whose coefficients
+// sum to zero do not depend on the origin.
+Eigen::MatrixXd WalkCovariance(const Eigen::VectorXd& start, const Eigen::VectorXd& length) {
+  const Eigen::Index n = start.size();
+  Eigen::MatrixXd c(n, n);
+  for (Eigen::Index p = 0; p < n; ++p) {
+    for (Eigen::Index q = 0; q < n; ++q) {
+      const Eigen::Index earlier = start[p] <= start[q] ? p : q;
       c(p, q) = p == q ? start[p] + length[p] / 3 : start[earlier] + length[earlier] / 2;
     }
   }
   return c;
 }
 
+// The recordings' starts when one clock placed them all (SampleTimeFine counting on
+// between recordings: no two overlap, none starts more than kMaxPoseGap_s after
+// the one before), from the earliest; nullopt otherwise.
+std::optional<Eigen::VectorXd> OnOneClock(const std::vector<const PositionSummary*>& recordings,
+                                          const Eigen::VectorXd& length) {
+  const std::size_t n = recordings.size();
+  Eigen::VectorXd start(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    if (!recordings[p]->start_s) return std::nullopt;
+    start[p] = *recordings[p]->start_s;
+  }
+  std::vector<std::size_t> order(n);
+  for (std::size_t p = 0; p < n; ++p) order[p] = p;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return start[a] < start[b]; });
+  for (std::size_t i = 1; i < n; ++i) {
+    const double end = start[order[i - 1]] + length[order[i - 1]];
+    if (start[order[i]] < end - 1e-6 * length[order[i - 1]] || start[order[i]] > end + kMaxPoseGap_s) {
+      return std::nullopt;
+    }
+  }
+  return Eigen::VectorXd(start.array() - start[order[0]]);
+}
+
+constexpr double kWalkDetection = 3;
+
+// Each channel's bias walk K², pooled over the recordings (each one's estimate may
+// be below zero), and counted where the pooled test estimate stands out of the
+// white noise by kWalkDetection of its standard deviations (as computed; its real
+// spread is about 1.15 times that, so about 2 % of channels without a walk count
+// one in six_position_coverage_test); 0 elsewhere.
+struct PooledWalk {
+  Eigen::Matrix<double, kChannelCount, 1> k2 = Eigen::Matrix<double, kChannelCount, 1>::Zero();
+  Eigen::VectorXd length;  // of each recording, s
+  std::string undetected;  // the channels without a walk, by name
+  std::string missing;     // a recording without an estimate, when there is one
+};
+
+PooledWalk PoolWalk(const std::vector<const PositionSummary*>& recordings) {
+  PooledWalk pooled;
+  const double n = static_cast<double>(recordings.size());
+  pooled.length.resize(static_cast<Eigen::Index>(recordings.size()));
+  Eigen::Matrix<double, kChannelCount, 1> test = pooled.k2, test_variance = pooled.k2;
+  for (std::size_t p = 0; p < recordings.size(); ++p) {
+    const PositionSummary& s = *recordings[p];
+    for (int ch = 0; ch < kChannelCount; ++ch) {
+      const std::optional<BiasWalkEstimate>& walk = s.channels[ch].bias_walk;
+      if (!s.duration_s || !walk) {
+        pooled.missing = s.file;
+        return pooled;
+      }
+      pooled.k2[ch] += walk->k2 / n;
+      test[ch] += walk->k2_test / n;
+      test_variance[ch] += std::pow(walk->k2_test_sd / n, 2);
+    }
+    pooled.length[static_cast<Eigen::Index>(p)] = *s.duration_s;
+  }
+  for (int ch = 0; ch < kChannelCount; ++ch) {
+    if (test[ch] > kWalkDetection * std::sqrt(test_variance[ch]) && pooled.k2[ch] > 0) continue;
+    pooled.k2[ch] = 0;
+    pooled.undetected += std::string(pooled.undetected.empty() ? "" : ", ") + kChannelNames[ch];
+  }
+  return pooled;
+}
+
+// "bias random walk from the ...' Allan variance ...: gyroscope K, K, K rad/s/rt(s)
+// (0 where ...)", for the channels from `first` (3 with only the gyroscope's).
+std::string WalkBasis(const PooledWalk& pooled, const char* of, bool accelerometer) {
+  const auto walk = [&](int first) {
+    return Format("%.2g, %.2g, %.2g", std::sqrt(pooled.k2[first]), std::sqrt(pooled.k2[first + 1]),
+                  std::sqrt(pooled.k2[first + 2]));
+  };
+  return std::string("bias random walk from the ") + of +
+         "' Allan variance (batches T/64 to T/2, pooled): " +
+         (accelerometer ? "accelerometer " + walk(0) + " m/s2/rt(s), " : std::string()) +
+         "gyroscope " + walk(3) + " rad/s/rt(s)" +
+         (pooled.undetected.empty()
+              ? ""
+              : Format(" (0 where no walk stands %.0f sigma out of the white noise: ", kWalkDetection) +
+                    pooled.undetected + ")");
+}
+
+using PoseVector = Eigen::Matrix<double, 6, 1>;
+
 // The poses' placements the drift is judged on: the one their clock gives, or
 // every order of six back-to-back poses (the largest value is taken).
 struct PosePlacements {
-  std::vector<PoseMatrix> covariances;
+  std::vector<Eigen::MatrixXd> covariances;
   std::string basis;
 };
 
-PosePlacements Placements(const SixPositionCalibration& cal, const PoseVector& length) {
-  PoseVector start;
-  bool timed = true;
-  for (int p = 0; p < 6; ++p) {
-    const std::optional<double>& t = cal.positions[p].summary.start_s;
-    timed = timed && t.has_value();
-    if (t) start[p] = *t;
-  }
-  if (timed) {
-    std::array<int, 6> order = {0, 1, 2, 3, 4, 5};
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return start[a] < start[b]; });
-    for (int i = 1; i < 6; ++i) {
-      // Overlapping recordings are not on one clock, nor are six poses an hour apart.
-      const double end = start[order[i - 1]] + length[order[i - 1]];
-      if (start[order[i]] < end - 1e-6 * length[order[i - 1]] ||
-          start[order[i]] > end + kMaxPoseGap_s) {
-        timed = false;
-      }
-    }
-    if (timed) {
-      const double span = start[order[5]] + length[order[5]] - start[order[0]];
-      return {{WalkCovariance(start.array() - start[order[0]], length)},
-              Format("the poses placed by their clock: recorded over %.0f s", span)};
-    }
+PosePlacements Placements(const SixPositionCalibration& cal, const Eigen::VectorXd& length) {
+  std::vector<const PositionSummary*> poses;
+  for (const CalibratedPosition& p : cal.positions) poses.push_back(&p.summary);
+  if (const std::optional<Eigen::VectorXd> start = OnOneClock(poses, length)) {
+    double span = 0;
+    for (int p = 0; p < 6; ++p) span = std::max(span, (*start)[p] + length[p]);
+    return {{WalkCovariance(*start, length)},
+            Format("the poses placed by their clock: recorded over %.0f s", span)};
   }
   PosePlacements all;
   std::array<int, 6> order = {0, 1, 2, 3, 4, 5};
+  Eigen::VectorXd start(6);
   do {
     double t = 0;
     for (int p : order) {
@@ -215,54 +282,31 @@ PosePlacements Placements(const SixPositionCalibration& cal, const PoseVector& l
   return all;
 }
 
-constexpr double kWalkDetection = 3;
-
 UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
                                    const Eigen::Matrix<double, 6, 4>& W) {
   UncertaintyContribution c;
   c.source = "in_run_drift";
   c.accelerometer.emplace();
   if (cal.gyroscope.scale_factor) c.gyroscope.scale_factor = Eigen::Vector3d::Zero();
-  using ChannelVector = Eigen::Matrix<double, kChannelCount, 1>;
-  ChannelVector k2 = ChannelVector::Zero(), test = ChannelVector::Zero(),
-                test_variance = ChannelVector::Zero();
-  PoseVector length;
-  for (int p = 0; p < 6; ++p) {
-    const PositionSummary& s = cal.positions[p].summary;
-    for (int ch = 0; ch < kChannelCount; ++ch) {
-      const std::optional<BiasWalkEstimate>& walk = s.channels[ch].bias_walk;
-      if (!s.duration_s || !walk) {
-        c.evaluated = false;
-        c.basis = "not evaluated: " + s.file + " gives no bias walk (a summary sent without "
-                  "samples, or a recording without a sample rate)";
-        return c;
-      }
-      k2[ch] += walk->k2 / 6;
-      test[ch] += walk->k2_test / 6;
-      test_variance[ch] += std::pow(walk->k2_test_sd / 6, 2);
-    }
-    length[p] = *s.duration_s;
+  std::vector<const PositionSummary*> poses;
+  for (const CalibratedPosition& p : cal.positions) poses.push_back(&p.summary);
+  const PooledWalk pooled = PoolWalk(poses);
+  if (!pooled.missing.empty()) {
+    c.evaluated = false;
+    c.basis = "not evaluated: " + pooled.missing + " gives no bias walk (a summary sent without "
+              "samples, or a recording without a sample rate)";
+    return c;
   }
-  // Pooled first (each pose's estimate may be below zero); a walk is counted
-  // where the test estimate stands out of the white noise by kWalkDetection of its
-  // standard deviations (as computed; its real spread is about 1.15 times that, so
-  // about 2 % of channels without a walk count one in six_position_coverage_test).
-  std::string undetected;
-  for (int ch = 0; ch < kChannelCount; ++ch) {
-    if (test[ch] > kWalkDetection * std::sqrt(test_variance[ch]) && k2[ch] > 0) continue;
-    k2[ch] = 0;
-    undetected += std::string(undetected.empty() ? "" : ", ") + kChannelNames[ch];
-  }
-  const PosePlacements placements = Placements(cal, length);
+  const PosePlacements placements = Placements(cal, pooled.length);
   const auto drift = [&](int channel, const PoseVector& coefficients) {
     double most = 0;
-    for (const PoseMatrix& cov : placements.covariances) {
+    for (const Eigen::MatrixXd& cov : placements.covariances) {
       most = std::max(most, coefficients.dot(cov * coefficients));
     }
-    return std::sqrt(k2[channel] * most);
+    return std::sqrt(pooled.k2[channel] * most);
   };
   // The truth is the mean bias over the test's samples.
-  const PoseVector truth = length / length.sum();
+  const PoseVector truth = pooled.length / pooled.length.sum();
   Eigen::Matrix<double, 3, 4> accel;
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 4; ++j) accel(i, j) = drift(i, W.col(j) - (j == 3 ? truth : PoseVector::Zero()));
@@ -280,18 +324,7 @@ UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
       (*c.gyroscope.scale_factor)[k] = drift(3 + k, split);
     }
   }
-  const auto walk = [&](int first) {
-    return Format("%.2g, %.2g, %.2g", std::sqrt(k2[first]), std::sqrt(k2[first + 1]),
-                  std::sqrt(k2[first + 2]));
-  };
-  c.basis = "bias random walk from the poses' Allan variance (batches T/64 to T/2, pooled): "
-            "accelerometer " + walk(0) + " m/s2/rt(s), gyroscope " + walk(3) +
-            " rad/s/rt(s)" +
-            (undetected.empty() ? "" : Format(" (0 where no walk stands %.0f sigma out of the white "
-                                              "noise: ",
-                                              kWalkDetection) +
-                                           undetected + ")") +
-            "; the bias is the test's mean; " + placements.basis;
+  c.basis = WalkBasis(pooled, "poses", true) + "; the bias is the test's mean; " + placements.basis;
   return c;
 }
 
@@ -372,40 +405,184 @@ Result<GyroUncertainty> Refit(std::vector<RateStep> steps, const RateTableOption
                          Eigen::Matrix3d((f.misalignment - full.misalignment).cwiseAbs())};
 }
 
-// The fit's standard errors, each axis's row scaled by its Birge ratio
-// √(χ²/ν) when that exceeds 1: a bias that wanders between steps (bias
-// instability over minutes) scatters the steps more than each recording's own
-// standard errors say, and the residuals show it.
-Result<UncertaintyContribution> StepNoise(const std::vector<RateStep>& steps,
-                                          const RateTableCalibration& cal) {
-  const RateTableCalibration::Full& full = *cal.full;
-  Eigen::Vector3d chi2 = Eigen::Vector3d::Zero();
-  int n = 0;
+// How the full model's row j (the fit of gyroscope channel j, independent of the
+// others) answers a move of each turning step's mean on that channel: by refitting
+// with one step moved at a time (the fit is linear in the means). For channel j,
+// params(k, q): k = 0 the bias b_j, k = 1 + i the entry M(j, i) (the scale factor
+// at i = j); residuals(r, q): turning step r's residual.
+struct StepSensitivity {
+  std::vector<std::size_t> turning;  // the steps in the full model, by index
+  std::array<Eigen::MatrixXd, 3> params, residuals;
+};
+
+Result<StepSensitivity> Sensitivities(const std::vector<RateStep>& steps,
+                                      const RateTableOptions& options,
+                                      const RateTableCalibration& cal) {
+  constexpr double kMove = 1e-5;  // rad/s
+  StepSensitivity out;
   for (std::size_t r = 0; r < steps.size(); ++r) {
-    const std::optional<Eigen::Vector3d>& residual = cal.steps[r].residual_rad_s;
-    if (!residual) continue;  // a static step: not in the full model
-    ++n;
+    if (cal.steps[r].residual_rad_s) out.turning.push_back(r);
+  }
+  const Eigen::Index n = static_cast<Eigen::Index>(out.turning.size());
+  for (int j = 0; j < 3; ++j) {
+    out.params[j] = Eigen::MatrixXd::Zero(4, n);
+    out.residuals[j] = Eigen::MatrixXd::Zero(n, n);
+  }
+  const RateTableCalibration::Full& full = *cal.full;
+  for (Eigen::Index q = 0; q < n; ++q) {
+    std::vector<RateStep> moved = steps;
+    for (int j = 0; j < 3; ++j) moved[out.turning[q]].summary.channels[3 + j].mean += kMove;
+    Result<RateTableCalibration> refit = CalibrateRateTable(moved, options);
+    if (!refit.ok()) return refit.status();
+    if (!refit->full) return Status::Internal("the refit of the moved steps has no full model");
+    const RateTableCalibration::Full& f = *refit->full;
     for (int j = 0; j < 3; ++j) {
-      const std::optional<double>& se = steps[r].summary.channels[3 + j].std_error;
-      if (!se || !(*se > 0)) {
-        return Status::InvalidInput(steps[r].summary.file + " has no standard error: the noise "
-                                    "of the means, and so the uncertainty, is unknown");
+      out.params[j](0, q) = (f.bias[j] - full.bias[j]) / kMove;
+      for (int i = 0; i < 3; ++i) {
+        const double now = i == j ? f.scale_factor[j] : f.misalignment(j, i);
+        const double before = i == j ? full.scale_factor[j] : full.misalignment(j, i);
+        out.params[j](1 + i, q) = (now - before) / kMove;
       }
-      chi2[j] += std::pow((*residual)[j] / *se, 2);
+      for (Eigen::Index r = 0; r < n; ++r) {
+        const std::size_t step = out.turning[r];
+        out.residuals[j](r, q) =
+            ((*refit->steps[step].residual_rad_s)[j] - (*cal.steps[step].residual_rad_s)[j]) / kMove;
+      }
     }
   }
-  const int dof = n - 4;
+  return out;
+}
+
+// Each turning step's standard error on gyroscope channel j, or the refusal.
+Result<double> StepError(const RateStep& step, int j) {
+  const std::optional<double>& se = step.summary.channels[3 + j].std_error;
+  if (!se || !(*se > 0)) {
+    return Status::InvalidInput(step.summary.file + " has no standard error: the noise of the "
+                                "means, and so the uncertainty, is unknown");
+  }
+  return *se;
+}
+
+// A bias random walk through the session, when the steps' own clock places them
+// (one recording clock): its covariance of the turning steps' means per unit K²,
+// and each channel's K² from the scatter of the steps about the fit. The steps'
+// residuals r = R (d + e) (R their sensitivities, d the walk's step means, e the
+// noise) have E[χ²] = ν + K² Σ_r (R C Rᵀ)_rr / se_r², so K² = max(0, (χ² − ν)/that
+// sum): a method-of-moments estimate from the whole session, where a step of half
+// a minute says little of a walk on its own. Without one clock, nullopt: the
+// noise's Birge ratios then state the scatter.
+struct StepWalk {
+  std::optional<Eigen::MatrixXd> covariance;
+  Eigen::Vector3d k2 = Eigen::Vector3d::Zero();
+  Eigen::VectorXd length;  // of each turning step, s
+  std::string basis;
+};
+
+Result<StepWalk> WalkOfSteps(const std::vector<RateStep>& steps, const RateTableCalibration& cal,
+                             const StepSensitivity& sens) {
+  StepWalk w;
+  const Eigen::Index n = static_cast<Eigen::Index>(sens.turning.size());
+  std::vector<const PositionSummary*> turning;
+  w.length.resize(n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const PositionSummary& s = steps[sens.turning[r]].summary;
+    turning.push_back(&s);
+    w.length[r] = s.duration_s.value_or(0);
+  }
+  const std::optional<Eigen::VectorXd> start =
+      w.length.minCoeff() > 0 ? OnOneClock(turning, w.length) : std::nullopt;
+  const int dof = static_cast<int>(n) - 4;
+  if (!start || dof <= 0) {
+    w.basis = Format("not evaluated: the steps' times do not place them on one clock (a "
+                     "recording without times, steps that overlap, or more than %.0f s apart); "
+                     "the noise's Birge ratios state what the steps scatter",
+                     kMaxPoseGap_s);
+    return w;
+  }
+  w.covariance = WalkCovariance(*start, w.length);
+  for (int j = 0; j < 3; ++j) {
+    const Eigen::MatrixXd spread = sens.residuals[j] * *w.covariance * sens.residuals[j].transpose();
+    double chi2 = 0, per_k2 = 0;
+    for (Eigen::Index r = 0; r < n; ++r) {
+      Result<double> se = StepError(steps[sens.turning[r]], j);
+      if (!se.ok()) return se.status();
+      chi2 += std::pow((*cal.steps[sens.turning[r]].residual_rad_s)[j] / *se, 2);
+      per_k2 += spread(r, r) / (*se * *se);
+    }
+    if (per_k2 > 0) w.k2[j] = std::max(0.0, (chi2 - dof) / per_k2);
+  }
+  double span = 0;
+  for (Eigen::Index p = 0; p < n; ++p) span = std::max(span, (*start)[p] + w.length[p]);
+  w.basis = Format("bias random walk from the steps' scatter about the fit beyond their standard "
+                   "errors (chi-square over %d degrees of freedom against what a walk through the "
+                   "session makes it): gyroscope %.2g, %.2g, %.2g rad/s/rt(s); the bias is the "
+                   "session's mean; the steps placed by their clock: recorded over %.0f s",
+                   dof, std::sqrt(w.k2[0]), std::sqrt(w.k2[1]), std::sqrt(w.k2[2]), span);
+  return w;
+}
+
+// The fit's standard errors. Without a walk model (no one clock), each axis's row
+// is scaled by its Birge ratio √(χ²/ν) when that exceeds 1: a bias that wanders
+// between steps scatters them more than each recording's own standard errors say,
+// and the residuals show it. With one, the walk's contribution states that.
+Result<UncertaintyContribution> StepNoise(const std::vector<RateStep>& steps,
+                                          const RateTableCalibration& cal,
+                                          const StepSensitivity& sens, const StepWalk& walk) {
+  const RateTableCalibration::Full& full = *cal.full;
+  Eigen::Vector3d chi2 = Eigen::Vector3d::Zero();
+  for (std::size_t r : sens.turning) {
+    for (int j = 0; j < 3; ++j) {
+      Result<double> se = StepError(steps[r], j);
+      if (!se.ok()) return se.status();
+      chi2[j] += std::pow((*cal.steps[r].residual_rad_s)[j] / *se, 2);
+    }
+  }
+  const int dof = static_cast<int>(sens.turning.size()) - 4;
   Eigen::Vector3d birge = Eigen::Vector3d::Ones();
-  if (dof > 0) birge = (chi2 / dof).cwiseSqrt().cwiseMax(1.0);
+  if (dof > 0 && !walk.covariance) birge = (chi2 / dof).cwiseSqrt().cwiseMax(1.0);
   UncertaintyContribution c;
   c.source = "noise";
-  c.basis = Format("standard errors of the steps' means (batch means of each recording) through "
-                   "the weighted least squares; rows x, y, z scaled by their Birge ratios %.3g, "
-                   "%.3g, %.3g (chi-square of the residuals over %d degrees of freedom, at least 1)",
-                   birge[0], birge[1], birge[2], dof);
+  c.basis = walk.covariance
+                ? std::string("standard errors of the steps' means (batch means of each recording) "
+                              "through the weighted least squares")
+                : Format("standard errors of the steps' means (batch means of each recording) "
+                         "through the weighted least squares; rows x, y, z scaled by their Birge "
+                         "ratios %.3g, %.3g, %.3g (chi-square of the residuals over %d degrees of "
+                         "freedom, at least 1)",
+                         birge[0], birge[1], birge[2], dof);
   c.gyroscope = {full.bias_std_error->cwiseProduct(birge),
                  Eigen::Vector3d(full.scale_factor_std_error->cwiseProduct(birge)),
                  Eigen::Matrix3d(birge.asDiagonal() * *full.misalignment_std_error)};
+  return c;
+}
+
+// The walk moves the steps' means by d_q, its mean over step q less its mean over
+// the session (the truth of the bias): each parameter p = s·ū errs by s·d, of
+// variance K² sᵀ C s (s less the session's weights for the bias).
+UncertaintyContribution StepDrift(const StepSensitivity& sens, const StepWalk& walk) {
+  UncertaintyContribution c;
+  c.source = "in_run_drift";
+  c.basis = walk.basis;
+  c.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  if (!walk.covariance) {
+    c.evaluated = false;
+    return c;
+  }
+  const Eigen::VectorXd truth = walk.length / walk.length.sum();
+  for (int j = 0; j < 3; ++j) {
+    const auto sd = [&](const Eigen::VectorXd& s) {
+      return std::sqrt(walk.k2[j] * s.dot(*walk.covariance * s));
+    };
+    c.gyroscope.bias[j] = sd(sens.params[j].row(0).transpose() - truth);
+    for (int i = 0; i < 3; ++i) {
+      const double u = sd(sens.params[j].row(1 + i).transpose());
+      if (i == j) {
+        (*c.gyroscope.scale_factor)[j] = u;
+      } else {
+        (*c.gyroscope.misalignment)(j, i) = u;
+      }
+    }
+  }
   return c;
 }
 
@@ -560,7 +737,11 @@ Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& step
   if (Status s = in.Check(); !s.ok()) return s;
   UncertaintyBudget b;
   b.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
-  Result<UncertaintyContribution> noise = StepNoise(steps, cal);
+  Result<StepSensitivity> sens = Sensitivities(steps, options, cal);
+  if (!sens.ok()) return sens.status();
+  Result<StepWalk> walk = WalkOfSteps(steps, cal, *sens);
+  if (!walk.ok()) return walk.status();
+  Result<UncertaintyContribution> noise = StepNoise(steps, cal, *sens, *walk);
   if (!noise.ok()) return noise.status();
   Result<UncertaintyContribution> reference = ReferenceRate(steps, options, cal, in);
   if (!reference.ok()) return reference.status();
@@ -568,7 +749,7 @@ Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& step
   if (!mounting.ok()) return mounting.status();
   Result<UncertaintyContribution> temperature = StepTemperature(steps, options, cal, in);
   if (!temperature.ok()) return temperature.status();
-  b.contributions = {*noise, *reference, *mounting, *temperature};
+  b.contributions = {*noise, *reference, *mounting, *temperature, StepDrift(*sens, *walk)};
   Combine(&b);
   return b;
 }

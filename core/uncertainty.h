@@ -116,9 +116,13 @@ Result<UncertaintyBudget> SixPositionUncertainty(const SixPositionCalibration& c
 // rates off by a common u_r (δω̃ = (I + M) e_i ω_table u_r); a mounting tilted by
 // u_θ about either of its axis's perpendiculars (δω̃ = (I + M) e_a ω u_θ, each
 // mounting, i.e. steps with the same axis up, and each perpendicular independent);
-// a bias following the steps' temperatures; and the noise of the means (the fit's
-// standard errors). kInvalidInput without a full model or without the steps'
-// standard errors.
+// a bias following the steps' temperatures; the noise of the means (the fit's
+// standard errors); and in_run_drift, a bias random walk through the session
+// (issue 29), when the steps' own clock places them: the covariance of the steps'
+// walk means as for six positions, its K² per channel from the steps' scatter
+// about the fit beyond their standard errors (method of moments on χ²). Without
+// one clock the noise's rows are scaled by their Birge ratios instead.
+// kInvalidInput without a full model or without the steps' standard errors.
 Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& steps,
                                                const RateTableOptions& options,
                                                const RateTableCalibration& calibration,

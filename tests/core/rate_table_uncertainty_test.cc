@@ -43,7 +43,7 @@ UncertaintyInputs Inputs() {
 // A MEMS IMU on a table whose rates are off by N(0, kReferencePpm) and whose three
 // mountings are tilted by N(0, kMountingDeg) about each perpendicular.
 // With `walk`, the gyroscope's bias walks at that K (rad/s/√s) through the
-// whole session, and the truth is the bias's mean over the turning steps.
+// whole session, and the truth is the bias's mean over the turning steps' samples.
 Session SimulatedSession(std::uint64_t seed, std::optional<double> walk = std::nullopt) {
   Session out;
   out.imu = RandomErrorModel(ImuGrade::kMems, seed);
@@ -58,8 +58,10 @@ Session SimulatedSession(std::uint64_t seed, std::optional<double> walk = std::n
   std::mt19937_64 rng(seed + 13);
   sim.rate_error = std::normal_distribution<double>(0, kReferencePpm * 1e-6)(rng);
   const std::vector<SimulatedRateStep> session = SimulateRateTable(out.imu, sim);
+  double samples = 0;
+  for (const SimulatedRateStep& step : session) samples += step.table.columns[0].values.size();
   for (const SimulatedRateStep& step : session) {
-    out.imu.gyro_bias_rad_s += step.gyro_walk_mean_rad_s / double(session.size());
+    out.imu.gyro_bias_rad_s += step.gyro_walk_mean_rad_s * (step.table.columns[0].values.size() / samples);
   }
   for (std::size_t i = 0; i < session.size(); ++i) {
     out.steps.push_back({testing::SummarizeTable(session[i].table, "step" + std::to_string(i),
@@ -78,52 +80,68 @@ Session SimulatedSession(std::uint64_t seed, std::optional<double> walk = std::n
 
 // 300 sessions give 900 cases per axis quantity and 1800 misalignments: the
 // window 93–97 % is about 2.8 and 3.9 binomial standard deviations either side of
-// 95.45 %. The noise alone, which the fit's standard errors state, leaves the
-// reference's and the mountings' errors out: it must cover far less.
+// 95.45 %. Each evaluated contribution counts: without it, some parameter's
+// coverage falls below the window.
 class RateTableCoverageTest : public ::testing::TestWithParam<std::optional<double>> {};
 
-TEST_P(RateTableCoverageTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessions) {
-  Coverage bias, scale, misalignment, scale_noise_only, misalignment_noise_only;
-  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
-    const Session s = SimulatedSession(seed, GetParam());
-    ASSERT_TRUE(s.cal.full && s.budget.gyroscope.scale_factor) << "seed " << seed;
+// Coverage of the bias, scale factor and misalignment, with every contribution or
+// without the one at `left_out`.
+struct GyroCoverage {
+  Coverage bias, scale, misalignment;
+  void Add(const Session& s, std::optional<std::size_t> left_out) {
     const RateTableCalibration::Full& f = *s.cal.full;
-    const GyroUncertainty& u = s.budget.gyroscope;
-    const GyroUncertainty& noise = s.budget.contributions[0].gyroscope;
+    const auto u = [&](const auto& pick) {  // the combined, less `left_out`'s
+      double v = std::pow(pick(s.budget.gyroscope), 2);
+      if (left_out) v -= std::pow(pick(s.budget.contributions[*left_out].gyroscope), 2);
+      return std::sqrt(std::max(v, 0.0));
+    };
     for (int i = 0; i < 3; ++i) {
-      bias.Add(f.bias[i] - s.imu.gyro_bias_rad_s[i], u.bias[i]);
-      scale.Add(f.scale_factor[i] - s.imu.gyro_m(i, i), (*u.scale_factor)[i]);
-      scale_noise_only.Add(f.scale_factor[i] - s.imu.gyro_m(i, i), (*noise.scale_factor)[i]);
+      bias.Add(f.bias[i] - s.imu.gyro_bias_rad_s[i], u([&](const GyroUncertainty& g) { return g.bias[i]; }));
+      scale.Add(f.scale_factor[i] - s.imu.gyro_m(i, i),
+                u([&](const GyroUncertainty& g) { return (*g.scale_factor)[i]; }));
       for (int j = 0; j < 3; ++j) {
         if (i == j) continue;
-        misalignment.Add(f.misalignment(i, j) - s.imu.gyro_m(i, j), (*u.misalignment)(i, j));
-        misalignment_noise_only.Add(f.misalignment(i, j) - s.imu.gyro_m(i, j),
-                                    (*noise.misalignment)(i, j));
+        misalignment.Add(f.misalignment(i, j) - s.imu.gyro_m(i, j),
+                         u([&](const GyroUncertainty& g) { return (*g.misalignment)(i, j); }));
       }
     }
   }
-  for (const auto& [name, c] : {std::pair<const char*, Coverage>{"bias", bias},
-                                {"scale factor", scale},
-                                {"misalignment", misalignment}}) {
-    EXPECT_GE(c.fraction(), 0.93) << name << ": " << c.inside << " of " << c.total;
-    // A walk through the session is stated through the Birge ratios, which scale
-    // every parameter alike: the bias's and scale factor's budgets then overstate
-    // (about 100 % and 99 % covered; issue 29 is open on it). Only the lower
-    // bound is held there.
-    if (!GetParam()) {
-      EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+  double Lowest() const { return std::min({bias.fraction(), scale.fraction(), misalignment.fraction()}); }
+};
+
+TEST_P(RateTableCoverageTest, ExpandedUncertaintiesCoverTheTruthOfSimulatedSessions) {
+  GyroCoverage all;
+  std::vector<GyroCoverage> without;
+  std::vector<std::string> sources;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    const Session s = SimulatedSession(seed, GetParam());
+    ASSERT_TRUE(s.cal.full && s.budget.gyroscope.scale_factor) << "seed " << seed;
+    all.Add(s, std::nullopt);
+    if (without.empty()) {
+      without.resize(s.budget.contributions.size());
+      for (const UncertaintyContribution& c : s.budget.contributions) sources.push_back(c.source);
     }
+    for (std::size_t c = 0; c < without.size(); ++c) without[c].Add(s, c);
   }
-  if (!GetParam()) {
-    EXPECT_LT(scale_noise_only.fraction(), 0.8) << scale_noise_only.inside;
-    EXPECT_LT(misalignment_noise_only.fraction(), 0.8) << misalignment_noise_only.inside;
+  for (const auto& [name, c] : {std::pair<const char*, Coverage>{"bias", all.bias},
+                                {"scale factor", all.scale},
+                                {"misalignment", all.misalignment}}) {
+    EXPECT_GE(c.fraction(), 0.93) << name << ": " << c.inside << " of " << c.total;
+    EXPECT_LE(c.fraction(), 0.97) << name << ": " << c.inside << " of " << c.total;
+  }
+  // Every contribution but the temperature's (the simulated steps have none) and,
+  // without a walk through the session, the walk's.
+  for (std::size_t c = 0; c < without.size(); ++c) {
+    if (sources[c] == "temperature" || (sources[c] == "in_run_drift" && !GetParam())) continue;
+    EXPECT_LT(without[c].Lowest(), 0.93) << "without " << sources[c];
   }
   std::printf("bias %.1f %%, scale factor %.1f %%, misalignment %.1f %% within U\n",
-              100 * bias.fraction(), 100 * scale.fraction(), 100 * misalignment.fraction());
+              100 * all.bias.fraction(), 100 * all.scale.fraction(), 100 * all.misalignment.fraction());
 }
 
-// Each step's walk from zero (the grade's 3e-6 rad/s/√s), and issue 29's MEMS walk
-// of 3e-5 rad/s/√s going on through the whole session.
+// Each step's walk from zero (the grade's 3e-6 rad/s/√s: steps on clocks of their
+// own, the Birge ratios state it), and issue 29's MEMS walk of 3e-5 rad/s/√s going
+// on through the whole session (steps on one clock: the walk's own contribution).
 INSTANTIATE_TEST_SUITE_P(Walks, RateTableCoverageTest,
                          ::testing::Values(std::nullopt, std::optional<double>(3e-5)),
                          [](const auto& info) {

@@ -429,7 +429,8 @@ TEST_F(LabRecordsTest, RateTableRunsKeepALabRecordAndGetACertificate) {
   EXPECT_EQ(first["uncertainty"]["expanded"]["accelerometer"], nullptr);
   std::set<std::string> sources;
   for (const json& c : first["uncertainty"]["budget"]) sources.insert(c["source"]);
-  EXPECT_EQ(sources, (std::set<std::string>{"noise", "reference_rate", "fixture", "temperature"}));
+  EXPECT_EQ(sources, (std::set<std::string>{"noise", "reference_rate", "fixture", "temperature",
+                                            "in_run_drift"}));
   EXPECT_EQ(first["inputs"]["options"]["reference_rate_uncertainty_ppm"], 20) << first["inputs"].dump();
   // 20 ppm of the reference, doubled, bounds the scale factor's U from below.
   EXPECT_GT(first["uncertainty"]["expanded"]["gyroscope"]["scale_factor"][0].get<double>(), 4e-5);
