@@ -41,6 +41,7 @@ if(IMUCAL_SERVICE)
     drift.cc
     fleet.cc
     lookup.cc
+    run_digest.cc
   )
   target_link_libraries(imucal_domain_store
     PUBLIC imucal_domain

@@ -1,8 +1,8 @@
 #include "domain/calibration_due.h"
 
-#include "domain/json_text.h"
 #include "domain/profiles.h"
 #include "domain/rfc3339.h"
+#include "domain/run_digest.h"
 #include "domain/run_kind.h"
 
 namespace imucal {
@@ -12,12 +12,6 @@ using nlohmann::json;
 
 // The kind whose released run starts a device's calibration interval.
 std::string Kind() { return std::string(SixPositionKind().name()); }
-
-// Whether the document's `block` (as_found, as_left) was judged out of tolerance.
-bool Failed(const json& doc, const char* block) {
-  const json::json_pointer verdict("/" + std::string(block) + "/conformity/verdict");
-  return doc.is_object() && doc.contains(verdict) && doc[verdict] == "fail";
-}
 
 }  // namespace
 
@@ -29,12 +23,13 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   CalibrationDue due;
   Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, Kind());
   if (!current.ok()) return current.status();
-  const json current_doc = *current ? ParseWithoutDetail((*current)->calibration_json) : json();
+  const std::shared_ptr<const RunDigest> current_digest =
+      *current ? DigestOf(**current) : std::make_shared<const RunDigest>();
   if (*current && (*current)->released) {
     due.calibrated_at_unix_s = (*current)->recorded_at_unix_s;
   }
   Result<std::optional<EffectiveProfile>> profile =
-      DeviceProfile(store, device.serial, ProductCodeOf(current_doc));
+      DeviceProfile(store, device.serial, current_digest->product_code);
   if (!profile.ok()) return profile.status();
   if (*profile) due.interval_days = (*profile)->profile.calibration_interval_days;
   if (due.calibrated_at_unix_s && due.interval_days) {
@@ -42,13 +37,8 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   }
   Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, Kind());
   if (!latest.ok()) return latest.status();
-  // Unreleased, the latest run is the current one unless another is released.
-  const bool latest_is_current = *latest && *current && (*latest)->run_id == (*current)->run_id;
-  due.failed =
-      (*latest && !(*latest)->released &&
-       Failed(latest_is_current ? current_doc : ParseWithoutDetail((*latest)->calibration_json),
-              "as_found")) ||
-      Failed(current_doc, "as_left");
+  due.failed = (*latest && !(*latest)->released && DigestOf(**latest)->as_found_failed) ||
+               current_digest->as_left_failed;
   return due;
 }
 

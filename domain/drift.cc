@@ -9,6 +9,7 @@
 #include "domain/eigen_json.h"
 #include "domain/json_text.h"
 #include "domain/rfc3339.h"
+#include "domain/run_digest.h"
 #include "domain/run_kind.h"
 #include "domain/thermal_json.h"
 
@@ -49,7 +50,7 @@ Result<Compared> CompareRuns(Store& store, const std::string& serial) {
   Compared c;
   c.runs = calibrating->size();
   for (const auto& [kind, r] : *calibrating) {
-    std::optional<RunParameters> p = kind->DriftParameters(ParseWithoutDetail(r.calibration_json));
+    std::optional<RunParameters> p = DigestOf(r)->drift;
     if (!p) {
       c.skipped.push_back(std::to_string(r.run_id));
       continue;

@@ -10,13 +10,13 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <list>
 #include <mutex>
 #include <optional>
 #include <shared_mutex>
 #include <string>
-#include <unordered_map>
 #include <utility>
+
+#include "domain/bounded_map.h"
 
 namespace imucal {
 
@@ -54,45 +54,6 @@ class VersionedCache {
   std::uint64_t Evictions() const { return evictions_.load(std::memory_order_relaxed); }
 
  private:
-  // At most `max_entries` keys, in the order they were last put.
-  class Bounded {
-   public:
-    Bounded(std::size_t max_entries, std::atomic<std::uint64_t>* evictions)
-        : max_entries_(max_entries), evictions_(evictions) {}
-
-    std::optional<Value> Find(const std::string& key) const {
-      const auto it = map_.find(key);
-      if (it == map_.end()) return std::nullopt;
-      return it->second.first;
-    }
-
-    void Put(const std::string& key, Value value) {
-      if (const auto it = map_.find(key); it != map_.end()) {
-        it->second.first = std::move(value);
-        order_.splice(order_.end(), order_, it->second.second);
-        return;
-      }
-      if (map_.size() >= max_entries_ && !order_.empty()) {
-        map_.erase(order_.front());
-        order_.pop_front();
-        evictions_->fetch_add(1, std::memory_order_relaxed);
-      }
-      order_.push_back(key);
-      map_.emplace(key, std::make_pair(std::move(value), std::prev(order_.end())));
-    }
-
-    void Clear() {
-      map_.clear();
-      order_.clear();
-    }
-
-   private:
-    std::size_t max_entries_;
-    std::atomic<std::uint64_t>* evictions_;
-    std::list<std::string> order_;  // front: put longest ago
-    std::unordered_map<std::string, std::pair<Value, std::list<std::string>::iterator>> map_;
-  };
-
   // Versions only grow; a request that read an older one changes nothing.
   void Advance(std::int64_t version) {
     if (version <= version_) return;
@@ -103,8 +64,8 @@ class VersionedCache {
   std::shared_mutex mutex_;
   std::int64_t version_ = -1;
   std::atomic<std::uint64_t> evictions_{0};
-  Bounded entries_;
-  Bounded last_known_;
+  BoundedMap<Value> entries_;
+  BoundedMap<Value> last_known_;
 };
 
 }  // namespace imucal
