@@ -12,7 +12,7 @@ Status CheckBounds(std::string_view field, double value, const Bounds& bounds) {
   return Status::InvalidInput("field " + std::string(field) + ": " + OptionNumber(value) +
                               " is outside " + OptionNumber(bounds.min) + " to " +
                               OptionNumber(bounds.max))
-      .At("/" + std::string(field));
+      .At(PointerToken(field));
 }
 
 }  // namespace imucal

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace imucal {
@@ -68,8 +69,9 @@ class [[nodiscard]] Status {
   }
 
   // The field of a request at fault, as a JSON Pointer (RFC 6901) into the
-  // request's fields ("/height_m", "/positions/2/accel"); "" when no one field is.
-  // A front end names it beside the message (http/problem.cc: `errors`).
+  // request's fields ("/height_m", "/positions/2/accel"; tokens escaped by
+  // PointerToken); "" when no one field is. A front end names it beside the
+  // message (http/problem.cc: `errors`).
   Status At(std::string pointer) && {
     pointer_ = std::move(pointer);
     return std::move(*this);
@@ -84,6 +86,22 @@ class [[nodiscard]] Status {
   std::string message_;
   std::string pointer_;
 };
+
+// "/" and the token of a JSON Pointer for `name` (RFC 6901 §4: '~' as "~0", '/' as
+// "~1"), so that a field name a client sent can be pointed at.
+inline std::string PointerToken(std::string_view name) {
+  std::string t(1, '/');
+  for (char c : name) {
+    if (c == '~') {
+      t += "~0";
+    } else if (c == '/') {
+      t += "~1";
+    } else {
+      t += c;
+    }
+  }
+  return t;
+}
 
 // A value or the Status saying why there is none.
 template <typename T>

@@ -200,13 +200,13 @@ struct PooledWalk {
   Eigen::Matrix<double, kChannelCount, 1> k2 = Eigen::Matrix<double, kChannelCount, 1>::Zero();
   Eigen::VectorXd length;  // of each recording, s
   std::string undetected;  // the channels without a walk, by name
-  std::string missing;     // a recording without an estimate, when there is one
+  std::optional<std::string> missing;  // a recording without an estimate, by name
 };
 
 PooledWalk PoolWalk(const std::vector<const PositionSummary*>& recordings) {
   PooledWalk pooled;
   const double n = static_cast<double>(recordings.size());
-  pooled.length.resize(static_cast<Eigen::Index>(recordings.size()));
+  pooled.length = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(recordings.size()));
   Eigen::Matrix<double, kChannelCount, 1> test = pooled.k2, test_variance = pooled.k2;
   for (std::size_t p = 0; p < recordings.size(); ++p) {
     const PositionSummary& s = *recordings[p];
@@ -228,23 +228,6 @@ PooledWalk PoolWalk(const std::vector<const PositionSummary*>& recordings) {
     pooled.undetected += std::string(pooled.undetected.empty() ? "" : ", ") + kChannelNames[ch];
   }
   return pooled;
-}
-
-// "bias random walk from the ...' Allan variance ...: gyroscope K, K, K rad/s/rt(s)
-// (0 where ...)", for the channels from `first` (3 with only the gyroscope's).
-std::string WalkBasis(const PooledWalk& pooled, const char* of, bool accelerometer) {
-  const auto walk = [&](int first) {
-    return Format("%.2g, %.2g, %.2g", std::sqrt(pooled.k2[first]), std::sqrt(pooled.k2[first + 1]),
-                  std::sqrt(pooled.k2[first + 2]));
-  };
-  return std::string("bias random walk from the ") + of +
-         "' Allan variance (batches T/64 to T/2, pooled): " +
-         (accelerometer ? "accelerometer " + walk(0) + " m/s2/rt(s), " : std::string()) +
-         "gyroscope " + walk(3) + " rad/s/rt(s)" +
-         (pooled.undetected.empty()
-              ? ""
-              : Format(" (0 where no walk stands %.0f sigma out of the white noise: ", kWalkDetection) +
-                    pooled.undetected + ")");
 }
 
 using PoseVector = Eigen::Matrix<double, 6, 1>;
@@ -291,10 +274,10 @@ UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
   std::vector<const PositionSummary*> poses;
   for (const CalibratedPosition& p : cal.positions) poses.push_back(&p.summary);
   const PooledWalk pooled = PoolWalk(poses);
-  if (!pooled.missing.empty()) {
+  if (pooled.missing) {
     c.evaluated = false;
-    c.basis = "not evaluated: " + pooled.missing + " gives no bias walk (a summary sent without "
-              "samples, or a recording without a sample rate)";
+    c.basis = "not evaluated: " + text::Quote(*pooled.missing) + " gives no bias walk (a summary "
+              "sent without samples, or a recording without a sample rate)";
     return c;
   }
   const PosePlacements placements = Placements(cal, pooled.length);
@@ -324,7 +307,17 @@ UncertaintyContribution InRunDrift(const SixPositionCalibration& cal,
       (*c.gyroscope.scale_factor)[k] = drift(3 + k, split);
     }
   }
-  c.basis = WalkBasis(pooled, "poses", true) + "; the bias is the test's mean; " + placements.basis;
+  const auto walk = [&](int first) {
+    return Format("%.2g, %.2g, %.2g", std::sqrt(pooled.k2[first]), std::sqrt(pooled.k2[first + 1]),
+                  std::sqrt(pooled.k2[first + 2]));
+  };
+  c.basis = "bias random walk from the poses' Allan variance (batches T/64 to T/2, pooled): "
+            "accelerometer " + walk(0) + " m/s2/rt(s), gyroscope " + walk(3) + " rad/s/rt(s)" +
+            (pooled.undetected.empty() ? "" : Format(" (0 where no walk stands %.0f sigma out of the white "
+                                                     "noise: ",
+                                                     kWalkDetection) +
+                                                  pooled.undetected + ")") +
+            "; the bias is the test's mean; " + placements.basis;
   return c;
 }
 
@@ -491,8 +484,9 @@ Result<StepWalk> WalkOfSteps(const std::vector<RateStep>& steps, const RateTable
   }
   const std::optional<Eigen::VectorXd> start =
       w.length.minCoeff() > 0 ? OnOneClock(turning, w.length) : std::nullopt;
+  // A full model has six turning steps at least (each axis both ways): ν > 0.
   const int dof = static_cast<int>(n) - 4;
-  if (!start || dof <= 0) {
+  if (!start) {
     w.basis = Format("not evaluated: the steps' times do not place them on one clock (a "
                      "recording without times, steps that overlap, or more than %.0f s apart); "
                      "the noise's Birge ratios state what the steps scatter",

@@ -33,7 +33,8 @@ std::string YamlFloat(double v) {
 // none is released".
 std::string RunOf(const json& lookup, const char* part) {
   const json::json_pointer at("/sources/" + std::string(part));
-  const json source = lookup.contains(at) && lookup[at].is_object() ? lookup[at] : json::object();
+  if (!lookup.contains(at) || !lookup[at].is_object()) return "run";
+  const json& source = lookup[at];
   return "run " + source.value("run_id", "?") + ", " + source.value("kind", "?") +
          (source.value("source", "") == "released" ? ", released"
                                                     : ", its latest accepted; none is released");
@@ -263,7 +264,7 @@ Result<double> Largest(const json& lookup, const char* sensor, const char* term)
       return Status::InvalidInput(
           "the device's current Allan run (" + RunOf(lookup, "noise") + ") did not resolve " +
           std::string(term) + " of " + channel + " (its channels." + channel + ".noise_terms." +
-          term + " says why): Kalibr needs it. " +
+          term + " says why), which Kalibr needs: " +
           ReleaseOr(lookup, "a longer static recording as kind allan"));
     }
     largest = std::max(largest, channels[channel][term].get<double>());

@@ -84,10 +84,13 @@ Status CheckMember(const Member& m, const json& v, bool device) {
   return Status::Ok();
 }
 
-// Every leaf of `node` must be a known member; objects between.
-Status CheckNode(const json& node, const std::string& prefix, bool device, json* out) {
+// Every leaf of `node` must be a known member; objects between. `at`: the JSON
+// Pointer of `node` in the document sent.
+Status CheckNode(const json& node, const std::string& prefix, const std::string& at, bool device,
+                 json* out) {
   for (const auto& [key, value] : node.items()) {
     const std::string path = prefix.empty() ? key : prefix + "." + key;
+    const std::string pointer = at + PointerToken(key);
     const Member* member = nullptr;
     bool is_parent = false;
     for (const Member& m : Members()) {
@@ -96,22 +99,21 @@ Status CheckNode(const json& node, const std::string& prefix, bool device, json*
     }
     if (member != nullptr) {
       if (Status s = CheckMember(*member, value, device); !s.ok()) {
-        return std::move(s).At(Pointer(path).to_string());
+        return std::move(s).At(pointer);
       }
       (*out)[Pointer(path)] = value;
     } else if (is_parent) {
       if (!value.is_object()) {
-        return Status::Malformed("profile field " + path + " must be an object")
-            .At(Pointer(path).to_string());
+        return Status::Malformed("profile field " + path + " must be an object").At(pointer);
       }
-      if (Status s = CheckNode(value, path, device, out); !s.ok()) return s;
+      if (Status s = CheckNode(value, path, pointer, device, out); !s.ok()) return s;
     } else {
       std::string known;
       for (const Member& m : Members()) {
         if (!m.device_only || device) known += (known.empty() ? "" : ", ") + std::string(m.path);
       }
       return Status::Malformed("profile field " + path + " is not known; the fields are " + known)
-          .At(Pointer(path).to_string());
+          .At(pointer);
     }
   }
   return Status::Ok();
@@ -190,7 +192,7 @@ Result<json> ReadProfileDocument(std::string_view body, bool device) {
   }
   if (!doc.is_object()) return Status::Malformed("the profile must be a JSON object");
   json out = json::object();
-  if (Status s = CheckNode(doc, "", device, &out); !s.ok()) return s;
+  if (Status s = CheckNode(doc, "", "", device, &out); !s.ok()) return s;
   return out;
 }
 

@@ -58,11 +58,11 @@ Result<RunFields> RunFields::Read(const std::map<std::string, json>& values, boo
                            "'name=@file.txt' sends) nor a field of kind "
                      : "field " + text::Quote(name) + " is not one of kind ") +
           std::string(kind) + " (" + Names(specs) + ")")
-          .At("/" + name);
+          .At(PointerToken(name));
     }
     const FieldSpec& f = **spec;
     const std::string where = "field " + std::string(f.name);
-    const std::string pointer = "/" + std::string(f.name);
+    const std::string pointer = PointerToken(f.name);
     if (value.is_null()) continue;
     if (f.type == Type::kNumber) {
       double v = 0;

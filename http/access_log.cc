@@ -169,7 +169,10 @@ RequestIds RequestIds::Of(std::optional<std::string_view> request_id,
   if (traceparent && IsTraceparent(*traceparent)) {
     ids.trace_id = traceparent->substr(3, 32);
     ids.parent_id = traceparent->substr(36, 16);
-    ids.flags = traceparent->substr(53, 2);
+    // Version 00 defines the sampled flag alone; a later version's others are
+    // not echoed under 00.
+    const int flags = std::stoi(std::string(traceparent->substr(53, 2)), nullptr, 16) & 0x01;
+    ids.flags = flags ? "01" : "00";
     ids.span_id = NewHexId();
   }
   return ids;

@@ -311,9 +311,12 @@ void HttpApi::Decorate(Reply& reply, const RequestIds& ids, std::string_view pat
     reply.body += ",\"request_id\":" + Dump(nlohmann::json(ids.request_id)) + "}";
   }
   if (!options_.cors_origins.empty()) {
+    // "*": the same fields on every answer. Named origins: the answer names the
+    // one it allows, and so varies on Origin.
     const bool any = CorsAllows("*");
-    if (!any) reply.AddVary("Origin");  // the answer names the origin it allows
-    if (const auto origin = FindField(fields, "Origin"); origin && CorsAllows(*origin)) {
+    if (!any) reply.AddVary("Origin");
+    const auto origin = FindField(fields, "Origin");
+    if (any || (origin && CorsAllows(*origin))) {
       reply.Header("Access-Control-Allow-Origin", any ? "*" : std::string(*origin));
       reply.Header("Access-Control-Expose-Headers", kCorsExposedHeaders);
     }

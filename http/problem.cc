@@ -2,6 +2,8 @@
 #include "http/problem.h"
 
 #include <algorithm>
+#include <cctype>
+#include <cstring>
 #include <utility>
 
 #include "http/edge_status.h"
@@ -9,30 +11,9 @@
 namespace imucal {
 
 int HttpStatus(StatusCode code) {
-  // core's codes and the edge's (an open set past core's: a table, not a switch).
-  static constexpr std::pair<StatusCode, int> kStatuses[] = {
-      {StatusCode::kOk, kHttpOk},
-      {StatusCode::kMalformed, 400},
-      {edge::kUnauthenticated, 401},
-      {edge::kPermissionDenied, 403},
-      {StatusCode::kNotFound, 404},
-      {edge::kMethodNotAllowed, 405},
-      {edge::kTimeout, 408},
-      {StatusCode::kConflict, 409},
-      {edge::kLengthRequired, 411},
-      {edge::kTooLarge, 413},
-      {edge::kTargetTooLong, 414},
-      {edge::kUnsupportedMedia, 415},
-      {edge::kExpectationFailed, 417},
-      {StatusCode::kInvalidInput, 422},
-      {edge::kHeadTooLarge, 431},
-      {StatusCode::kInternal, 500},
-      {edge::kNotImplemented, 501},
-      {StatusCode::kUnavailable, 503},
-      {edge::kVersionNotSupported, 505},
-  };
-  for (const auto& [c, status] : kStatuses) {
-    if (c == code) return status;
+  if (code == StatusCode::kOk) return kHttpOk;
+  for (const ProblemType& t : ProblemTypes()) {
+    if (t.code == code) return t.status;
   }
   return 500;
 }
@@ -104,62 +85,83 @@ std::string_view Reply::HeaderValue(std::string_view name) const {
   return {};
 }
 
+// core's codes and the edge's (an open set past core's: a table, not a switch).
 const std::vector<ProblemType>& ProblemTypes() {
   static const std::vector<ProblemType> types = {
-      {StatusCode::kMalformed, "malformed",
+      {StatusCode::kMalformed, 400, "malformed",
        "The request is not well-formed: its head, its query, the framing of its body, or a "
        "field or document in it. The detail says what and where; send it corrected."},
-      {edge::kUnauthenticated, "unauthenticated",
+      {edge::kUnauthenticated, 401, "unauthenticated",
        "No API key was sent, or the one sent is not valid (unknown, revoked or mistyped). "
        "Send Authorization: Bearer imk_... with a key from `imucald keys add`."},
-      {edge::kPermissionDenied, "permission-denied",
+      {edge::kPermissionDenied, 403, "permission-denied",
        "The key is valid but its scope does not allow this: reads need read, uploads write, "
        "release, reject and profiles admin."},
-      {StatusCode::kNotFound, "not-found",
+      {StatusCode::kNotFound, 404, "not-found",
        "No such resource: an unknown path, device, run or file. The API is described at "
        "/openapi.json."},
-      {edge::kMethodNotAllowed, "method-not-allowed",
+      {edge::kMethodNotAllowed, 405, "method-not-allowed",
        "The path exists but not with this method; the Allow header lists the methods it takes."},
-      {edge::kTimeout, "timeout",
+      {edge::kTimeout, 408, "timeout",
        "The request did not arrive in time: its head or body stalled, or came slower than the "
        "server's minimum rate. Send it again."},
-      {StatusCode::kConflict, "conflict",
+      {StatusCode::kConflict, 409, "conflict",
        "The request contradicts what is stored (a run released or rejected already, say). "
        "Read the resource again and decide."},
-      {edge::kLengthRequired, "length-required",
+      {edge::kLengthRequired, 411, "length-required",
        "A body was sent without a Content-Length (chunked): send its length."},
-      {edge::kTooLarge, "too-large",
+      {edge::kTooLarge, 413, "too-large",
        "The body is larger than the server accepts (imucald --max-upload-mb)."},
-      {edge::kTargetTooLong, "target-too-long", "The request line is longer than 8192 bytes."},
-      {edge::kUnsupportedMedia, "unsupported-media-type",
+      {edge::kTargetTooLong, 414, "target-too-long", "The request line is longer than 8192 bytes."},
+      {edge::kUnsupportedMedia, 415, "unsupported-media-type",
        "The body's Content-Type or Content-Encoding is not one this route accepts: "
        "uploads are multipart/form-data or application/json, uncompressed."},
-      {edge::kExpectationFailed, "expectation-failed",
+      {edge::kExpectationFailed, 417, "expectation-failed",
        "An Expect field other than 100-continue was sent."},
-      {StatusCode::kInvalidInput, "invalid-input",
+      {StatusCode::kInvalidInput, 422, "invalid-input",
        "The request is well-formed but its data cannot be used: a field out of bounds, or "
        "recordings that cannot be calibrated. The detail says why; `errors` points at the "
        "field at fault when there is one."},
-      {edge::kHeadTooLarge, "head-too-large",
+      {edge::kHeadTooLarge, 431, "head-too-large",
        "The request has too many header fields (over 100), a field line over 8192 bytes, or a "
        "head over 64 KiB."},
-      {StatusCode::kInternal, "internal",
+      {StatusCode::kInternal, 500, "internal",
        "A fault of the server's. Its log has the cause under the answer's request id; report "
        "it with that id."},
-      {edge::kNotImplemented, "not-implemented", "The method is not one this server knows."},
-      {StatusCode::kUnavailable, "unavailable",
+      {edge::kNotImplemented, 501, "not-implemented", "The method is not one this server knows."},
+      {StatusCode::kUnavailable, 503, "unavailable",
        "The server cannot answer now (its database is busy, full or gone, it has as many "
        "connections as it takes, or it is stopping). Retry after Retry-After seconds."},
-      {edge::kVersionNotSupported, "version-not-supported",
+      {edge::kVersionNotSupported, 505, "version-not-supported",
        "The request is not HTTP/1.1 or HTTP/1.0."},
   };
   return types;
 }
 
+namespace {
+
+// A JSON Pointer in URI fragment form (RFC 6901 §6): "#" and the pointer with
+// every byte a fragment does not allow percent-encoded (RFC 3986 §3.5).
+std::string Fragment(std::string_view pointer) {
+  std::string out(1, '#');
+  for (unsigned char c : pointer) {
+    if (std::isalnum(c) || std::strchr("-._~!$&'()*+,;=:@/?", c) != nullptr) {
+      out += static_cast<char>(c);
+    } else {
+      out += '%';
+      out += "0123456789ABCDEF"[c >> 4];
+      out += "0123456789ABCDEF"[c & 15];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 Reply Problem(const Status& status) {
-  const int code = HttpStatus(status.code());
   const auto type = std::find_if(ProblemTypes().begin(), ProblemTypes().end(),
                                  [&](const ProblemType& t) { return t.code == status.code(); });
+  const int code = type == ProblemTypes().end() ? 500 : type->status;
   nlohmann::json problem = {
       {"type", type == ProblemTypes().end() ? std::string("about:blank")
                                             : std::string("/problems/") + type->name},
@@ -169,7 +171,7 @@ Reply Problem(const Status& status) {
                      ? "internal error; the server's log has the cause under this request_id"
                      : status.message()}};
   if (!status.pointer().empty() && status.code() != StatusCode::kInternal) {
-    problem["errors"] = {{{"detail", status.message()}, {"pointer", "#" + status.pointer()}}};
+    problem["errors"] = {{{"detail", status.message()}, {"pointer", Fragment(status.pointer())}}};
   }
   Reply r{code, "application/problem+json", Dump(problem), {}};
   if (status.code() == StatusCode::kInternal || status.code() == StatusCode::kUnavailable) {

@@ -50,8 +50,10 @@ const char* StatusTitle(int status);
 
 // A kind of problem: its `type` URI, served as a page that says what it means and
 // what to do (GET /problems/{name}).
+// Every error code has one, with its HTTP status: the one map of codes to statuses.
 struct ProblemType {
   StatusCode code;
+  int status;
   const char* name;  // "invalid-input": the type is "/problems/invalid-input"
   const char* meaning;  // what it means and what to do, for the page
 };

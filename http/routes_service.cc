@@ -15,8 +15,10 @@ constexpr std::chrono::seconds kReadinessFresh{1};
 
 Reply ReadinessReply(const Status& status) {
   if (status.ok()) return Reply::Json({{"status", "ready"}});
-  return Problem(Status::Unavailable("not ready: the database cannot be used now (the "
-                                     "server's log has why)"));
+  Reply reply = Problem(Status::Unavailable("not ready: the database cannot be used now (the "
+                                            "server's log has why)"));
+  reply.cause.clear();  // logged once, when it changes (Readyz), not at every probe
+  return reply;
 }
 
 }  // namespace
@@ -59,9 +61,8 @@ Reply ProblemTypePage(ApiContext&, const Call& call) {
   const std::string& name = call.params["name"];
   for (const ProblemType& t : ProblemTypes()) {
     if (name != t.name) continue;
-    const int status = HttpStatus(t.code);
-    return Reply::Content("/problems/" + name + ": " + std::to_string(status) + " " +
-                              StatusTitle(status) + "\n\n" + t.meaning + "\n",
+    return Reply::Content("/problems/" + name + ": " + std::to_string(t.status) + " " +
+                              StatusTitle(t.status) + "\n\n" + t.meaning + "\n",
                           "text/plain; charset=utf-8");
   }
   std::string names;

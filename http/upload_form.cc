@@ -55,7 +55,7 @@ Result<PositionSummary> ReadPose(const json& pose, std::size_t index) {
       return Status::Malformed("field " + where + "." + key + " is not one a pose summary has "
                                "(file, orientation, samples, accel_mean, gyro_mean, accel_std, "
                                "gyro_std, temperature_c)")
-          .At(pointer + "/" + key);
+          .At(pointer + PointerToken(key));
     }
   }
   PositionSummary p;
@@ -144,7 +144,7 @@ Result<UploadRequest> ReadMultipartUpload(const std::vector<FormPart>& parts) {
     }
     if (!fields.emplace(std::string(part.name), std::string(part.content)).second) {
       return Status::Malformed("field " + std::string(part.name) + " is given twice")
-          .At("/" + std::string(part.name));
+          .At(PointerToken(part.name));
     }
   }
   const auto kind = fields.find("kind");

@@ -30,18 +30,37 @@ Result<bool> Boolean(const std::string& what, const std::string& text) {
   return Status::InvalidInput(what + ": " + text::Quote(text) + " must be 1/true/yes or 0/false/no");
 }
 
-// "scheme://host[:port]" as a browser sends it in Origin: http or https, a host
-// of letters, digits, '.', '-' (or an IPv6 literal in brackets), no path.
+// "scheme://host[:port]" as a browser serializes it in Origin (RFC 6454 §6.2):
+// http or https, a lower-case host name (letters, digits, '.', '-') or a bracketed
+// IPv6 address, and a port only when it is not the scheme's default.
 bool IsOrigin(const std::string& o) {
   const std::size_t sep = o.find("://");
-  if (sep == std::string::npos || (o.substr(0, sep) != "http" && o.substr(0, sep) != "https")) {
-    return false;
+  if (sep == std::string::npos) return false;
+  const std::string scheme = o.substr(0, sep);
+  if (scheme != "http" && scheme != "https") return false;
+  std::string host = o.substr(sep + 3);
+  std::string port;
+  const std::size_t bracket = host.rfind(']');
+  const std::size_t colon = host.rfind(':');
+  if (colon != std::string::npos && (bracket == std::string::npos || colon > bracket)) {
+    port = host.substr(colon + 1);
+    host = host.substr(0, colon);
+    if (port.empty() || port.size() > 5 || port[0] == '0' ||
+        !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+        std::stoi(port) > 65535 || port == (scheme == "http" ? "80" : "443")) {
+      return false;
+    }
   }
-  const std::string host = o.substr(sep + 3);
-  return !host.empty() && std::all_of(host.begin(), host.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == ':' ||
-           c == '[' || c == ']';
-  }) && std::none_of(host.begin(), host.end(), [](char c) { return std::isupper(static_cast<unsigned char>(c)); });
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+    return std::all_of(host.begin() + 1, host.end() - 1, [](char c) {
+      return (std::isxdigit(static_cast<unsigned char>(c)) && !std::isupper(static_cast<unsigned char>(c))) ||
+             c == ':' || c == '.';
+    });
+  }
+  return !host.empty() && host.front() != '.' && host.front() != '-' &&
+         std::all_of(host.begin(), host.end(), [](char c) {
+           return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '-';
+         });
 }
 
 Result<std::vector<std::string>> CorsOrigins(const std::string& what, const std::string& text) {
@@ -51,8 +70,9 @@ Result<std::vector<std::string>> CorsOrigins(const std::string& what, const std:
     const std::string origin = text.substr(pos, comma - pos);
     if (origin != "*" && !IsOrigin(origin)) {
       return Status::InvalidInput(what + ": " + text::Quote(origin) +
-                                  " is not an origin: scheme://host[:port] in lower case, http "
-                                  "or https, no path or trailing '/' (or * for any)");
+                                  " is not an origin: scheme://host[:port] as a browser sends "
+                                  "it (http or https, lower case, no default port, no path or "
+                                  "trailing '/'), or * for any");
     }
     origins.push_back(origin);
     pos = comma + 1;

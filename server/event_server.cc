@@ -162,8 +162,9 @@ std::string Serialize(const Reply& r, bool head_request, bool ends, const EventS
     out += r.content_type;
     out += "\r\n";
   }
-  const bool not_modified = r.status == 304;  // no Content-Length (RFC 9110 §8.6)
-  if (!not_modified) {
+  // No Content-Length on a 204 or 304 (RFC 9110 §8.6), and no body.
+  const bool no_length = r.status == kHttpNoContent || r.status == kHttpNotModified;
+  if (!no_length) {
     out += "Content-Length: ";
     out += std::to_string(r.body.size());
     out += "\r\n";
@@ -178,7 +179,7 @@ std::string Serialize(const Reply& r, bool head_request, bool ends, const EventS
               : "Keep-Alive: timeout=" + std::to_string(o.keep_alive_timeout.count()) +
                     ", max=" + std::to_string(o.keep_alive_max_requests) + "\r\n";
   out += "\r\n";
-  if (!head_request && !not_modified) out += r.body;
+  if (!head_request && !no_length) out += r.body;
   return out;
 }
 

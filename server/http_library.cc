@@ -127,20 +127,20 @@ class HttpLibrary::Stream final : public httplib::Stream {
  private:
   // A response head (status line and fields, each line with its CRLF) as sent:
   // an interim 1xx unchanged; a final one with the channel's Connection or
-  // Keep-Alive field, and no Content-Length on a 304 (RFC 9110 §8.6).
+  // Keep-Alive field, and no Content-Length on a 204 or 304 (RFC 9110 §8.6).
   std::string Rewritten(std::string_view head) {
     // "HTTP/1.1 NNN ..."
     const int status = head.size() > 12 ? std::atoi(std::string(head.substr(9, 3)).c_str()) : 0;
     if (status < kHttpOk) return std::string(head) + "\r\n";  // 100 Continue
     in_body_ = true;
-    const bool not_modified = status == kHttpNotModified;
+    const bool no_length = status == kHttpNoContent || status == kHttpNotModified;
     std::string out;
     for (std::size_t pos = 0; pos < head.size();) {
       const std::size_t eol = head.find("\r\n", pos) + 2;
       const std::string_view line = head.substr(pos, eol - pos);
       pos = eol;
       if (StartsWithNoCase(line, "Connection:") || StartsWithNoCase(line, "Keep-Alive:") ||
-          (not_modified && StartsWithNoCase(line, "Content-Length:"))) {
+          (no_length && StartsWithNoCase(line, "Content-Length:"))) {
         continue;
       }
       out += line;

@@ -21,14 +21,14 @@ Result<const RecordingText*> Named(const std::vector<RecordingText>& texts,
     if (texts.size() == 1) return &texts[0];
     return Status::Malformed("kind multi_position with " + std::to_string(texts.size()) +
                              " recordings: name the " + sensor + "'s with the field " + field)
-        .At(std::string("/") + field);
+        .At(PointerToken(field));
   }
   for (const RecordingText& t : texts) {
     if (t.name == *name) return &t;
   }
   return Status::InvalidInput(std::string("field ") + field + ": no recording called " +
                               text::Quote(*name) + " was uploaded")
-      .At(std::string("/") + field);
+      .At(PointerToken(field));
 }
 
 class MultiPosition final : public RunKind {

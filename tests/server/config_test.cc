@@ -51,11 +51,12 @@ TEST(ConfigTest, CorsOriginsAreAListOfOriginsOrAStar) {
   ASSERT_TRUE(none.ok());
   EXPECT_TRUE(none->service.cors_origins.empty());  // off by default
   Result<ServeConfig> two = ParseServeConfig(
-      {"--cors-origins", "https://lab.example,http://127.0.0.1:5173"},
+      {"--cors-origins", "https://lab.example,http://127.0.0.1:5173,http://[::1]:8080"},
       Env({{"IMUCAL_CORS_ORIGINS", "*"}}));
   ASSERT_TRUE(two.ok()) << two.status().message();
   EXPECT_EQ(two->service.cors_origins,
-            (std::vector<std::string>{"https://lab.example", "http://127.0.0.1:5173"}));
+            (std::vector<std::string>{"https://lab.example", "http://127.0.0.1:5173",
+                                      "http://[::1]:8080"}));
   Result<ServeConfig> any = ParseServeConfig({}, Env({{"IMUCAL_CORS_ORIGINS", "*"}}));
   ASSERT_TRUE(any.ok()) << any.status().message();
   EXPECT_EQ(any->service.cors_origins, std::vector<std::string>{"*"});
@@ -77,7 +78,11 @@ TEST(ConfigTest, BadValuesNameTheirSource) {
       {{"--max-connections", "0"}, {}, "--max-connections: '0' must be a whole number from 1 to 65536"},
       {{"--cors-origins", "https://lab.example/"}, {}, "--cors-origins: 'https://lab.example/' is not an origin"},
       {{}, {{"IMUCAL_CORS_ORIGINS", "lab.example"}}, "IMUCAL_CORS_ORIGINS: 'lab.example' is not an origin"},
-      {{"--cors-origins", "HTTPS://Lab.example"}, {}, "is not an origin: scheme://host[:port] in lower case"},
+      {{"--cors-origins", "HTTPS://Lab.example"}, {}, "is not an origin: scheme://host[:port] as a browser"},
+      {{"--cors-origins", "https://lab.example:443"}, {}, "'https://lab.example:443' is not an origin"},
+      {{"--cors-origins", "http://:80"}, {}, "'http://:80' is not an origin"},
+      {{"--cors-origins", "http://a:b:c"}, {}, "'http://a:b:c' is not an origin"},
+      {{"--cors-origins", "http://x:99999"}, {}, "'http://x:99999' is not an origin"},
       {{"--cors-origins", "ftp://lab.example"}, {}, "'ftp://lab.example' is not an origin"},
       {{"--cors-origins", "https://a.example,,https://b.example"}, {}, "'' is not an origin"},
       {{"--cors-origins", "*,https://a.example"}, {}, "* allows every origin; give it alone"},

@@ -526,6 +526,9 @@ TEST_F(HttpEdgeTest, CorsIsOffByDefault) {
   const std::string options = Exchange(port_, "OPTIONS /v1/devices HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(options.rfind("HTTP/1.1 204 ", 0), 0u) << options;
   EXPECT_EQ(HeaderOf(options, "Allow"), "GET, HEAD, OPTIONS");
+  // A 204 has neither a body nor a Content-Length (RFC 9110 §8.6).
+  EXPECT_EQ(HeaderOf(options, "Content-Length"), "") << options;
+  EXPECT_EQ(options.substr(options.find("\r\n\r\n") + 4), "") << options;
   EXPECT_EQ(Exchange(port_, "OPTIONS /nowhere HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
                 .rfind("HTTP/1.1 404 ", 0), 0u);
 }
@@ -548,7 +551,7 @@ TEST_F(HttpEdgeTest, AnAllowedOriginIsAnsweredForCorsAndAnotherIsNot) {
   EXPECT_EQ(HeaderOf(allowed, "Access-Control-Max-Age"), "600");
   EXPECT_NE(HeaderOf(allowed, "Vary").find("Origin"), std::string::npos) << allowed;
   EXPECT_EQ(allowed.find("Access-Control-Allow-Credentials"), std::string::npos);
-  for (const std::string& other : {"https://evil.example", "https://lab.example:8443", "null"}) {
+  for (const std::string other : {"https://evil.example", "https://lab.example:8443", "null"}) {
     const std::string refused = preflight(other, "/v1/devices/SIM00001/runs");
     EXPECT_EQ(refused.rfind("HTTP/1.1 204 ", 0), 0u) << refused;
     EXPECT_EQ(refused.find("Access-Control-"), std::string::npos) << refused;
@@ -568,6 +571,35 @@ TEST_F(HttpEdgeTest, AnAllowedOriginIsAnsweredForCorsAndAnotherIsNot) {
       EXPECT_NE(HeaderOf(reply, "Vary").find("Origin"), std::string::npos) << reply;
     }
   }
+}
+
+TEST_F(HttpEdgeTest, CorsForAnyOriginAnswersEveryRequestAlike) {
+  config_.cors_origins = {"*"};
+  StartService();
+  for (const std::string origin : {"Origin: https://anywhere.example\r\n", ""}) {
+    SCOPED_TRACE(origin);
+    const std::string reply = Exchange(port_, "GET /v1/devices HTTP/1.1\r\nHost: x\r\n" + origin +
+                                                  "Authorization: Bearer " + reader_ +
+                                                  "\r\nConnection: close\r\n\r\n");
+    EXPECT_EQ(HeaderOf(reply, "Access-Control-Allow-Origin"), "*") << reply;
+    EXPECT_NE(HeaderOf(reply, "Access-Control-Expose-Headers"), "") << reply;
+    EXPECT_EQ(HeaderOf(reply, "Vary").find("Origin"), std::string::npos) << reply;
+  }
+}
+
+// A field name a client sent is pointed at with its '~' and '/' escaped (RFC 6901),
+// and percent-encoded where a URI fragment needs it; never parsed as a pointer.
+TEST_F(HttpEdgeTest, PointersToFieldsAClientNamedAreEscaped) {
+  StartService();
+  httplib::Result upload = PostJson("/v1/devices/SIM00001/runs",
+                                    R"({"positions": [{"accel_mean": [0, 0, 9.8], "gyro_mean": [0, 0, 0], "a~b/c d": 1}]})",
+                                    writer_);
+  ASSERT_EQ(upload->status, 400) << upload->body;
+  EXPECT_EQ(Json(upload)["errors"][0]["pointer"], "#/positions/0/a~0b~1c%20d") << upload->body;
+  httplib::Result profile =
+      PostJson("/v1/models/MTi-630/profile", R"({"tolerances": {"x~": 1}})", admin_);
+  ASSERT_EQ(profile->status, 400) << profile->body;
+  EXPECT_EQ(Json(profile)["errors"][0]["pointer"], "#/tolerances/x~0") << profile->body;
 }
 
 }  // namespace
