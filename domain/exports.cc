@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "domain/rfc3339.h"
 #include "domain/thermal_json.h"
@@ -128,6 +129,39 @@ Result<std::optional<ThermalExport>> ThermalOf(const json& lookup) {
   return std::optional<ThermalExport>(std::move(t));
 }
 
+// The largest of a noise term (random_walk, rate_random_walk) over a sensor's
+// three axes ("Acc", "Gyr") in the lookup's Allan part, or the first axis that did
+// not resolve it.
+struct LargestTerm {
+  std::optional<double> value;
+  std::string unresolved;  // "Acc_Z"
+};
+LargestTerm LargestOf(const json& lookup, const char* sensor, const char* term) {
+  double largest = 0;
+  for (const char* axis : {"_X", "_Y", "_Z"}) {
+    const std::string channel = std::string(sensor) + axis;
+    const json::json_pointer at("/noise/channels/" + channel + "/" + term);
+    if (!lookup.contains(at) || !lookup[at].is_number()) return {std::nullopt, channel};
+    largest = std::max(largest, lookup[at].get<double>());
+  }
+  return {largest, ""};
+}
+
+// An EKF's noise parameter: the filter adds (dt p)² to an increment's variance
+// each step, so p = (continuous-time density)/√dt (docs/method.md#ekf-noise).
+struct EkfParameter {
+  const char* name;
+  const char* sensor;  // "Acc", "Gyr"
+  const char* term;    // random_walk: p from N; rate_random_walk: from K
+  const char* unit;    // the parameter's
+  double min, max;     // its published range
+};
+struct EkfNoise {
+  double dt_s;       // the filter's step
+  const char* step;  // what sets it, for the comment
+  EkfParameter parameters[4];
+};
+
 // How a parameter file writes one parameter.
 using LineFormat = std::string (*)(const std::string& name, const std::string& value, bool integer);
 
@@ -200,7 +234,35 @@ struct AutopilotFormat {
   LineFormat line;
   const char* thermal_convention;  // comment before the thermal parameters
   std::string (*thermal)(const ThermalExport& t, LineFormat line);
+  EkfNoise ekf;  // set when the lookup has an Allan run
 };
+
+// The EKF's noise parameters from the lookup's Allan run, each within its published
+// range (the measured value and the range said where it is not), one skipped with
+// its reason where a term is unresolved.
+std::string EkfLines(const json& lookup, const EkfNoise& ekf, LineFormat line) {
+  std::string out = "# EKF noise from the Allan run (" + RunOf(lookup, "noise") +
+                    "): the largest axis's term over sqrt(dt),\n# dt = " + Number(ekf.dt_s) +
+                    " s (" + ekf.step + "); for another step multiply by sqrt(" +
+                    Number(ekf.dt_s) + " s / dt).\n";
+  for (const EkfParameter& p : ekf.parameters) {
+    const LargestTerm term = LargestOf(lookup, p.sensor, p.term);
+    if (!term.value) {
+      out += std::string("# ") + p.name + " not set: the Allan run did not resolve " + p.term +
+             " of " + term.unresolved + "\n";
+      continue;
+    }
+    const double measured = *term.value / std::sqrt(ekf.dt_s);
+    const double value = std::clamp(measured, p.min, p.max);
+    if (value != measured) {
+      out += std::string("# ") + p.name + ": measured " + Number(measured) + " " + p.unit +
+             ", outside its range " + Number(p.min) + " to " + Number(p.max) + ": set to " +
+             Number(value) + "\n";
+    }
+    out += line(p.name, Number(value), false);
+  }
+  return out;
+}
 
 Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
   Result<Diagonal> a = DiagonalOf(lookup, "accelerometer");
@@ -226,6 +288,7 @@ Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
     for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
   }
   if (*thermal) out += f.thermal(**thermal, f.line);
+  if (lookup.contains("noise") && lookup["noise"].is_object()) out += EkfLines(lookup, f.ekf, f.line);
   return Exported{out, "text/plain; charset=utf-8"};
 }
 
@@ -241,7 +304,16 @@ const AutopilotFormat kPx4 = {
     "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
     "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
     "# temperature the offsets were measured at.\n",
-    Px4Thermal};
+    Px4Thermal,
+    // EKF2 (src/modules/ekf2/EKF/covariance.cpp, Ekf::predictCovariance): the angle and
+    // velocity increments' variance sq(dt * noise), the biases' sq(dt * bias_p_noise),
+    // dt the filter's step; ranges from src/modules/ekf2/module.yaml.
+    {0.010,
+     "EKF2_PREDICT_US = 10000, the default",
+     {{"EKF2_GYR_NOISE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
+      {"EKF2_ACC_NOISE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
+      {"EKF2_GYR_B_NOISE", "Gyr", "rate_random_walk", "rad/s^2", 0.0, 0.01},
+      {"EKF2_ACC_B_NOISE", "Acc", "rate_random_walk", "m/s^3", 0.0, 0.01}}}};
 
 // Mission Planner's file: NAME,VALUE.
 const AutopilotFormat kArduPilot = {
@@ -251,25 +323,29 @@ const AutopilotFormat kArduPilot = {
     "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
     "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
     "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n",
-    ArduPilotThermal};
+    ArduPilotThermal,
+    // NavEKF3 (libraries/AP_NavEKF3/AP_NavEKF3_core.cpp, CovariancePrediction): the
+    // increments' variance sq(dt * _gyrNoise), the delta-angle bias's sq(sq(dt) *
+    // _gyroBiasProcessNoise) (the state is the rate bias times dt); dt the EKF step,
+    // whole IMU samples reaching EKF_TARGET_DT (12 ms): 5 of a 400 Hz loop. Ranges
+    // from AP_NavEKF3.cpp's parameter table.
+    {0.0125,
+     "five samples of a 400 Hz main loop, EKF_TARGET_DT 12 ms",
+     {{"EK3_GYRO_P_NSE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
+      {"EK3_ACC_P_NSE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
+      {"EK3_GBIAS_P_NSE", "Gyr", "rate_random_walk", "rad/s^2", 0.00001, 0.001},
+      {"EK3_ABIAS_P_NSE", "Acc", "rate_random_walk", "m/s^3", 0.00001, 0.005}}}};
 
 // The largest of a term over a sensor's three axes (Kalibr takes one value per
 // sensor); an unresolved axis is an error that says which run it is and what fixes it.
 Result<double> Largest(const json& lookup, const char* sensor, const char* term) {
-  const json& channels = lookup["noise"]["channels"];
-  double largest = 0;
-  for (const char* axis : {"_X", "_Y", "_Z"}) {
-    const std::string channel = std::string(sensor) + axis;
-    if (!channels.contains(channel) || channels[channel][term].is_null()) {
-      return Status::InvalidInput(
-          "the device's current Allan run (" + RunOf(lookup, "noise") + ") did not resolve " +
-          std::string(term) + " of " + channel + " (its channels." + channel + ".noise_terms." +
-          term + " says why), which Kalibr needs: " +
-          ReleaseOr(lookup, "a longer static recording as kind allan"));
-    }
-    largest = std::max(largest, channels[channel][term].get<double>());
-  }
-  return largest;
+  const LargestTerm largest = LargestOf(lookup, sensor, term);
+  if (largest.value) return *largest.value;
+  return Status::InvalidInput(
+      "the device's current Allan run (" + RunOf(lookup, "noise") + ") did not resolve " +
+      std::string(term) + " of " + largest.unresolved + " (its channels." + largest.unresolved +
+      ".noise_terms." + term + " says why), which Kalibr needs: " +
+      ReleaseOr(lookup, "a longer static recording as kind allan"));
 }
 
 Result<Exported> Kalibr(const json& lookup) {

@@ -55,6 +55,23 @@ void Time(std::string& out, double now_unix_s) {
   out += 'Z';
 }
 
+// '{"time":"...","level":"LEVEL"', a line's start.
+void Begin(std::string& out, double now_unix_s, const char* level) {
+  out += "{\"time\":\"";
+  Time(out, now_unix_s);
+  out += "\",\"level\":\"";
+  out += level;
+  out += '"';
+}
+
+// ',"NAME":"VALUE"', the value escaped.
+void Text(std::string& out, const char* name, std::string_view value) {
+  out += ",\"";
+  out += name;
+  out += "\":";
+  Quoted(out, value);
+}
+
 bool IsPlainToken(std::string_view s) {
   return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](char c) {
     return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
@@ -120,26 +137,16 @@ bool IsTraceparent(std::string_view v) {
 
 std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   const std::size_t q = r.target.find('?');
-  const std::string_view path = r.target.substr(0, q);
   const std::string query = q == std::string_view::npos ? "" : Redacted(r.target.substr(q + 1));
   std::string line;
   line.reserve(320 + r.target.size() + r.user_agent.size());
-  line += "{\"time\":\"";
-  Time(line, now_unix_s);
-  line += "\",\"level\":\"";
-  line += r.status >= 500 ? "error" : r.status >= 400 ? "warn" : "info";
-  line += "\",\"request_id\":";
-  Quoted(line, r.ids.request_id);
-  line += ",\"remote\":";
-  Quoted(line, r.remote);
-  line += ",\"method\":";
-  Quoted(line, r.method);
-  line += ",\"path\":";
-  Quoted(line, path);
-  line += ",\"query\":";
-  Quoted(line, query);
-  line += ",\"route\":";
-  Quoted(line, r.route);
+  Begin(line, now_unix_s, r.status >= 500 ? "error" : r.status >= 400 ? "warn" : "info");
+  Text(line, "request_id", r.ids.request_id);
+  Text(line, "remote", r.remote);
+  Text(line, "method", r.method);
+  Text(line, "path", r.target.substr(0, q));
+  Text(line, "query", query);
+  Text(line, "route", r.route);
   line += ",\"status\":";
   Number(line, r.status);
   line += ",\"duration_ms\":";
@@ -148,16 +155,11 @@ std::string AccessLogLine(const AccessRecord& r, double now_unix_s) {
   Number(line, r.bytes_in);
   line += ",\"bytes_out\":";
   Number(line, r.bytes_out);
-  line += ",\"key_id\":";
-  Quoted(line, KeyIdOf(r.authorization));
-  line += ",\"user_agent\":";
-  Quoted(line, r.user_agent.substr(0, 256));
-  line += ",\"trace_id\":";
-  Quoted(line, r.ids.trace_id);
-  line += ",\"parent_id\":";
-  Quoted(line, r.ids.parent_id);
-  line += ",\"span_id\":";
-  Quoted(line, r.ids.span_id);
+  Text(line, "key_id", KeyIdOf(r.authorization));
+  Text(line, "user_agent", r.user_agent.substr(0, 256));
+  Text(line, "trace_id", r.ids.trace_id);
+  Text(line, "parent_id", r.ids.parent_id);
+  Text(line, "span_id", r.ids.span_id);
   line += '}';
   return line;
 }
@@ -184,18 +186,14 @@ std::string RequestIds::TraceResponse() const {
 
 std::string ServerErrorLine(const RequestIds& ids, int status, std::string_view cause,
                             double now_unix_s) {
-  std::string line = "{\"time\":\"";
-  Time(line, now_unix_s);
-  line += "\",\"level\":\"error\",\"message\":";
-  Quoted(line, status == 503 ? "unavailable" : "server error");
-  line += ",\"request_id\":";
-  Quoted(line, ids.request_id);
+  std::string line;
+  Begin(line, now_unix_s, "error");
+  Text(line, "message", status == 503 ? "unavailable" : "server error");
+  Text(line, "request_id", ids.request_id);
   line += ",\"status\":";
   Number(line, status);
-  line += ",\"cause\":";
-  Quoted(line, cause);
-  line += ",\"trace_id\":";
-  Quoted(line, ids.trace_id);
+  Text(line, "cause", cause);
+  Text(line, "trace_id", ids.trace_id);
   line += '}';
   return line;
 }

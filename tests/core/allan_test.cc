@@ -7,8 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/core/noise_streams.h"
+
 namespace imucal {
 namespace {
+
+using testing::WhiteAndWalk;
 
 // NIST SP 1065 pp. 107-108 (../shared/reference/nist-sp1065-nbs14.md): the
 // 1000-point set, generated, as frequency data with tau0 = 1 s.
@@ -66,21 +70,6 @@ TEST(AllanTest, ClusterSizesIncludeEveryOctaveAndLeaveATerm) {
   EXPECT_LE(sizes.back(), 50000);
   EXPECT_GE(sizes.size(), 50u);  // 16 octaves and 10 sizes per decade, some shared
   EXPECT_TRUE(AllanClusterSizes(2).empty());
-}
-
-// Rate samples with white noise of density n (unit·√s) and a random walk of k
-// (unit/√s): σ²(τ) = n²/τ + k²τ/3.
-std::vector<double> WhiteAndWalk(double n, double k, double tau0_s, std::size_t samples,
-                                 std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> unit;
-  std::vector<double> y(samples);
-  double walk = 0;
-  for (double& v : y) {
-    walk += k * std::sqrt(tau0_s) * unit(rng);
-    v = 0.02 + walk + n / std::sqrt(tau0_s) * unit(rng);
-  }
-  return y;
 }
 
 // The 68 % intervals of N and K hold the truth about 68 % of the time: over 40
