@@ -420,6 +420,17 @@ std::string_view Name(ExportFormat format) {
   return "csv";
 }
 
+std::string DownloadName(const std::string& serial, ExportFormat format) {
+  switch (format) {
+    case ExportFormat::kPx4: return serial + ".params";
+    case ExportFormat::kArduPilot: return serial + ".parm";
+    case ExportFormat::kKalibr: return serial + "-imu.yaml";
+    case ExportFormat::kCsv: return serial + "-history.csv";
+    case ExportFormat::kJson: break;
+  }
+  return "";
+}
+
 json NoiseSummary(const json& allan) {
   json channels = json::object();
   for (const auto& [channel, c] : allan["channels"].items()) {

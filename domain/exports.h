@@ -34,6 +34,10 @@ enum class ExportFormat { kJson, kPx4, kArduPilot, kKalibr, kCsv };
 Result<ExportFormat> ParseExportFormat(std::string_view name);  // json, px4, ardupilot, kalibr, csv
 std::string_view Name(ExportFormat format);
 
+// The name a download of `format` for device `serial` is saved under: what each
+// tool loads (QGroundControl ".params", Mission Planner ".parm"); "" for json.
+std::string DownloadName(const std::string& serial, ExportFormat format);
+
 struct Exported {
   std::string body;
   std::string content_type;

@@ -135,7 +135,9 @@ Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format) {
       runs.insert(runs.end(), page->begin(), page->end());
     }
     if (runs.empty()) return Status::NotFound("device " + serial + " has no run");
-    return Tagged(HistoryCsv(runs), "text/csv; charset=utf-8");
+    Lookup csv = Tagged(HistoryCsv(runs), "text/csv; charset=utf-8");
+    csv.filename = DownloadName(serial, format);
+    return csv;
   }
   Result<std::optional<json>> body = ComposeLookup(store_, serial);
   if (!body.ok()) return body.status();
@@ -146,7 +148,9 @@ Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format) {
   if (format == ExportFormat::kJson) return Tagged(Dump(**body), "application/json");
   Result<Exported> exported = ExportLookup(**body, format);
   if (!exported.ok()) return exported.status();
-  return Tagged(exported->body, exported->content_type);
+  Lookup file = Tagged(exported->body, exported->content_type);
+  file.filename = DownloadName(serial, format);
+  return file;
 }
 
 bool IfNoneMatch(std::string_view header, std::string_view etag) {

@@ -20,6 +20,7 @@ namespace imucal {
 
 struct Lookup {
   std::string body, etag, content_type;
+  std::string filename = {};  // a download's name (DownloadName); "" for the JSON
 };
 
 // The lookup document: {device, run_id, source, recorded_at, mode, gravity_m_s2

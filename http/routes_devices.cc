@@ -29,9 +29,12 @@ Reply LookupReply(const Lookup& lookup, const Call& call) {
   if (const auto match = call.Header("If-None-Match"); match && IfNoneMatch(*match, lookup.etag)) {
     return std::move(Reply::NotModified().Header("ETag", lookup.etag).Header("Cache-Control", "no-cache"));
   }
-  return std::move(Reply::Content(lookup.body, lookup.content_type)
-                       .Header("ETag", lookup.etag)
-                       .Header("Cache-Control", "no-cache"));
+  Reply reply = Reply::Content(lookup.body, lookup.content_type);
+  reply.Header("ETag", lookup.etag).Header("Cache-Control", "no-cache");
+  if (!lookup.filename.empty()) {  // serials are letters, digits and "._-": no quoting
+    reply.Header("Content-Disposition", "attachment; filename=\"" + lookup.filename + "\"");
+  }
+  return reply;
 }
 
 // A document composed from the device's accepted runs (ComposeDrift, ComposeThermal).

@@ -29,6 +29,8 @@ TEST_F(ServiceTest, TheLookupExportsParameterFilesAndTheHistory) {
                 lookup["accelerometer"]["correction"]["offset"][0].get<double>());
   EXPECT_NE(px4->body.find(expected), std::string::npos) << px4->body;
   EXPECT_NE(px4->body.find("from run " + lookup["run_id"].get<std::string>()), std::string::npos);
+  // Saved under the name each ground station loads.
+  EXPECT_EQ(px4->get_header_value("Content-Disposition"), "attachment; filename=\"SIM00001.params\"");
 
   httplib::Result ardupilot = Get(base + "ardupilot", reader_);
   ASSERT_EQ(ardupilot->status, 200);
@@ -37,10 +39,13 @@ TEST_F(ServiceTest, TheLookupExportsParameterFilesAndTheHistory) {
   httplib::Headers again = Auth(reader_);
   again.emplace("If-None-Match", ardupilot->get_header_value("ETag"));
   EXPECT_EQ(Client().Get((base + "ardupilot").c_str(), again)->status, 304);
+  EXPECT_EQ(ardupilot->get_header_value("Content-Disposition"), "attachment; filename=\"SIM00001.parm\"");
+  EXPECT_FALSE(Get(base + "json", reader_)->has_header("Content-Disposition"));
 
   httplib::Result csv = Get(base + "csv", reader_);
   ASSERT_EQ(csv->status, 200);
   EXPECT_EQ(csv->get_header_value("Content-Type"), "text/csv; charset=utf-8");
+  EXPECT_EQ(csv->get_header_value("Content-Disposition"), "attachment; filename=\"SIM00001-history.csv\"");
   std::size_t records = 0;
   for (std::size_t at = 0; (at = csv->body.find("\r\n", at)) != std::string::npos; at += 2) {
     ++records;
