@@ -17,7 +17,8 @@ namespace {
 constexpr const char* kExportUsage =
     "usage: imucal export --format px4|ardupilot|kalibr [--calibration RESULT.json]\n"
     "                     [--allan ALLAN.json] [--device ID]\n"
-    "  RESULT.json: calibrate/multipos/ratetable --json output (px4, ardupilot);\n"
+    "  RESULT.json: calibrate/multipos/ratetable --json output, or a lookup (GET\n"
+    "  .../calibration), with its thermal model and noise when it has them (px4, ardupilot);\n"
     "  ALLAN.json: allan --json output (kalibr). Writes the file to stdout.";
 
 Result<nlohmann::json> ReadJson(const std::string& path) {
@@ -69,6 +70,17 @@ int Export(int argc, char** argv) {
         return Fail("export", *path + ": no " + sensor + ".correction (not a calibration?)");
       }
       lookup[sensor] = (*cal)[sensor];
+    }
+    // A lookup's thermal model, noise and sources, or a result given a thermal model
+    // (as `imucal apply` takes it), its biases measured at calibration_temperature_c.
+    for (const char* part : {"thermal", "noise", "sources"}) {
+      if (cal->contains(part) && !(*cal)[part].is_null()) lookup[part] = (*cal)[part];
+    }
+    if (lookup.contains("thermal") && !lookup.contains("sources")) {
+      const nlohmann::json source = {{"run_id", *path}, {"kind", cal->value("kind", "?")},
+                                     {"temperature_c", cal->value("calibration_temperature_c",
+                                                                  nlohmann::json(nullptr))}};
+      lookup["sources"] = {{"accelerometer", source}, {"gyroscope", source}};
     }
   } else if (*format != ExportFormat::kKalibr) {
     return Fail("export", "--format " + *format_name + " needs --calibration RESULT.json", 2);

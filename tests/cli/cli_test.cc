@@ -430,7 +430,8 @@ TEST_F(CliTest, ThermalRecoversTheSimulatedBiasChangeAndRefusesBadInput) {
 }
 
 // A lookup with a thermal model corrects a warm-up for temperature: the gyroscope's
-// mean at the cold start and at the warm end agree once the change is removed.
+// mean at the cold start and at the warm end agree once the change is removed. The
+// export of the same lookup keeps its thermal model.
 TEST_F(CliTest, ApplyRemovesTheBiasChangeWithTemperature) {
   const std::string six = (dir_ / "six").string(), warm = (dir_ / "warm").string();
   ASSERT_EQ(Imucal("simulate --out " + six + " --unit 5 --seconds 30 --temperature-c 25").exit_code, 0);
@@ -452,6 +453,17 @@ TEST_F(CliTest, ApplyRemovesTheBiasChangeWithTemperature) {
   std::ofstream(without) << lookup.dump();
   lookup["calibration_temperature_c"] = lookup["temperature_c"];
   std::ofstream(with) << lookup.dump();
+
+  const Output px4 = Imucal("export --format px4 --calibration " + with);
+  ASSERT_EQ(px4.exit_code, 0) << px4.err;
+  EXPECT_NE(px4.out.find("\tTC_A0_X0_0\t"), std::string::npos) << px4.out;
+  EXPECT_NE(px4.out.find("\tTC_G_ENABLE\t1\t6"), std::string::npos) << px4.out;
+  const Output ardupilot = Imucal("export --format ardupilot --calibration " + with);
+  ASSERT_EQ(ardupilot.exit_code, 0) << ardupilot.err;
+  EXPECT_NE(ardupilot.out.find("INS_TCAL1_ENABLE,1"), std::string::npos) << ardupilot.out;
+  const Output unknown = Imucal("export --format px4 --calibration " + without);
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.err.find("biases were measured, and their run"), std::string::npos) << unknown.err;
 
   const Output refused = Imucal("apply --calibration " + without + " " + warm + "/warmup.txt");
   EXPECT_EQ(refused.exit_code, 1);
