@@ -234,8 +234,26 @@ struct AutopilotFormat {
   LineFormat line;
   const char* thermal_convention;  // comment before the thermal parameters
   std::string (*thermal)(const ThermalExport& t, LineFormat line);
+  // Without a thermal model: the temperatures the offsets were measured at, where
+  // the autopilot keeps them (nullptr: it does not).
+  std::string (*calibration_temperatures)(const json& lookup, LineFormat line);
   EkfNoise ekf;  // set when the lookup has an Allan run
 };
+
+// INS_ACC1_CALTEMP and INS_GYR1_CALTEMP where the sensor's run has a temperature: a
+// vehicle running ArduPilot's own temperature calibration corrects from them, and a
+// stale one leaves its error (AP_InertialSensor_tempcal: P(T) - P(CALTEMP)).
+std::string ArduPilotCalibrationTemperatures(const json& lookup, LineFormat line) {
+  std::string out;
+  for (const auto& [sensor, name] : {std::pair{"accelerometer", "INS_ACC1_CALTEMP"},
+                                     std::pair{"gyroscope", "INS_GYR1_CALTEMP"}}) {
+    const json::json_pointer at("/sources/" + std::string(sensor) + "/temperature_c");
+    if (lookup.contains(at) && lookup[at].is_number()) {
+      out += line(name, Number(lookup[at].get<double>()), false);
+    }
+  }
+  return out;
+}
 
 // The EKF's noise parameters from the lookup's Allan run, each within its published
 // range (the measured value and the range said where it is not), one skipped with
@@ -287,7 +305,11 @@ Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
   for (const auto& r : rows) {
     for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
   }
-  if (*thermal) out += f.thermal(**thermal, f.line);
+  if (*thermal) {
+    out += f.thermal(**thermal, f.line);
+  } else if (f.calibration_temperatures) {
+    out += f.calibration_temperatures(lookup, f.line);
+  }
   if (lookup.contains("noise") && lookup["noise"].is_object()) out += EkfLines(lookup, f.ekf, f.line);
   return Exported{out, "text/plain; charset=utf-8"};
 }
@@ -305,6 +327,7 @@ const AutopilotFormat kPx4 = {
     "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
     "# temperature the offsets were measured at.\n",
     Px4Thermal,
+    nullptr,
     // EKF2 (src/modules/ekf2/EKF/covariance.cpp, Ekf::predictCovariance): the angle and
     // velocity increments' variance sq(dt * noise), the biases' sq(dt * bias_p_noise),
     // dt the filter's step; ranges from src/modules/ekf2/module.yaml.
@@ -324,6 +347,7 @@ const AutopilotFormat kArduPilot = {
     "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
     "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n",
     ArduPilotThermal,
+    ArduPilotCalibrationTemperatures,
     // NavEKF3 (libraries/AP_NavEKF3/AP_NavEKF3_core.cpp, CovariancePrediction): the
     // increments' variance sq(dt * _gyrNoise), the delta-angle bias's sq(sq(dt) *
     // _gyroBiasProcessNoise) (the state is the rate bias times dt); dt the EKF step,

@@ -315,6 +315,24 @@ TEST(ExportsTest, KalibrImuYamlHasTheDocumentedKeysAndTheLargestAxis) {
             std::string::npos);
 }
 
+// Issue 23: a vehicle running ArduPilot's own temperature calibration corrects
+// from INS_ACC1_CALTEMP; the file sets it to the temperature the offsets were
+// measured at whenever their run has one, thermal model or not. PX4 has no such
+// parameter.
+TEST(ExportsTest, ArduPilotFilesSayTheTemperatureTheOffsetsWereMeasuredAt) {
+  json l = SampleLookup();
+  l["sources"] = {{"accelerometer", {{"run_id", "7"}, {"kind", "six_position"}, {"temperature_c", 24.5}}},
+                  {"gyroscope", {{"run_id", "8"}, {"kind", "rate_table"}, {"temperature_c", 26.25}}}};
+  const std::map<std::string, double> p = Parameters(ExportLookup(l, ExportFormat::kArduPilot)->body, ',');
+  EXPECT_EQ(p.at("INS_ACC1_CALTEMP"), 24.5);
+  EXPECT_EQ(p.at("INS_GYR1_CALTEMP"), 26.25);
+  EXPECT_EQ(ExportLookup(l, ExportFormat::kPx4)->body.find("CALTEMP"), std::string::npos);
+  l["sources"]["gyroscope"]["temperature_c"] = nullptr;  // its files had no Temperature column
+  const std::map<std::string, double> some = Parameters(ExportLookup(l, ExportFormat::kArduPilot)->body, ',');
+  EXPECT_EQ(some.count("INS_ACC1_CALTEMP"), 1u);
+  EXPECT_EQ(some.count("INS_GYR1_CALTEMP"), 0u);
+}
+
 // The filters' own process noise, transcribed: PX4's Ekf::predictCovariance
 // (src/modules/ekf2/EKF/covariance.cpp) adds sq(dt * EKF2_GYR_NOISE) to an angle
 // increment's variance and sq(dt * EKF2_GYR_B_NOISE) to the rate bias's (likewise
