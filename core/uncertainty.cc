@@ -380,24 +380,6 @@ void Combine(UncertaintyBudget* b) {
   if (g.misalignment) *g.misalignment = g.misalignment->cwiseSqrt();
 }
 
-// The full model's change when each step's gyroscope means move by `move(step)`
-// (zero for a step the move leaves alone), as absolute values.
-Result<GyroUncertainty> Refit(std::vector<RateStep> steps, const RateTableOptions& options,
-                              const RateTableCalibration::Full& full,
-                              const std::function<Eigen::Vector3d(const RateStep&)>& move) {
-  for (RateStep& s : steps) {
-    const Eigen::Vector3d d = move(s);
-    for (int j = 0; j < 3; ++j) s.summary.channels[3 + j].mean += d[j];
-  }
-  Result<RateTableCalibration> moved = CalibrateRateTable(steps, options);
-  if (!moved.ok()) return moved.status();
-  if (!moved->full) return Status::Internal("the refit of the moved steps has no full model");
-  const RateTableCalibration::Full& f = *moved->full;
-  return GyroUncertainty{(f.bias - full.bias).cwiseAbs(),
-                         Eigen::Vector3d((f.scale_factor - full.scale_factor).cwiseAbs()),
-                         Eigen::Matrix3d((f.misalignment - full.misalignment).cwiseAbs())};
-}
-
 // How the full model's row j (the fit of gyroscope channel j, independent of the
 // others) answers a move of each turning step's mean on that channel: by refitting
 // with one step moved at a time (the fit is linear in the means). For channel j,
@@ -444,6 +426,34 @@ Result<StepSensitivity> Sensitivities(const std::vector<RateStep>& steps,
     }
   }
   return out;
+}
+
+// Row j's parameter k of the sensitivities' order (0 the bias, 1 + i the entry
+// M(j, i), the scale factor at i = j) in `g`, which has all three members.
+double& ParameterOf(GyroUncertainty& g, int j, int k) {
+  if (k == 0) return g.bias[j];
+  return k - 1 == j ? (*g.scale_factor)[j] : (*g.misalignment)(j, k - 1);
+}
+
+GyroUncertainty NoUncertainty() {
+  return {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+}
+
+// The full model's change, as absolute values, when each turning step's gyroscope
+// means move by `move(step)` (the fit is linear in them).
+GyroUncertainty Propagate(const std::vector<RateStep>& steps, const StepSensitivity& sens,
+                          const std::function<Eigen::Vector3d(const RateStep&)>& move) {
+  const Eigen::Index n = static_cast<Eigen::Index>(sens.turning.size());
+  std::vector<Eigen::Vector3d> moves;
+  for (std::size_t r : sens.turning) moves.push_back(move(steps[r]));
+  GyroUncertainty g = NoUncertainty();
+  for (int j = 0; j < 3; ++j) {
+    Eigen::VectorXd m(n);
+    for (Eigen::Index q = 0; q < n; ++q) m[q] = moves[static_cast<std::size_t>(q)][j];
+    const Eigen::VectorXd change = sens.params[j] * m;
+    for (int k = 0; k < 4; ++k) ParameterOf(g, j, k) = std::abs(change[k]);
+  }
+  return g;
 }
 
 // Each turning step's standard error on gyroscope channel j, or the refusal.
@@ -557,7 +567,7 @@ UncertaintyContribution StepDrift(const StepSensitivity& sens, const StepWalk& w
   UncertaintyContribution c;
   c.source = "in_run_drift";
   c.basis = walk.basis;
-  c.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  c.gyroscope = NoUncertainty();
   if (!walk.covariance) {
     c.evaluated = false;
     return c;
@@ -567,14 +577,9 @@ UncertaintyContribution StepDrift(const StepSensitivity& sens, const StepWalk& w
     const auto sd = [&](const Eigen::VectorXd& s) {
       return std::sqrt(walk.k2[j] * s.dot(*walk.covariance * s));
     };
-    c.gyroscope.bias[j] = sd(sens.params[j].row(0).transpose() - truth);
-    for (int i = 0; i < 3; ++i) {
-      const double u = sd(sens.params[j].row(1 + i).transpose());
-      if (i == j) {
-        (*c.gyroscope.scale_factor)[j] = u;
-      } else {
-        (*c.gyroscope.misalignment)(j, i) = u;
-      }
+    for (int k = 0; k < 4; ++k) {
+      ParameterOf(c.gyroscope, j, k) =
+          sd(sens.params[j].row(k).transpose() - (k == 0 ? truth : Eigen::VectorXd::Zero(truth.size())));
     }
   }
   return c;
@@ -586,47 +591,42 @@ Eigen::Matrix3d IPlusM(const RateTableCalibration::Full& full) {
   return k;
 }
 
-Result<UncertaintyContribution> ReferenceRate(const std::vector<RateStep>& steps,
-                                              const RateTableOptions& options,
-                                              const RateTableCalibration& cal,
-                                              const UncertaintyInputs& in) {
+UncertaintyContribution ReferenceRate(const std::vector<RateStep>& steps,
+                                      const StepSensitivity& sens, const RateTableCalibration& cal,
+                                      const UncertaintyInputs& in) {
   const Eigen::Matrix3d k = IPlusM(*cal.full);
   const double u = in.reference_rate_ppm * 1e-6;
-  Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+  const GyroUncertainty g = Propagate(steps, sens, [&](const RateStep& s) {
     return Eigen::Vector3d(k.col(s.axis.axis) * s.axis.sign * s.rate_rad_s * u);
   });
-  if (!g.ok()) return g.status();
   return UncertaintyContribution{
       "reference_rate",
       Format("the table's rates, relative standard uncertainty %.3g ppm, one error common to "
              "every step",
              in.reference_rate_ppm),
-      true, std::nullopt, *g};
+      true, std::nullopt, g};
 }
 
 // Each mounting (the steps with one axis up) tilts on its own, about each of the
 // two axes perpendicular to the table's: independent contributions, summed in
 // quadrature.
-Result<UncertaintyContribution> Mounting(const std::vector<RateStep>& steps,
-                                         const RateTableOptions& options,
-                                         const RateTableCalibration& cal,
-                                         const UncertaintyInputs& in) {
+UncertaintyContribution Mounting(const std::vector<RateStep>& steps, const StepSensitivity& sens,
+                                 const RateTableCalibration& cal, const UncertaintyInputs& in) {
   const Eigen::Matrix3d k = IPlusM(*cal.full);
   const double theta = in.fixture_deg * kRadPerDeg;
   const double up_rate = cal.earth_rate_up_rad_s;
-  GyroUncertainty var{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  GyroUncertainty var = NoUncertainty();
   for (int index = 0; index < 6; ++index) {
     const Orientation mounting = Orientation::FromIndex(index);
     for (int a = 0; a < 3; ++a) {
       if (a == mounting.axis) continue;
-      Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+      const GyroUncertainty g = Propagate(steps, sens, [&](const RateStep& s) {
         if (s.axis != mounting) return Eigen::Vector3d(Eigen::Vector3d::Zero());
         return Eigen::Vector3d(k.col(a) * s.axis.sign * (s.rate_rad_s + up_rate) * theta);
       });
-      if (!g.ok()) return g.status();
-      var.bias += g->bias.cwiseAbs2();
-      *var.scale_factor += g->scale_factor->cwiseAbs2();
-      *var.misalignment += g->misalignment->cwiseAbs2();
+      var.bias += g.bias.cwiseAbs2();
+      *var.scale_factor += g.scale_factor->cwiseAbs2();
+      *var.misalignment += g.misalignment->cwiseAbs2();
     }
   }
   return UncertaintyContribution{
@@ -641,10 +641,8 @@ Result<UncertaintyContribution> Mounting(const std::vector<RateStep>& steps,
 
 // A bias coefficient bounded by ±c per axis (rectangular, u = c/√3) moves each
 // step by k (T_r − T̄): one unknown per axis, each axis's row of the fit its own.
-Result<UncertaintyContribution> StepTemperature(const std::vector<RateStep>& steps,
-                                                const RateTableOptions& options,
-                                                const RateTableCalibration& cal,
-                                                const UncertaintyInputs& in) {
+UncertaintyContribution StepTemperature(const std::vector<RateStep>& steps,
+                                        const StepSensitivity& sens, const UncertaintyInputs& in) {
   UncertaintyContribution c;
   c.source = "temperature";
   double mean = 0, low = 0, high = 0;
@@ -667,14 +665,12 @@ Result<UncertaintyContribution> StepTemperature(const std::vector<RateStep>& ste
     return c;
   }
   const double k = *in.gyro_bias_tempco_rad_s_per_c / std::sqrt(3.0);
-  Result<GyroUncertainty> g = Refit(steps, options, *cal.full, [&](const RateStep& s) {
+  c.gyroscope = Propagate(steps, sens, [&](const RateStep& s) {
     return Eigen::Vector3d(Eigen::Vector3d::Constant(k * (*s.summary.temperature_c - mean)));
   });
-  if (!g.ok()) return g.status();
   c.basis = Format("steps span %.3g degC about their %.4g degC; bias coefficient within "
                    "+-%.3g rad/s/degC",
                    high - low, mean, *in.gyro_bias_tempco_rad_s_per_c);
-  c.gyroscope = *g;
   return c;
 }
 
@@ -730,20 +726,15 @@ Result<UncertaintyBudget> RateTableUncertainty(const std::vector<RateStep>& step
   }
   if (Status s = in.Check(); !s.ok()) return s;
   UncertaintyBudget b;
-  b.gyroscope = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()};
+  b.gyroscope = NoUncertainty();
   Result<StepSensitivity> sens = Sensitivities(steps, options, cal);
   if (!sens.ok()) return sens.status();
   Result<StepWalk> walk = WalkOfSteps(steps, cal, *sens);
   if (!walk.ok()) return walk.status();
   Result<UncertaintyContribution> noise = StepNoise(steps, cal, *sens, *walk);
   if (!noise.ok()) return noise.status();
-  Result<UncertaintyContribution> reference = ReferenceRate(steps, options, cal, in);
-  if (!reference.ok()) return reference.status();
-  Result<UncertaintyContribution> mounting = Mounting(steps, options, cal, in);
-  if (!mounting.ok()) return mounting.status();
-  Result<UncertaintyContribution> temperature = StepTemperature(steps, options, cal, in);
-  if (!temperature.ok()) return temperature.status();
-  b.contributions = {*noise, *reference, *mounting, *temperature, StepDrift(*sens, *walk)};
+  b.contributions = {*noise, ReferenceRate(steps, *sens, cal, in), Mounting(steps, *sens, cal, in),
+                     StepTemperature(steps, *sens, in), StepDrift(*sens, *walk)};
   Combine(&b);
   return b;
 }
