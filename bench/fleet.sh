@@ -3,9 +3,10 @@
 # with two six-position runs each (uploaded as pose summaries to a fresh imucald on
 # loopback): the first answer (composed from the store) and the next ones (kept
 # while the store does not change), whole request with curl, as a browser asks
-# (Accept-Encoding: gzip, deflate, br). Then, after one more upload (a change),
-# four dashboards loading it at once, and four filtered lists that match nothing
-# (?status=failed&limit=100) at once; imucald's RSS after each.
+# (Accept-Encoding: gzip, deflate, br); the first after imucald is restarted.
+# Then, after one more upload (a change), four dashboards loading it at once, and
+# four filtered lists that match nothing (?status=failed&limit=100) at once;
+# imucald's RSS after each.
 # Usage: bench/fleet.sh [BUILD_DIR] [DEVICES]
 set -euo pipefail
 build=${1:-build}
@@ -43,6 +44,12 @@ for n in 1 2 3 4 5; do
   curl -s -o /dev/null -H "Authorization: Bearer $key" -H "Accept-Encoding: gzip, deflate, br" \
     -w "  request $n: %{time_total} s, %{size_download} bytes (gzip)\n" "http://127.0.0.1:$port/v1/fleet"
 done
+kill "$pid"; wait "$pid" 2>/dev/null || true
+"$imucald" serve --db "$work/fleet.db" --listen "127.0.0.1:$port" 2>>"$work/log" &
+pid=$!
+for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
+curl -s -o /dev/null -H "Authorization: Bearer $key" -H "Accept-Encoding: gzip, deflate, br" \
+  -w "  the first after a restart: %{time_total} s\n" "http://127.0.0.1:$port/v1/fleet"
 change() {  # one more device: the store's version moves on
   /usr/bin/python3 - "$key" "$port" "$1" <<'PY'
 import json, sys, urllib.request

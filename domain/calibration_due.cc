@@ -23,13 +23,12 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   CalibrationDue due;
   Result<std::optional<StoredRun>> current = store.CurrentRun(device.serial, Kind());
   if (!current.ok()) return current.status();
-  const std::shared_ptr<const RunDigest> current_digest =
-      *current ? DigestOf(**current) : std::make_shared<const RunDigest>();
+  const RunDigest current_digest = *current ? DigestOf(**current) : RunDigest();
   if (*current && (*current)->released) {
     due.calibrated_at_unix_s = (*current)->recorded_at_unix_s;
   }
   Result<std::optional<EffectiveProfile>> profile =
-      DeviceProfile(store, device.serial, current_digest->product_code);
+      DeviceProfile(store, device.serial, current_digest.product_code);
   if (!profile.ok()) return profile.status();
   if (*profile) due.interval_days = (*profile)->profile.calibration_interval_days;
   if (due.calibrated_at_unix_s && due.interval_days) {
@@ -37,8 +36,8 @@ Result<CalibrationDue> DeviceDue(Store& store, const DeviceRecord& device) {
   }
   Result<std::optional<StoredRun>> latest = store.LatestRun(device.serial, Kind());
   if (!latest.ok()) return latest.status();
-  due.failed = (*latest && !(*latest)->released && DigestOf(**latest)->as_found_failed) ||
-               current_digest->as_left_failed;
+  due.failed = (*latest && !(*latest)->released && DigestOf(**latest).as_found_failed) ||
+               current_digest.as_left_failed;
   return due;
 }
 

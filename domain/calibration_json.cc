@@ -279,6 +279,13 @@ Result<RunParameters> RunParametersFromJson(const json& doc, const std::string& 
   return run;
 }
 
+json RunParametersJson(const RunParameters& run) {
+  return {{"accelerometer",
+           {{"bias", Vec(run.accel_bias)}, {"scale_factor", Vec(run.accel_scale_factor)}}},
+          {"gyroscope", {{"bias", Vec(run.gyro_bias)}, {"scale_factor", Vec(run.gyro_scale_factor)}}},
+          {"temperature_c", Opt(run.temperature_c)}};
+}
+
 Result<SensorCorrections> CorrectionsFromJson(const json& doc, const std::string& source) {
   if (!doc.is_object()) return Status::InvalidInput(source + ": not a JSON object");
   Result<Correction> accel = ReadCorrection(doc, "accelerometer", source);

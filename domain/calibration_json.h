@@ -33,6 +33,9 @@ nlohmann::json ToJson(const RunToRun& drift);
 // when present). `source` names the document in error messages.
 Result<RunParameters> RunParametersFromJson(const nlohmann::json& calibration,
                                             const std::string& source);
+// The parameters in the shape RunParametersFromJson reads (without run_id and
+// recorded_at): {accelerometer {bias, scale_factor}, gyroscope {...}, temperature_c}.
+nlohmann::json RunParametersJson(const RunParameters& run);
 
 struct SensorCorrections {
   Correction accel;

@@ -50,7 +50,7 @@ Result<Compared> CompareRuns(Store& store, const std::string& serial) {
   Compared c;
   c.runs = calibrating->size();
   for (const auto& [kind, r] : *calibrating) {
-    std::optional<RunParameters> p = DigestOf(r)->drift;
+    std::optional<RunParameters> p = DigestOf(r).drift;
     if (!p) {
       c.skipped.push_back(std::to_string(r.run_id));
       continue;

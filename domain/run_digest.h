@@ -1,15 +1,15 @@
-// What a device's row in the fleet (its due date and status, its drift flags)
-// reads of a stored run, typed. A run's document never changes once stored, so
-// its digest is parsed once and kept, by run id and content hash: at most
-// kDigestRuns of them (a few hundred bytes each), the one put longest ago dropped
-// first. The fleet of 1000 devices is then composed without parsing a document
-// again after a change.
+// What a device's row in the fleet (its due date and status, its drift flags) and
+// the drift route read of a stored run, typed. It is made from the calibration
+// document when the run is stored and kept beside it (calibrations.digest,
+// migration 0007), so reading it parses a few hundred bytes, not the document.
+// Runs stored before that migration get theirs when a store is opened.
 #pragma once
 
-#include <cstddef>
-#include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
 
 #include "core/run_to_run.h"
 #include "domain/store.h"
@@ -22,8 +22,15 @@ struct RunDigest {
   std::optional<RunParameters> drift;  // its kind's DriftParameters (run id and time unset)
 };
 
-inline constexpr std::size_t kDigestRuns = 65536;
+// The stored digest of a run of `kind` whose calibration document is `document`.
+std::string DigestJson(std::string_view kind, const nlohmann::json& document);
 
-std::shared_ptr<const RunDigest> DigestOf(const StoredRun& run);
+// The run's digest, read from the stored one; from its document when it has none
+// (stored by an older imucald since this store was opened).
+RunDigest DigestOf(const StoredRun& run);
+
+// Stores the digest of every run that has none, a page at a time: the data part
+// of migration 0007, which SQL cannot compute.
+Status FillDigests(Store& store);
 
 }  // namespace imucal

@@ -55,6 +55,7 @@ struct NewRun {
   std::string operator_name, rig, notes;
   std::string inputs_json;       // the options and files the calibration used
   std::string calibration_json;  // the calibration object (DESIGN.md)
+  std::optional<std::string> digest_json;  // what summaries read of it (domain/run_digest.h)
   std::vector<PositionRecord> positions;
   std::vector<RawFile> raw_files;
   std::string actor;  // key id, for the audit
@@ -79,6 +80,7 @@ struct StoredRun {
   std::optional<CertificateRecord> certificate;
   std::string operator_name, rig, notes;
   std::string inputs_json, calibration_json;
+  std::optional<std::string> digest_json;  // none for a run stored before migration 0007
 };
 
 struct DeviceRecord {
@@ -185,6 +187,11 @@ class Store : public KeyStore {
                                                  const std::string& actor) = 0;
   // Every version of the subject's profile, newest first; empty when it has none.
   virtual Result<std::vector<ProfileVersion>> ProfileVersions(const std::string& subject) = 0;
+
+  // Runs without a digest (stored before migration 0007), at most `limit`, and
+  // the digest to store for one of them: what FillDigests (domain/run_digest.h) uses.
+  virtual Result<std::vector<StoredRun>> RunsWithoutDigest(int limit) = 0;
+  virtual Status SetDigest(std::int64_t run_id, const std::string& digest_json) = 0;
 
   // Marks the run rejected (kept, never deleted); a released run stops being served.
   virtual Status Reject(const std::string& device, std::int64_t run_id,

@@ -8,6 +8,7 @@
 #include "core/units.h"
 #include "core/xsens_reader.h"
 #include "domain/rfc3339.h"
+#include "domain/run_digest.h"
 #include "http/edge_status.h"
 #include "http/paging.h"
 #include "http/routes.h"
@@ -138,6 +139,7 @@ Reply Upload(ApiContext& c, const Call& call) {
   stored.notes = request.fields.Text("notes").value_or("");
   stored.inputs_json = Dump(computed->inputs);
   stored.calibration_json = Dump(run.document);
+  stored.digest_json = DigestJson(stored.kind, run.document);
   stored.positions = run.positions;
   stored.raw_files = std::move(request.files);
   stored.actor = call.actor;

@@ -13,7 +13,8 @@ struct StoreSettings {
   int connections = 4;  // pooled connections
 };
 
-// Opens (creating an SQLite file when missing) and migrates. Errors name the
+// Opens (creating an SQLite file when missing), migrates, and fills the digests
+// of runs stored before they were kept (domain/run_digest.h). Errors name the
 // database and say why.
 Result<std::unique_ptr<Store>> OpenStore(const std::string& db, const StoreSettings& settings);
 

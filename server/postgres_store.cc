@@ -194,6 +194,7 @@ std::vector<StoredRun> ReadRuns(const PGresult* r) {
     if (!IsNull(r, i, 15)) {
       run.certificate = CertificateRecord{Int(r, i, 15), Double(r, i, 16), Text(r, i, 17)};
     }
+    if (!IsNull(r, i, 18)) run.digest_json = Text(r, i, 18);
     runs.push_back(std::move(run));
   }
   return runs;
@@ -493,8 +494,10 @@ Result<Store::Inserted> PostgresStore::InsertRun(const NewRun& run) {
     if (!inserted.ok()) return inserted.status();
     if (PQntuples(inserted->get()) == 0) return existing();  // rolled back: nothing written
     run_id = Int(inserted->get(), 0, 0);
-    if (Status s = ExecStatus(conn, "INSERT INTO calibrations (run_id, document) VALUES ($1, $2)",
-                              Params().Add(run_id).Add(run.calibration_json), "store the calibration");
+    if (Status s = ExecStatus(conn,
+                              "INSERT INTO calibrations (run_id, document, digest) VALUES ($1, $2, $3)",
+                              Params().Add(run_id).Add(run.calibration_json).Add(run.digest_json),
+                              "store the calibration");
         !s.ok()) {
       return s;
     }
@@ -540,6 +543,22 @@ Result<std::optional<StoredRun>> PostgresStore::GetRun(const std::string& device
   if (!c.ok()) return c.status();
   return OneRun(c->get(), RunQuery("WHERE r.device = $1 AND r.run_id = $2"),
                 Params().Add(device).Add(run_id), "read a run");
+}
+
+Result<std::vector<StoredRun>> PostgresStore::RunsWithoutDigest(int limit) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  Result<ResultPtr> r = Exec(c->get(), RunQuery("WHERE c.digest IS NULL ORDER BY r.run_id LIMIT $1").c_str(),
+                             Params().Add(std::int64_t{limit}), "read runs without a digest");
+  if (!r.ok()) return r.status();
+  return ReadRuns(r->get());
+}
+
+Status PostgresStore::SetDigest(std::int64_t run_id, const std::string& digest_json) {
+  Result<Connection> c = Acquire();
+  if (!c.ok()) return c.status();
+  return ExecStatus(c->get(), "UPDATE calibrations SET digest = $1 WHERE run_id = $2",
+                    Params().Add(digest_json).Add(run_id), "store a run's digest");
 }
 
 Result<std::vector<StoredRun>> PostgresStore::ListRuns(const std::string& device, int limit,

@@ -17,7 +17,7 @@ inline std::string RunQuery(std::string_view where_and_order) {
       "SELECT r.run_id, r.device, r.kind, r.mode, r.content_sha256, r.recorded_at, "
       "r.uploaded_at, r.status, r.reject_reason, r.operator, r.rig, r.notes, r.inputs, "
       "c.document, EXISTS (SELECT 1 FROM releases x WHERE x.run_id = r.run_id), k.number, "
-      "k.issued_at, k.released_by "
+      "k.issued_at, k.released_by, c.digest "
       "FROM runs r JOIN calibrations c ON c.run_id = r.run_id "
       "LEFT JOIN certificates k ON k.run_id = r.run_id ";
   q.append(where_and_order);

@@ -150,6 +150,7 @@ StoredRun ReadRun(const Statement& s) {
   r.calibration_json = s.Text(13);
   r.released = s.Int(14) != 0;
   if (!s.IsNull(15)) r.certificate = CertificateRecord{s.Int(15), s.Double(16), s.Text(17)};
+  if (!s.IsNull(18)) r.digest_json = s.Text(18);
   return r;
 }
 
@@ -390,8 +391,8 @@ Result<Store::Inserted> SqliteStore::InsertRun(const NewRun& run) {
       .Bind(8, run.rig).Bind(9, run.notes).Bind(10, run.inputs_json);
   if (insert.Step() != SQLITE_DONE) return insert.status("store the run");
   const std::int64_t run_id = sqlite3_last_insert_rowid(db);
-  Statement calibration(db, "INSERT INTO calibrations (run_id, document) VALUES (?, ?)");
-  calibration.Bind(1, run_id).Bind(2, run.calibration_json);
+  Statement calibration(db, "INSERT INTO calibrations (run_id, document, digest) VALUES (?, ?, ?)");
+  calibration.Bind(1, run_id).Bind(2, run.calibration_json).Bind(3, run.digest_json);
   if (calibration.Step() != SQLITE_DONE) return calibration.status("store the calibration");
   for (const PositionRecord& p : run.positions) {
     Statement s(db, "INSERT INTO positions (run_id, position, file, orientation, samples, "
@@ -428,6 +429,22 @@ Result<std::optional<StoredRun>> SqliteStore::GetRun(const std::string& device,
   Statement s(c.get(), RunQuery("WHERE r.device = ? AND r.run_id = ?").c_str());
   s.Bind(1, device).Bind(2, run_id);
   return ReadOptionalRun(s, "read a run");
+}
+
+Result<std::vector<StoredRun>> SqliteStore::RunsWithoutDigest(int limit) {
+  Connection c = Acquire();
+  Statement s(c.get(), RunQuery("WHERE c.digest IS NULL ORDER BY r.run_id LIMIT ?").c_str());
+  s.Bind(1, std::int64_t{limit});
+  return ReadRuns(s, "read runs without a digest");
+}
+
+Status SqliteStore::SetDigest(std::int64_t run_id, const std::string& digest_json) {
+  Result<std::unique_lock<std::mutex>> writer = LockForWrite();
+  if (!writer.ok()) return writer.status();
+  Connection c = Acquire();
+  Statement s(c.get(), "UPDATE calibrations SET digest = ? WHERE run_id = ?");
+  s.Bind(1, digest_json).Bind(2, run_id);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : s.status("store a run's digest");
 }
 
 Result<std::vector<StoredRun>> SqliteStore::ListRuns(const std::string& device, int limit,

@@ -56,6 +56,8 @@ class SqliteStore : public Store, public TableRows {
   Result<std::int64_t> AddProfileVersion(const std::string& subject, const std::string& document_json,
                                          const std::string& actor) override;
   Result<std::vector<ProfileVersion>> ProfileVersions(const std::string& subject) override;
+  Result<std::vector<StoredRun>> RunsWithoutDigest(int limit) override;
+  Status SetDigest(std::int64_t run_id, const std::string& digest_json) override;
   Status Reject(const std::string& device, std::int64_t run_id, const std::string& reason,
                 const std::string& actor) override;
   Result<bool> ReadRawFile(const std::string& device, std::int64_t run_id,

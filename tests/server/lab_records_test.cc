@@ -267,6 +267,19 @@ TEST_F(LabRecordsTest, TheFleetIsReadOncePerChangeHoweverManyAsk) {
     for (std::thread& t : clients) t.join();
     return answers;
   };
+  // A PostgreSQL replica learns of its own write twice: at once, and by the write's
+  // notification, which may come after the upload's answer. Counting starts once
+  // the store's version has held still for 0.2 s.
+  const auto settle = [&] {
+    Result<std::int64_t> last = service_->store().ChangeVersion();
+    for (int i = 0; i < 50; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      Result<std::int64_t> now = service_->store().ChangeVersion();
+      if (now.ok() && last.ok() && *now == *last) return;
+      last = now;
+    }
+  };
+  settle();
   const int before = reads();
   for (const json& answer : ask_together()) {
     EXPECT_EQ(answer["devices"].size(), 12u) << answer.dump().substr(0, 200);
@@ -275,8 +288,47 @@ TEST_F(LabRecordsTest, TheFleetIsReadOncePerChangeHoweverManyAsk) {
   ask_together();
   EXPECT_EQ(reads(), before + 1);  // nothing changed: nothing read
   ASSERT_NO_FATAL_FAILURE(upload("FLEET-99"));
+  settle();
   for (const json& answer : ask_together()) EXPECT_EQ(answer["devices"].size(), 13u);
   EXPECT_EQ(reads(), before + 2);
+}
+
+// A database written by the main before digests were kept (schema 6: no
+// calibrations.digest) is migrated, its runs given their digests, and the fleet,
+// a device and its drift read the same as they did before.
+TEST_F(LabRecordsTest, RunsStoredBeforeDigestsReadTheSameAfterTheMigration) {
+  ASSERT_EQ(PostJson("/v1/models/MTi-630/profile", kModelProfile, admin_)->status, 201);
+  ImuErrorModel imu = RandomErrorModel(ImuGrade::kMems, 80);
+  ASSERT_NO_FATAL_FAILURE(Release(UploadOk("DIG-FAIL", Exports(imu, 81, "DIG-FAIL"), "2026-01-10T00:00:00Z")));
+  UploadOk("DIG-FAIL", Exports(imu, 82, "DIG-FAIL"), "2026-03-10T00:00:00Z");
+  imu.accel_bias_m_s2.x() += 0.03;  // out of the profile's tolerance and of drift's
+  UploadOk("DIG-FAIL", Exports(imu, 83, "DIG-FAIL"), "2026-07-10T00:00:00Z");
+  UploadOk("DIG-NEW", Exports(imu, 84, "DIG-NEW", "OTHER-1"), "2026-07-10T00:00:00Z");
+  const auto read = [&] {
+    return std::vector<json>{Json(Get("/v1/fleet", reader_)), Json(Get("/v1/devices/DIG-FAIL", reader_)),
+                             Json(Get("/v1/devices/DIG-FAIL/drift", reader_)),
+                             Json(Get("/v1/devices?status=failed", reader_))};
+  };
+  const std::vector<json> before = read();
+  ASSERT_EQ(before[0]["count"], 2) << before[0].dump();
+  EXPECT_EQ(before[1]["calibration_status"], "failed") << before[1].dump();
+  ASSERT_EQ(before[0]["devices"][0]["serial"], "DIG-FAIL");
+  EXPECT_GT(before[0]["devices"][0]["flags"].get<int>(), 0) << before[0].dump();
+  ASSERT_EQ(before[2]["runs"].size(), 3u) << before[2].dump();
+
+  StopService();
+  const std::string base = TestPostgresUri();
+  const std::string undo = base.empty()
+      ? "sqlite3 " + db_path_ + " 'ALTER TABLE calibrations DROP COLUMN digest; PRAGMA user_version = 6;'"
+      : "psql '" + db_path_ + "' -qX -v ON_ERROR_STOP=1 -c 'ALTER TABLE calibrations DROP COLUMN digest' "
+        "-c 'UPDATE schema_migrations SET version = 6' >/dev/null";
+  Output(undo);
+  ASSERT_NO_FATAL_FAILURE(StartService());
+  Result<std::vector<StoredRun>> without = service_->store().RunsWithoutDigest(10);
+  ASSERT_TRUE(without.ok()) << without.status().message();
+  EXPECT_TRUE(without->empty()) << without->size() << " runs left without a digest";
+  const std::vector<json> after = read();
+  for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(after[i], before[i]) << i;
 }
 
 // Every value the certificate states, as the run's JSON holds it, printed the

@@ -74,7 +74,7 @@ TEST_F(MigrationTest, AVersionOneDatabaseIsMigratedForwardWithItsData) {
   Result<std::optional<std::string>> kept = (*store)->KeptCertificate(1, CertificateForm::kPdf);
   ASSERT_TRUE(kept.ok()) << kept.status().message();
   EXPECT_FALSE(kept->has_value());
-  EXPECT_EQ(SqliteStore::SchemaVersion(), 6);
+  EXPECT_EQ(SqliteStore::SchemaVersion(), 7);
 }
 
 std::string Migration(const std::string& engine, const std::string& name) {
@@ -140,7 +140,7 @@ TEST_F(MigrationTest, ADatabaseNewerThanTheBinaryIsRefused) {
   Result<std::unique_ptr<SqliteStore>> store = SqliteStore::Open({db_, 1, 1000});
   ASSERT_FALSE(store.ok());
   EXPECT_NE(store.status().message().find("the database has schema version 99, newer than this "
-                                          "imucald knows (6)"),
+                                          "imucald knows (7)"),
             std::string::npos)
       << store.status().message();
 }

@@ -1,0 +1,5 @@
+-- What summaries over many runs (the fleet, drift) read of a calibration document:
+-- its product code, verdicts and drift parameters (domain/run_digest.h), a few
+-- hundred bytes beside the document's kilobytes. Runs stored before this get theirs
+-- when imucald next opens the store (FillDigests): SQL cannot compute them.
+ALTER TABLE calibrations ADD COLUMN digest TEXT;
