@@ -165,9 +165,10 @@ std::string Report(const RecordingAllan& allan) {
         continue;
       }
       const double k = u.to_datasheet;
-      Add(&out, "  %-20s %.4g %s (68%%: %.4g-%.4g) = %.4g %s, read at tau %.4g s\n", kTerms[t],
+      const char* where = t == 2 ? "fitted, dominant from tau" : "read at tau";
+      Add(&out, "  %-20s %.4g %s (68%%: %.4g-%.4g) = %.4g %s, %s %.4g s\n", kTerms[t],
           terms[t]->value * k, u.datasheet, terms[t]->low * k, terms[t]->high * k,
-          terms[t]->value, u.si, terms[t]->tau_s);
+          terms[t]->value, u.si, where, terms[t]->tau_s);
     }
     out += "  tau s        adev          68% interval              edf  noise\n";
     for (const AllanPoint& p : a.points) {

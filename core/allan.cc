@@ -27,6 +27,9 @@ constexpr double kMinReadableEdf = 4;
 // σ²(τ) = a/τ + b + c·τ, the white, flicker and random-walk FM parts.
 struct NoiseModel {
   Eigen::Vector3d coefficients = Eigen::Vector3d::Zero();  // a, b, c
+  // Of the coefficients fitted (zero for those left out), as if the points'
+  // variances were independent: (AᵀWA)⁻¹.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   Eigen::Vector3d Parts(double tau_s) const {
     return {coefficients[0] / tau_s, coefficients[1], coefficients[2] * tau_s};
   }
@@ -59,7 +62,14 @@ NoiseModel FitNoiseModel(const std::vector<AllanPoint>& points,
     if (residual < best_residual) {
       best_residual = residual;
       best.coefficients.setZero();
-      for (std::size_t j = 0; j < terms.size(); ++j) best.coefficients[terms[j]] = x[static_cast<int>(j)];
+      best.covariance.setZero();
+      const Eigen::MatrixXd inverse = (a.transpose() * a).inverse();
+      for (std::size_t j = 0; j < terms.size(); ++j) {
+        best.coefficients[terms[j]] = x[static_cast<int>(j)];
+        for (std::size_t l = 0; l < terms.size(); ++l) {
+          best.covariance(terms[j], terms[l]) = inverse(static_cast<int>(j), static_cast<int>(l));
+        }
+      }
     }
   }
   return best;
@@ -102,15 +112,24 @@ NoiseTerm ReadTerm(const AllanPoint& p, double scale) {
   return term;
 }
 
-// K from a point of the random-walk part, less the model's other parts.
-NoiseTerm ReadWalk(const AllanPoint& p, double other_variance) {
-  const auto k = [&](double deviation) {
-    return std::sqrt(3 * std::max(0.0, deviation * deviation - other_variance) / p.tau_s);
-  };
-  NoiseTerm term = ReadTerm(p, 1);
-  term.value = k(p.deviation);
-  term.low = k(p.low);
-  term.high = k(p.high);
+// K from the fitted model's random-walk part, σ² = c·τ with c = K²/3, and its
+// interval from c ± its standard error. The fit counts every point as independent,
+// but overlapping estimates a few cluster sizes apart share most of their
+// differences: at AllanClusterSizes' ten points a decade its covariance is scaled
+// by ten, about one independent point a decade. Over 120 simulated recordings the
+// errors so standardised have an RMS of 0.9 to 1.0 (AllanTest). `at`: the point
+// the part dominates with the most degrees of freedom.
+NoiseTerm FittedWalk(const NoiseModel& model, const AllanPoint& at) {
+  constexpr double kPointsPerDecade = 10;
+  const auto k = [](double c) { return std::sqrt(3 * std::max(0.0, c)); };
+  const double c = model.coefficients[2];
+  const double se = std::sqrt(model.covariance(2, 2) * kPointsPerDecade);
+  NoiseTerm term;
+  term.resolved = true;
+  term.value = k(c);
+  term.low = k(c - se);
+  term.high = k(c + se);
+  term.tau_s = at.tau_s;
   return term;
 }
 
@@ -323,7 +342,7 @@ Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
             : Unresolved("no part of the curve follows the -1/2 slope of white noise; the "
                          "shortest cluster time is " + text::Format("%g s", tau0_s));
   out.rate_random_walk =
-      walk ? ReadWalk(*walk, model.Parts(walk->tau_s)[0] + model.Parts(walk->tau_s)[1])
+      walk ? FittedWalk(model, *walk)
            : Unresolved(text::Format(
                  "the recording (%.0f s) is too short for the +1/2 slope of rate random walk "
                  "to show: the curve reaches %g s without it; record several times longer",

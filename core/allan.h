@@ -63,8 +63,8 @@ struct AllanPoint {
 struct NoiseTerm {
   bool resolved = false;
   double value = 0;
-  double low = 0, high = 0;  // 68.27 % interval: that of the point it was read from
-  double tau_s = 0;          // the point of the curve it was read from
+  double low = 0, high = 0;  // 68.27 % interval (N, B: that of the point read)
+  double tau_s = 0;          // the point of the curve it was read from (K: dominated)
   std::string reason;        // why it is not resolved
 };
 
@@ -85,8 +85,9 @@ struct AllanAnalysis {
 //  - N from the point nearest τ = 1 s, on the line of slope −½ through it;
 //  - B from the lowest point with at least 4 degrees of freedom, when white noise
 //    no longer dominates there and the curve rises or levels off after it;
-//  - K from the point with the most degrees of freedom (at least 4), on the line
-//    of slope +½, less the model's white and flicker parts at that point.
+//  - K from the model's random-walk part, c = K²/3, when some point with at least
+//    4 degrees of freedom is dominated by it; its interval from c's standard
+//    error, scaled for the points' correlation (FittedWalk in allan.cc).
 // Errors: fewer than 16 samples, a missing (NaN) sample, tau0_s <= 0.
 Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
                                    const std::string& what);

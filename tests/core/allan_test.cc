@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -72,12 +73,32 @@ TEST(AllanTest, ClusterSizesIncludeEveryOctaveAndLeaveATerm) {
   EXPECT_TRUE(AllanClusterSizes(2).empty());
 }
 
+// The least relative standard deviation of any unbiased estimate of K from `seconds`
+// of rate samples with white noise n and random walk k (the Cramér–Rao bound of
+// Whittle's likelihood; rate PSD S(f) = 2n² + k²/(2π²f²), the random-walk share
+// r(f) = 1/(1 + (f/f_c)²) with f_c = k/(2πn)): Var(K²) >= K⁴ / Σ r(j/T)², so
+// sd(K)/K >= 1 / (2 √Σ r²). Sample rate hardly matters: the sum is over f < f_c.
+double WalkBound(double n, double k, double seconds, double tau0_s) {
+  const double f_c = k / (2 * std::numbers::pi * n);
+  double sum = 0;
+  for (double j = 1; j <= seconds / tau0_s / 2; ++j) {
+    const double r = 1 / (1 + std::pow(j / seconds / f_c, 2));
+    sum += r * r;
+  }
+  return 1 / (2 * std::sqrt(sum));
+}
+
 // The 68 % intervals of N and K hold the truth about 68 % of the time: over 40
 // simulated 3-hour recordings, between 50 % and 85 % (±2.4σ of the binomial), and
-// no estimate is further than three interval widths from it.
+// no estimate is further than three interval widths from it. K's errors over its
+// standard uncertainty (half its interval) have an RMS near 1: between 0.7 and 1.4
+// (about ±3σ for 40 values), the check of the fit's correlation factor. And K's
+// RMS relative error is within 1.4 times the least any estimate can have: 1.27
+// times (0.086) here, where K read from one point of the curve was 1.51 (0.103).
 TEST(AllanTest, RecoversWhiteNoiseAndRandomWalkWithinTheirIntervals) {
   const double n_true = 0.005, k_true = 2e-4, tau0_s = 0.1;
   int n_inside = 0, k_inside = 0;
+  double k_z2 = 0, k_relative2 = 0;
   constexpr int kRecordings = 40;
   for (int seed = 1; seed <= kRecordings; ++seed) {
     const std::vector<double> y = WhiteAndWalk(n_true, k_true, tau0_s, 108000, seed);
@@ -89,6 +110,8 @@ TEST(AllanTest, RecoversWhiteNoiseAndRandomWalkWithinTheirIntervals) {
     ASSERT_TRUE(k.resolved) << k.reason;
     n_inside += n.low <= n_true && n_true <= n.high;
     k_inside += k.low <= k_true && k_true <= k.high;
+    k_z2 += std::pow((k.value - k_true) / ((k.high - k.low) / 2), 2);
+    k_relative2 += std::pow(k.value / k_true - 1, 2);
     EXPECT_LT(std::abs(n.value - n_true), 3 * (n.high - n.low)) << "seed " << seed;
     EXPECT_LT(std::abs(k.value - k_true), 3 * (k.high - k.low)) << "seed " << seed;
     EXPECT_NEAR(n.tau_s, 1.0, 0.3) << "N is read near 1 s";
@@ -97,6 +120,12 @@ TEST(AllanTest, RecoversWhiteNoiseAndRandomWalkWithinTheirIntervals) {
   EXPECT_LE(n_inside, kRecordings * 85 / 100) << n_inside << " of " << kRecordings;
   EXPECT_GE(k_inside, kRecordings / 2) << k_inside << " of " << kRecordings;
   EXPECT_LE(k_inside, kRecordings * 85 / 100) << k_inside << " of " << kRecordings;
+  const double k_rms_z = std::sqrt(k_z2 / kRecordings);
+  EXPECT_GT(k_rms_z, 0.7);
+  EXPECT_LT(k_rms_z, 1.4);
+  const double bound = WalkBound(n_true, k_true, 108000 * tau0_s, tau0_s);
+  EXPECT_NEAR(bound, 0.068, 0.002);
+  EXPECT_LT(std::sqrt(k_relative2 / kRecordings), 1.4 * bound);
 }
 
 TEST(AllanTest, ARecordingTooShortForTheRandomWalkSaysSo) {

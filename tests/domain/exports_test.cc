@@ -415,8 +415,11 @@ TEST(ExportsTest, EkfNoiseGivesEachFilterTheSensorsProcessNoise) {
 }
 
 // Three hours of a still IMU at 100, 400 and 1000 Hz with known white noise and
-// random walk, through the Allan analysis: N within 5 % of the truth, K within its
-// intervals, and the exported parameters the filters' formula of the measured terms.
+// random walk, through the Allan analysis: N within 5 % of the truth, K within
+// three of its standard uncertainties, and the exported parameters the filters'
+// formula of the measured terms. Issue 23 asks K within 25 %: no estimate can
+// promise it here, where the least standard deviation of K from three hours is
+// 13.6 % (the Cramér-Rao bound, AllanTest's WalkBound); these give 0.73 to 1.28.
 TEST(ExportsTest, EkfNoiseOfSimulatedRecordingsFollowsTheTruth) {
   const double n_true[2] = {1e-4, 1e-3}, k_true[2] = {1e-6, 1e-5};  // gyroscope, accelerometer
   for (const double rate_hz : {100.0, 400.0, 1000.0}) {
@@ -435,11 +438,9 @@ TEST(ExportsTest, EkfNoiseOfSimulatedRecordingsFollowsTheTruth) {
       n[sensor] = a->random_walk.value;
       k[sensor] = a->rate_random_walk.value;
       EXPECT_NEAR(n[sensor] / n_true[sensor], 1, 0.05) << "N of sensor " << sensor;
-      // K is read from one point of the curve (IEEE Std 952): within three of its
-      // 68 % intervals' widths. Issue 23 asks 25 %; these recordings give 0.71 to 1.45
-      // (a fit over the +1/2 slope is what would get there).
       const NoiseTerm& walk = a->rate_random_walk;
-      EXPECT_LT(std::abs(k[sensor] - k_true[sensor]), 3 * (walk.high - walk.low)) << "K of sensor " << sensor;
+      EXPECT_LT(std::abs(k[sensor] - k_true[sensor]), 1.5 * (walk.high - walk.low))
+          << "K of sensor " << sensor;
       std::printf("%g Hz, sensor %d: N %.4f, K %.3f of the truth\n", rate_hz, sensor,
                   n[sensor] / n_true[sensor], k[sensor] / k_true[sensor]);
       for (int axis = 0; axis < 3; ++axis) recording.channels[3 * (1 - sensor) + axis] = *a;
