@@ -27,6 +27,13 @@ Lookup Tagged(std::string body, std::string content_type) {
   return lookup;
 }
 
+// An export, tagged by what it sets (ExportSettingsTag).
+Lookup TaggedExport(std::string body, std::string content_type) {
+  Lookup lookup{std::move(body), "", std::move(content_type)};
+  lookup.etag = ExportSettingsTag(lookup.body);
+  return lookup;
+}
+
 // Where a part comes from; temperature_c: the run's mean temperature (null when
 // its files had none, or for a thermal run, which covers a range).
 json Source(const StoredRun& r, const json& document) {
@@ -148,12 +155,24 @@ Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format) {
   if (format == ExportFormat::kJson) return Tagged(Dump(**body), "application/json");
   Result<Exported> exported = ExportLookup(**body, format);
   if (!exported.ok()) return exported.status();
-  Lookup file = Tagged(exported->body, exported->content_type);
+  Lookup file = TaggedExport(exported->body, exported->content_type);
   file.filename = DownloadName(serial, format);
   return file;
 }
 
+std::string ExportSettingsTag(std::string_view body) {
+  std::string settings;
+  for (std::size_t pos = 0; pos < body.size();) {
+    const std::size_t end = std::min(body.find('\n', pos), body.size());
+    const std::string_view line = body.substr(pos, end - pos);
+    if (!line.starts_with('#')) settings.append(line).push_back('\n');
+    pos = end + 1;
+  }
+  return "W/\"" + Sha256Hex(settings).substr(0, 32) + '"';
+}
+
 bool IfNoneMatch(std::string_view header, std::string_view etag) {
+  if (etag.starts_with("W/")) etag.remove_prefix(2);
   for (std::size_t pos = 0; pos < header.size();) {
     const std::size_t comma = std::min(header.find(',', pos), header.size());
     std::string_view tag = text::Trim(header.substr(pos, comma - pos));

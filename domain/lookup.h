@@ -61,6 +61,12 @@ class Lookups {
   VersionedCache<std::shared_ptr<const Lookup>> cache_{4096};  // shared, never copied
 };
 
+// The ETag of an export (px4, ardupilot, kalibr): weak, of its lines that set
+// something, without the comment lines ('#'), which name runs and explain. A file
+// whose settings stay the same keeps its tag, so fleets polling with
+// If-None-Match re-apply only a change (RFC 9110 §8.8.1: equal in use, not in bytes).
+std::string ExportSettingsTag(std::string_view body);
+
 // Whether an If-None-Match header matches `etag` (weak comparison, RFC 9110
 // §13.1.2): "*", or one of a comma-separated list, W/ prefixes ignored.
 bool IfNoneMatch(std::string_view header, std::string_view etag);

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "domain/lookup.h"
 #include "domain/noise_json.h"
 #include "domain/thermal_json.h"
 #include "tests/core/noise_streams.h"
@@ -457,6 +458,27 @@ TEST(ExportsTest, EkfNoiseOfSimulatedRecordingsFollowsTheTruth) {
 
 // RFC 4180: CRLF line ends, the same number of fields on every line, a field with
 // a comma or quote quoted with its quotes doubled.
+// A file whose settings are the same keeps its ETag when only its comments change
+// (here: the run it names), so a fleet polling with If-None-Match re-applies only a
+// change; any value changed, or a parameter left out, changes it. The tag is weak.
+TEST(ExportsTest, AnExportsTagFollowsWhatItSetsNotItsComments) {
+  for (const ExportFormat format : {ExportFormat::kPx4, ExportFormat::kArduPilot}) {
+    json l = SampleLookup();
+    l["sources"] = {{"accelerometer", {{"run_id", "7"}, {"kind", "six_position"}}}};
+    const std::string first = ExportLookup(l, format)->body;
+    l["sources"]["accelerometer"]["run_id"] = "8";
+    const std::string renamed = ExportLookup(l, format)->body;
+    ASSERT_NE(renamed, first);
+    EXPECT_EQ(ExportSettingsTag(renamed), ExportSettingsTag(first));
+    EXPECT_TRUE(ExportSettingsTag(first).starts_with("W/\""));
+    l["accelerometer"]["correction"]["offset"][1] = -0.021;
+    EXPECT_NE(ExportSettingsTag(ExportLookup(l, format)->body), ExportSettingsTag(first));
+    std::string dropped = first;
+    dropped.erase(dropped.rfind('\n', dropped.size() - 2) + 1);  // the last setting left out
+    EXPECT_NE(ExportSettingsTag(dropped), ExportSettingsTag(first));
+  }
+}
+
 TEST(ExportsTest, HistoryCsvFollowsRfc4180) {
   StoredRun a;
   a.run_id = 7;

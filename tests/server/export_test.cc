@@ -39,6 +39,7 @@ TEST_F(ServiceTest, TheLookupExportsParameterFilesAndTheHistory) {
   httplib::Headers again = Auth(reader_);
   again.emplace("If-None-Match", ardupilot->get_header_value("ETag"));
   EXPECT_EQ(Client().Get((base + "ardupilot").c_str(), again)->status, 304);
+  EXPECT_TRUE(ardupilot->get_header_value("ETag").starts_with("W/\"")) << "weak: of what it sets";
   EXPECT_EQ(ardupilot->get_header_value("Content-Disposition"), "attachment; filename=\"SIM00001.parm\"");
   EXPECT_FALSE(Get(base + "json", reader_)->has_header("Content-Disposition"));
 
