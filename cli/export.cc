@@ -1,5 +1,6 @@
 // imucal export: a saved calibration as PX4 or ArduPilot parameters, or with a
 // saved Allan analysis as Kalibr's imu.yaml.
+#include <algorithm>
 #include <iostream>
 #include <string>
 
@@ -17,6 +18,9 @@ namespace {
 constexpr const char* kExportUsage =
     "usage: imucal export --format px4|ardupilot|kalibr [--calibration RESULT.json]\n"
     "                     [--allan ALLAN.json] [--device ID]\n"
+    "                     [--imu N] [--accel-id ID] [--gyro-id ID]\n"
+    "  --imu, --accel-id, --gyro-id (px4, ardupilot): the IMU instance (0 the first) and\n"
+    "  the sensors' device ids, as the vehicle reports them, which the file then sets.\n"
     "  RESULT.json: calibrate/multipos/ratetable --json output, or a lookup (GET\n"
     "  .../calibration), with its thermal model and noise when it has them (px4, ardupilot);\n"
     "  ALLAN.json: allan --json output (kalibr). Writes the file to stdout.";
@@ -46,7 +50,8 @@ std::string DeviceOf(const nlohmann::json& result) {
 int Export(int argc, char** argv) {
   Result<Args> args = Args::Parse(argc, argv, 0,
                                   {{"format", true}, {"calibration", true}, {"allan", true},
-                                   {"device", true}, {"help", false}});
+                                   {"device", true}, {"imu", true}, {"accel-id", true},
+                                   {"gyro-id", true}, {"help", false}});
   if (!args.ok()) return Fail("export", args.status().message() + "\n" + kExportUsage, 2);
   if (args->Has("help")) {
     std::cout << kExportUsage << "\n";
@@ -59,6 +64,17 @@ int Export(int argc, char** argv) {
   Result<ExportFormat> format = ParseExportFormat(*format_name);
   if (!format.ok() || *format == ExportFormat::kJson || *format == ExportFormat::kCsv) {
     return Fail("export", "--format must be px4, ardupilot or kalibr", 2);
+  }
+  ExportTarget target;
+  for (const std::string_view field : kExportTargetFields) {
+    std::string flag(field);
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    const std::optional<std::string> value = args->Get(flag);
+    if (!value) continue;
+    if (*format == ExportFormat::kKalibr) return Fail("export", "--" + flag + " is for px4 and ardupilot", 2);
+    if (Status s = SetExportTarget(&target, field, *value); !s.ok()) {
+      return Fail("export", "--" + flag + " " + s.message(), 2);
+    }
   }
   nlohmann::json lookup = {{"device", args->Get("device").value_or("")}, {"noise", nullptr}};
   if (const auto path = args->Get("calibration")) {
@@ -93,7 +109,7 @@ int Export(int argc, char** argv) {
     lookup["noise"] = NoiseSummary(*allan);
   }
   if (lookup["device"] == "") lookup["device"] = "unknown (give --device)";
-  Result<Exported> out = ExportLookup(lookup, *format);
+  Result<Exported> out = ExportLookup(lookup, *format, target);
   if (!out.ok()) return Fail("export", out.status().message());
   std::cout << out->body;
   return 0;

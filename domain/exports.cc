@@ -2,10 +2,13 @@
 #include "domain/exports.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <tuple>
 
+#include "core/messages.h"
 #include "domain/rfc3339.h"
 #include "domain/thermal_json.h"
 
@@ -165,24 +168,42 @@ struct EkfNoise {
 // How a parameter file writes one parameter.
 using LineFormat = std::string (*)(const std::string& name, const std::string& value, bool integer);
 
+// The names of one IMU instance's parameters in a stack's file, 'x' where the axis
+// letter goes, and the number its thermal and temperature parameters carry.
+struct InstanceNames {
+  std::string accel_offset, accel_scale, gyro_offset, accel_id, gyro_id;
+  std::string n;  // PX4: the instance ("0"); ArduPilot: its IMU number ("1")
+};
+
+std::string Axis(std::string pattern, char axis) {
+  pattern[pattern.find('x')] = axis;
+  return pattern;
+}
+
 // PX4's thermal compensation (TemperatureCompensation.cpp): offset = X0 + X1 dT +
 // X2 dT² + X3 dT³, dT = clamp(T, TMIN, TMAX) − TREF, subtracted from the reading
-// before CAL_ACC0_xOFF. imucal corrects Δb(T) − Δb(T_cal), both clamped to the
-// range: TREF = T_ref, Xk = c_k, X0 = −Δb(T_cal).
-std::string Px4Thermal(const ThermalExport& t, LineFormat line) {
+// before CAL_ACCn_xOFF. imucal corrects Δb(T) − Δb(T_cal), both clamped to the
+// range: TREF = T_ref, Xk = c_k, X0 = −Δb(T_cal). TC_An_ID names the sensor
+// (TemperatureCompensation::set_sensor_id matches it; none matching, none applied).
+std::string Px4Thermal(const ThermalExport& t, const InstanceNames& names,
+                       const ExportTarget& target, LineFormat line) {
   std::string out;
   for (int s = 0; s < 2; ++s) {
     const ThermalModel& m = t.model[s];
     const std::string p = s ? "TC_G" : "TC_A";
     out += line(p + "_ENABLE", "1", true);
-    out += line(p + "0_TREF", Number(m.reference_temperature_c), false);
-    out += line(p + "0_TMIN", Number(m.temperature_range_c[0]), false);
-    out += line(p + "0_TMAX", Number(m.temperature_range_c[1]), false);
+    const std::string i = p + names.n + "_";
+    if (const std::optional<std::uint32_t>& id = s ? target.gyro_id : target.accel_id) {
+      out += line(i + "ID", std::to_string(static_cast<std::int32_t>(*id)), true);
+    }
+    out += line(i + "TREF", Number(m.reference_temperature_c), false);
+    out += line(i + "TMIN", Number(m.temperature_range_c[0]), false);
+    out += line(i + "TMAX", Number(m.temperature_range_c[1]), false);
     const Eigen::Vector3d at_calibration = m.Change(t.calibration_c[s]);
     for (int k = 0; k <= 3; ++k) {
       for (int a = 0; a < 3; ++a) {
         const double x = k == 0 ? -at_calibration[a] : k <= m.order ? m.coefficients[a][k - 1] : 0.0;
-        out += line(p + "0_X" + std::to_string(k) + "_" + std::to_string(a), Number(x), false);
+        out += line(i + "X" + std::to_string(k) + "_" + std::to_string(a), Number(x), false);
       }
     }
   }
@@ -194,13 +215,14 @@ std::string Px4Thermal(const ThermalExport& t, LineFormat line) {
 // c3 d) d) d · 1e-6, T and T_cal clamped to [TMIN, TMAX], before the offsets. The
 // polynomial about T_ref re-centred on 35 °C: a_j = Σ_{k≥j} c_k C(k, j) (35 −
 // T_ref)^(k−j); its constant cancels in the difference.
-std::string ArduPilotThermal(const ThermalExport& t, LineFormat line) {
+std::string ArduPilotThermal(const ThermalExport& t, const InstanceNames& names, LineFormat line) {
   constexpr double kReference_c = 35, kScale = 1e6;
   // One TMIN, TMAX per IMU: both models come from one thermal run, over one range.
   const ThermalModel& accel = t.model[0];
-  std::string out = line("INS_TCAL1_ENABLE", "1", true);
-  out += line("INS_TCAL1_TMIN", Number(accel.temperature_range_c[0]), false);
-  out += line("INS_TCAL1_TMAX", Number(accel.temperature_range_c[1]), false);
+  const std::string tcal = "INS_TCAL" + names.n + "_";
+  std::string out = line(tcal + "ENABLE", "1", true);
+  out += line(tcal + "TMIN", Number(accel.temperature_range_c[0]), false);
+  out += line(tcal + "TMAX", Number(accel.temperature_range_c[1]), false);
   for (int s = 0; s < 2; ++s) {
     const ThermalModel& m = t.model[s];
     const double e = kReference_c - m.reference_temperature_c;
@@ -211,45 +233,25 @@ std::string ArduPilotThermal(const ThermalExport& t, LineFormat line) {
           aj += m.coefficients[a][k - 1] * binomial * std::pow(e, k - j);
           binomial = binomial * (k + 1) / (k + 1 - j);
         }
-        out += line(std::string("INS_TCAL1_") + (s ? "GYR" : "ACC") + std::to_string(j) + "_" +
-                        "XYZ"[a],
+        out += line(tcal + (s ? "GYR" : "ACC") + std::to_string(j) + "_" + "XYZ"[a],
                     Number(aj * kScale), false);
       }
     }
   }
-  out += line("INS_ACC1_CALTEMP", Number(t.calibration_c[0]), false);
-  out += line("INS_GYR1_CALTEMP", Number(t.calibration_c[1]), false);
   return out;
 }
 
-// An autopilot's parameter file: the accelerometer's offsets and scales and the
-// gyroscope's offsets, one `line` each, after the comment lines; the thermal
-// compensation after them when the lookup has a thermal model.
-struct AutopilotFormat {
-  const char* convention;  // comment: how the autopilot applies the parameters
-  const char* accel_offset;  // names with 'x' where the axis letter goes
-  const char* accel_scale;
-  const char* gyro_offset;
-  const char* trailer;  // comment lines after the convention
-  LineFormat line;
-  const char* thermal_convention;  // comment before the thermal parameters
-  std::string (*thermal)(const ThermalExport& t, LineFormat line);
-  // Without a thermal model: the temperatures the offsets were measured at, where
-  // the autopilot keeps them (nullptr: it does not).
-  std::string (*calibration_temperatures)(const json& lookup, LineFormat line);
-  EkfNoise ekf;  // set when the lookup has an Allan run
-};
-
-// INS_ACC1_CALTEMP and INS_GYR1_CALTEMP where the sensor's run has a temperature: a
-// vehicle running ArduPilot's own temperature calibration corrects from them, and a
-// stale one leaves its error (AP_InertialSensor_tempcal: P(T) - P(CALTEMP)).
-std::string ArduPilotCalibrationTemperatures(const json& lookup, LineFormat line) {
+// INS_ACCn_CALTEMP and INS_GYRn_CALTEMP where the sensor's run has a temperature:
+// ArduPilot's temperature calibration corrects from them (P(T) − P(CALTEMP)), its
+// own or this file's, and a stale one leaves its error.
+std::string ArduPilotCalibrationTemperatures(const json& lookup, const InstanceNames& names,
+                                             LineFormat line) {
   std::string out;
-  for (const auto& [sensor, name] : {std::pair{"accelerometer", "INS_ACC1_CALTEMP"},
-                                     std::pair{"gyroscope", "INS_GYR1_CALTEMP"}}) {
+  for (const auto& [sensor, name] : {std::pair{"accelerometer", "ACC"}, std::pair{"gyroscope", "GYR"}}) {
     const json::json_pointer at("/sources/" + std::string(sensor) + "/temperature_c");
     if (lookup.contains(at) && lookup[at].is_number()) {
-      out += line(name, Number(lookup[at].get<double>()), false);
+      out += line(std::string("INS_") + name + names.n + "_CALTEMP", Number(lookup[at].get<double>()),
+                  false);
     }
   }
   return out;
@@ -259,6 +261,7 @@ std::string ArduPilotCalibrationTemperatures(const json& lookup, LineFormat line
 // range (the measured value and the range said where it is not), one skipped with
 // its reason where a term is unresolved.
 std::string EkfLines(const json& lookup, const EkfNoise& ekf, LineFormat line) {
+  if (!lookup.contains("noise") || !lookup["noise"].is_object()) return "";
   std::string out = "# EKF noise from the Allan run (" + RunOf(lookup, "noise") +
                     "): the largest axis's term over sqrt(dt),\n# dt = " + Number(ekf.dt_s) +
                     " s (" + ekf.step + "); for another step multiply by sqrt(" +
@@ -282,83 +285,179 @@ std::string EkfLines(const json& lookup, const EkfNoise& ekf, LineFormat line) {
   return out;
 }
 
-Result<Exported> Autopilot(const json& lookup, const AutopilotFormat& f) {
+// EKF2 (src/modules/ekf2/EKF/covariance.cpp, Ekf::predictCovariance): the angle and
+// velocity increments' variance sq(dt * noise), the biases' sq(dt * bias_p_noise),
+// dt the filter's step; ranges from src/modules/ekf2/module.yaml.
+const EkfNoise kPx4Ekf = {0.010,
+                          "EKF2_PREDICT_US = 10000, the default",
+                          {{"EKF2_GYR_NOISE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
+                           {"EKF2_ACC_NOISE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
+                           {"EKF2_GYR_B_NOISE", "Gyr", "rate_random_walk", "rad/s^2", 0.0, 0.01},
+                           {"EKF2_ACC_B_NOISE", "Acc", "rate_random_walk", "m/s^3", 0.0, 0.01}}};
+
+// NavEKF3 (libraries/AP_NavEKF3/AP_NavEKF3_core.cpp, CovariancePrediction): the
+// increments' variance sq(dt * _gyrNoise), the delta-angle bias's sq(sq(dt) *
+// _gyroBiasProcessNoise) (the state is the rate bias times dt); dt the EKF step,
+// whole IMU samples reaching EKF_TARGET_DT (12 ms): 5 of a 400 Hz loop. Ranges
+// from AP_NavEKF3.cpp's parameter table.
+const EkfNoise kArduPilotEkf = {
+    0.0125,
+    "five samples of a 400 Hz main loop, EKF_TARGET_DT 12 ms",
+    {{"EK3_GYRO_P_NSE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
+     {"EK3_ACC_P_NSE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
+     {"EK3_GBIAS_P_NSE", "Gyr", "rate_random_walk", "rad/s^2", 0.00001, 0.001},
+     {"EK3_ABIAS_P_NSE", "Acc", "rate_random_walk", "m/s^3", 0.00001, 0.005}}};
+
+// What both autopilots' files hold: the sensors' diagonal corrections and, when
+// the lookup has them, the thermal models.
+struct AutopilotParts {
+  Diagonal accel, gyro;
+  std::optional<ThermalExport> thermal;
+};
+Result<AutopilotParts> PartsOf(const json& lookup) {
   Result<Diagonal> a = DiagonalOf(lookup, "accelerometer");
   if (!a.ok()) return a.status();
   Result<Diagonal> g = DiagonalOf(lookup, "gyroscope");
   if (!g.ok()) return g.status();
   Result<std::optional<ThermalExport>> thermal = ThermalOf(lookup);
   if (!thermal.ok()) return thermal.status();
-  std::string out = Header(lookup, "#") + f.convention +
-                    (*thermal ? f.thermal_convention : "") +
-                    "# Not representable: accelerometer misalignment up to " +
-                    Number(a->dropped) + ", gyroscope scale and misalignment.\n" + f.trailer;
-  const auto name = [](const char* pattern, char axis) {
-    std::string n = pattern;
-    n[n.find('x')] = axis;
-    return n;
-  };
+  return AutopilotParts{*a, *g, std::move(*thermal)};
+}
+
+// The comment lines both files open with: the device and its runs, how the stack
+// applies the parameters, and what neither can hold.
+std::string Opening(const json& lookup, const AutopilotParts& p, const std::string& convention,
+                    const char* thermal_convention) {
+  return Header(lookup, "#") + convention + (p.thermal ? thermal_convention : "") +
+         "# Not representable: accelerometer misalignment up to " + Number(p.accel.dropped) +
+         ", gyroscope scale and misalignment.\n";
+}
+
+// The sensors' device ids where given, then the offsets and scales.
+std::string CorrectionLines(const AutopilotParts& p, const InstanceNames& names,
+                            const ExportTarget& target, LineFormat line) {
+  std::string out;
+  if (target.accel_id) out += line(names.accel_id, std::to_string(*target.accel_id), true);
+  if (target.gyro_id) out += line(names.gyro_id, std::to_string(*target.gyro_id), true);
   const struct {
-    const char* pattern;
+    const std::string& pattern;
     const double* values;
-  } rows[] = {{f.accel_offset, a->offset}, {f.accel_scale, a->scale}, {f.gyro_offset, g->offset}};
+  } rows[] = {{names.accel_offset, p.accel.offset},
+              {names.accel_scale, p.accel.scale},
+              {names.gyro_offset, p.gyro.offset}};
   for (const auto& r : rows) {
-    for (int i = 0; i < 3; ++i) out += f.line(name(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
+    for (int i = 0; i < 3; ++i) out += line(Axis(r.pattern, "XYZ"[i]), Number(r.values[i]), false);
   }
-  if (*thermal) {
-    out += f.thermal(**thermal, f.line);
-  } else if (f.calibration_temperatures) {
-    out += f.calibration_temperatures(lookup, f.line);
-  }
-  if (lookup.contains("noise") && lookup["noise"].is_object()) out += EkfLines(lookup, f.ekf, f.line);
-  return Exported{out, "text/plain; charset=utf-8"};
+  return out;
+}
+
+// Said when the ids are not both given: `why` the stack needs them.
+std::string MissingIds(const InstanceNames& names, const ExportTarget& target,
+                       const std::string& why) {
+  if (target.accel_id && target.gyro_id) return "";
+  return "# " + names.accel_id + " and " + names.gyro_id + " not set: give the vehicle's device ids\n# " +
+         why + ".\n";
+}
+
+// The length of v − from: PX4's test of whether a loaded value changed.
+double Moved(const double* v, double from) {
+  return std::sqrt(std::pow(v[0] - from, 2) + std::pow(v[1] - from, 2) + std::pow(v[2] - from, 2));
 }
 
 // QGroundControl's file: vehicle 1, component 1, name, value, type (6 int32, 9 float).
-const AutopilotFormat kPx4 = {
-    "# corrected = (raw - CAL_ACC0_xOFF) * CAL_ACC0_xSCALE; gyroscope raw - CAL_GYRO0_xOFF.\n",
-    "CAL_ACC0_xOFF", "CAL_ACC0_xSCALE", "CAL_GYRO0_xOFF",
-    "# Set CAL_ACC0_ID and CAL_GYRO0_ID (and TC_A0_ID, TC_G0_ID) to the sensors' device ids\n"
-    "# before loading.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n",
-    [](const std::string& n, const std::string& v, bool integer) {
-      return "1\t1\t" + n + "\t" + v + (integer ? "\t6\n" : "\t9\n");
-    },
-    "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
-    "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
-    "# temperature the offsets were measured at.\n",
-    Px4Thermal,
-    nullptr,
-    // EKF2 (src/modules/ekf2/EKF/covariance.cpp, Ekf::predictCovariance): the angle and
-    // velocity increments' variance sq(dt * noise), the biases' sq(dt * bias_p_noise),
-    // dt the filter's step; ranges from src/modules/ekf2/module.yaml.
-    {0.010,
-     "EKF2_PREDICT_US = 10000, the default",
-     {{"EKF2_GYR_NOISE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
-      {"EKF2_ACC_NOISE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
-      {"EKF2_GYR_B_NOISE", "Gyr", "rate_random_walk", "rad/s^2", 0.0, 0.01},
-      {"EKF2_ACC_B_NOISE", "Acc", "rate_random_walk", "m/s^3", 0.0, 0.01}}}};
+// PX4's Accelerometer::set_offset and set_scale (src/lib/sensor_calibration, since
+// PR #16920, v1.12) take a loaded value only when it moves the one in use by more
+// than 0.01 (vector length), and at boot that is (0, 0, 0) and (1, 1, 1): a smaller
+// correction stays unapplied, which the file says. The gyroscope's first load is
+// always taken.
+Result<Exported> Px4File(const json& lookup, const ExportTarget& target) {
+  Result<AutopilotParts> p = PartsOf(lookup);
+  if (!p.ok()) return p.status();
+  const std::string n = std::to_string(target.imu);
+  const InstanceNames names = {"CAL_ACC" + n + "_xOFF", "CAL_ACC" + n + "_xSCALE",
+                               "CAL_GYRO" + n + "_xOFF", "CAL_ACC" + n + "_ID",
+                               "CAL_GYRO" + n + "_ID", n};
+  const LineFormat line = [](const std::string& name, const std::string& value, bool integer) {
+    return "1\t1\t" + name + "\t" + value + (integer ? "\t6\n" : "\t9\n");
+  };
+  std::string out = Opening(
+      lookup, *p,
+      "# PX4 (src/lib/sensor_calibration): corrected = (raw - " + names.accel_offset + ") * " +
+          names.accel_scale + "; gyroscope raw - " + names.gyro_offset + ".\n",
+      "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
+      "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
+      "# temperature the offsets were measured at.\n");
+  out += MissingIds(names, target,
+                    "(PX4 applies a calibration only to the sensor whose id it names,\n"
+                    "# FindCurrentCalibrationIndex, and will not arm without one)");
+  if (!p->thermal) {
+    out += "# TC_A_ENABLE and TC_G_ENABLE 0 (for every IMU): these offsets are the whole bias at\n"
+           "# the run's temperature, which a thermal calibration made on the vehicle (TC_G0_X0 is\n"
+           "# its bias at TREF) would subtract a second time. A thermal run of the device exports\n"
+           "# its model with the offsets instead.\n";
+  }
+  for (const auto& [what, moved, from] :
+       {std::tuple{"offset", Moved(p->accel.offset, 0), "(0, 0, 0)"},
+        std::tuple{"scale", Moved(p->accel.scale, 1), "(1, 1, 1)"}}) {
+    if (moved <= 0.01) {
+      out += std::string("# PX4 v1.12 and later (Accelerometer::set_") + what + ") load an " +
+             "accelerometer " + what + "\n# only more than 0.01 (vector length) from the one in " +
+             "use, " + from + " at boot: this one is\n# " + Number(moved) +
+             " from it, so such a vehicle does not apply it.\n";
+    }
+  }
+  out += "# Reboot after loading if TC_A_ENABLE or TC_G_ENABLE changed: they take effect at boot;\n"
+         "# the others when loaded.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
+  out += CorrectionLines(*p, names, target, line);
+  if (p->thermal) {
+    out += Px4Thermal(*p->thermal, names, target, line);
+  } else {
+    out += line("TC_A_ENABLE", "0", true) + line("TC_G_ENABLE", "0", true);
+  }
+  out += EkfLines(lookup, kPx4Ekf, line);
+  return Exported{out, "text/plain; charset=utf-8"};
+}
 
-// Mission Planner's file: NAME,VALUE.
-const AutopilotFormat kArduPilot = {
-    "# corrected = (raw - INS_ACCOFFS) * INS_ACCSCAL; gyroscope raw - INS_GYROFFS.\n",
-    "INS_ACCOFFS_x", "INS_ACCSCAL_x", "INS_GYROFFS_x", "",
-    [](const std::string& n, const std::string& v, bool) { return n + "," + v + "\n"; },
-    "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
-    "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
-    "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n",
-    ArduPilotThermal,
-    ArduPilotCalibrationTemperatures,
-    // NavEKF3 (libraries/AP_NavEKF3/AP_NavEKF3_core.cpp, CovariancePrediction): the
-    // increments' variance sq(dt * _gyrNoise), the delta-angle bias's sq(sq(dt) *
-    // _gyroBiasProcessNoise) (the state is the rate bias times dt); dt the EKF step,
-    // whole IMU samples reaching EKF_TARGET_DT (12 ms): 5 of a 400 Hz loop. Ranges
-    // from AP_NavEKF3.cpp's parameter table.
-    {0.0125,
-     "five samples of a 400 Hz main loop, EKF_TARGET_DT 12 ms",
-     {{"EK3_GYRO_P_NSE", "Gyr", "random_walk", "rad/s", 0.0001, 0.1},
-      {"EK3_ACC_P_NSE", "Acc", "random_walk", "m/s^2", 0.01, 1.0},
-      {"EK3_GBIAS_P_NSE", "Gyr", "rate_random_walk", "rad/s^2", 0.00001, 0.001},
-      {"EK3_ABIAS_P_NSE", "Acc", "rate_random_walk", "m/s^3", 0.00001, 0.005}}}};
+// Mission Planner's file: NAME,VALUE. The first IMU's names carry no number
+// (INS_ACCOFFS_X, INS_ACC_ID), the second's and third's do (INS_ACC2OFFS_X); the
+// temperatures and thermal calibration are numbered from 1 for all
+// (AP_InertialSensor.cpp, var_info).
+Result<Exported> ArduPilotFile(const json& lookup, const ExportTarget& target) {
+  Result<AutopilotParts> p = PartsOf(lookup);
+  if (!p.ok()) return p.status();
+  const std::string k = target.imu == 0 ? "" : std::to_string(target.imu + 1);
+  const InstanceNames names = {"INS_ACC" + k + "OFFS_x", "INS_ACC" + k + "SCAL_x",
+                               "INS_GYR" + k + "OFFS_x",
+                               "INS_ACC" + k + "_ID", "INS_GYR" + k + "_ID",
+                               std::to_string(target.imu + 1)};
+  const LineFormat line = [](const std::string& name, const std::string& value, bool) {
+    return name + "," + value + "\n";
+  };
+  std::string out = Opening(
+      lookup, *p,
+      "# ArduPilot (AP_InertialSensor_Backend): corrected = (raw - " + names.accel_offset + ") * " +
+          names.accel_scale + "; gyroscope raw - " + names.gyro_offset + ".\n",
+      "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
+      "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
+      "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n");
+  out += MissingIds(names, target,
+                    "(ArduPilot will not arm, \"3D Accel calibration needed\", while " +
+                        names.accel_id + "\n# does not name the sensor: register_accel)");
+  out += "# INS_GYR_CAL 1 (the default) measures the gyroscope offsets again at every boot and\n"
+         "# replaces " + names.gyro_offset + " and INS_GYR" + names.n +
+         "_CALTEMP; set INS_GYR_CAL 0 to keep this file's.\n";
+  std::vector<std::string> reboot;
+  if (target.accel_id || target.gyro_id) reboot.push_back("the ids are compared with the sensors at boot");
+  if (p->thermal) reboot.push_back("INS_TCAL" + names.n + "_ENABLE takes effect at boot");
+  out += reboot.empty() ? "# No reboot needed: these take effect when loaded.\n"
+                        : "# Reboot after loading: " + reboot[0] +
+                              (reboot.size() > 1 ? "; " + reboot[1] : "") + ".\n";
+  out += CorrectionLines(*p, names, target, line);
+  if (p->thermal) out += ArduPilotThermal(*p->thermal, names, line);
+  out += ArduPilotCalibrationTemperatures(lookup, names, line);
+  out += EkfLines(lookup, kArduPilotEkf, line);
+  return Exported{out, "text/plain; charset=utf-8"};
+}
 
 // The largest of a term over a sensor's three axes (Kalibr takes one value per
 // sensor); an unresolved axis is an error that says which run it is and what fixes it.
@@ -468,10 +567,31 @@ json NoiseSummary(const json& allan) {
   return {{"update_rate_hz", 1 / allan["tau0_s"].get<double>()}, {"channels", channels}};
 }
 
-Result<Exported> ExportLookup(const json& lookup, ExportFormat format) {
+Status SetExportTarget(ExportTarget* target, std::string_view field, std::string_view text) {
+  const bool imu = field == "imu";
+  const std::uint32_t max = imu ? 2 : 0xFFFFFF;
+  std::uint32_t v = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size() || v > max) {
+    return Status::InvalidInput(
+        text::Quote(text) + " is not a whole number from 0 to " + std::to_string(max) + " (" +
+        (imu ? "the IMU instance, 0 the first"
+             : std::string("the ") + (field == "accel_id" ? "accelerometer" : "gyroscope") +
+                   "'s device id, as the vehicle reports it") +
+        ")");
+  }
+  if (imu) {
+    target->imu = static_cast<int>(v);
+  } else {
+    (field == "accel_id" ? target->accel_id : target->gyro_id) = v;
+  }
+  return Status::Ok();
+}
+
+Result<Exported> ExportLookup(const json& lookup, ExportFormat format, const ExportTarget& target) {
   switch (format) {
-    case ExportFormat::kPx4: return Autopilot(lookup, kPx4);
-    case ExportFormat::kArduPilot: return Autopilot(lookup, kArduPilot);
+    case ExportFormat::kPx4: return Px4File(lookup, target);
+    case ExportFormat::kArduPilot: return ArduPilotFile(lookup, target);
     case ExportFormat::kKalibr: return Kalibr(lookup);
     case ExportFormat::kJson:
     case ExportFormat::kCsv: break;

@@ -19,6 +19,8 @@
 // and the export says how large the dropped off-diagonal terms are.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -47,14 +49,33 @@ struct Exported {
 // bias_instability, rate_random_walk (SI, null where not resolved), unit}}}.
 nlohmann::json NoiseSummary(const nlohmann::json& allan);
 
+// Which of a vehicle's sensors an autopilot's file is for: the IMU instance whose
+// parameters it sets (0 the first: PX4's CAL_ACC0_*, ArduPilot's INS_ACCOFFS_*), and
+// the sensors' device ids, which both stacks match a calibration to (as the vehicle
+// reports them: 24 bits of bus type, bus, address and device type). The lookup's
+// ?imu=, ?accel_id= and ?gyro_id=.
+struct ExportTarget {
+  int imu = 0;
+  std::optional<std::uint32_t> accel_id, gyro_id;
+};
+// Its fields as the front ends take them: the lookup's query parameters, and
+// `imucal export`'s flags (with '-' for '_').
+inline constexpr const char* kExportTargetFields[] = {"imu", "accel_id", "gyro_id"};
+// Sets `field` (one of kExportTargetFields) from its text. kInvalidInput saying what
+// it must be: imu 0 to 2 (both stacks number three), an id 0 to 16777215 (24 bits,
+// and exact in the float MAVLink carries parameters in).
+Status SetExportTarget(ExportTarget* target, std::string_view field, std::string_view text);
+
 // px4, ardupilot or kalibr from a lookup document ({device, accelerometer {bias,
 // correction, unit}, gyroscope {bias, correction, unit}, noise: NoiseSummary or
 // null, thermal: {accelerometer, gyroscope} models or null, sources}); the
 // autopilots' files carry their thermal compensation when the lookup has models.
 // Errors (kInvalidInput): a calibration in ADC counts for an autopilot (they apply
 // offsets in SI units), a thermal model of order above 3 or whose biases' run has
-// no temperature_c, no Allan run or an unresolved term for Kalibr.
-Result<Exported> ExportLookup(const nlohmann::json& lookup, ExportFormat format);
+// no temperature_c, no Allan run or an unresolved term for Kalibr. `target` is
+// for the autopilots' files only.
+Result<Exported> ExportLookup(const nlohmann::json& lookup, ExportFormat format,
+                              const ExportTarget& target = {});
 
 // RFC 4180 CSV, one row per run (newest first, as given): run_id, kind,
 // recorded_at, uploaded_at, status, released, mode, the accelerometer's bias and

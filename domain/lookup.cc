@@ -15,8 +15,10 @@ namespace {
 
 using nlohmann::json;
 
-std::string CacheKey(const std::string& serial, ExportFormat format) {
-  return serial + '\n' + std::string(Name(format));
+std::string CacheKey(const std::string& serial, ExportFormat format, const ExportTarget& target) {
+  const auto id = [](const std::optional<std::uint32_t>& v) { return v ? std::to_string(*v) : "-"; };
+  return serial + '\n' + std::string(Name(format)) + '\n' + std::to_string(target.imu) + ' ' +
+         id(target.accel_id) + ' ' + id(target.gyro_id);
 }
 
 Lookup Tagged(std::string body, std::string content_type) {
@@ -106,30 +108,32 @@ Result<std::optional<json>> ComposeLookup(Store& store, const std::string& seria
 }
 
 std::shared_ptr<const Lookup> Lookups::Cached(const std::string& serial, ExportFormat format,
-                                              std::int64_t version) {
-  return cache_.Get(version, CacheKey(serial, format)).value_or(nullptr);
+                                              const ExportTarget& target, std::int64_t version) {
+  return cache_.Get(version, CacheKey(serial, format, target)).value_or(nullptr);
 }
 
 Result<std::shared_ptr<const Lookup>> Lookups::Get(const std::string& serial, ExportFormat format,
-                                                   std::int64_t version) {
-  if (std::shared_ptr<const Lookup> cached = Cached(serial, format, version)) return cached;
-  Result<Lookup> built = Build(serial, format);
+                                                   const ExportTarget& target, std::int64_t version) {
+  if (std::shared_ptr<const Lookup> cached = Cached(serial, format, target, version)) return cached;
+  Result<Lookup> built = Build(serial, format, target);
   if (!built.ok()) {
     // The database unreachable: nobody can change what a device applies through
     // it either, so what this replica last served stands (stale-if-error).
     if (built.status().code() == StatusCode::kUnavailable) {
-      if (std::optional<std::shared_ptr<const Lookup>> last = cache_.LastKnown(CacheKey(serial, format))) {
+      if (std::optional<std::shared_ptr<const Lookup>> last =
+              cache_.LastKnown(CacheKey(serial, format, target))) {
         return *last;
       }
     }
     return built.status();
   }
   auto lookup = std::make_shared<const Lookup>(std::move(built.value()));
-  cache_.Put(version, CacheKey(serial, format), lookup);
+  cache_.Put(version, CacheKey(serial, format, target), lookup);
   return lookup;
 }
 
-Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format) {
+Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format,
+                              const ExportTarget& target) {
   if (format == ExportFormat::kCsv) {
     // The whole history, newest first, page by page.
     std::vector<StoredRun> runs;
@@ -153,7 +157,7 @@ Result<Lookup> Lookups::Build(const std::string& serial, ExportFormat format) {
                             "accelerometer (" + KindsSupplying(Part::kAccelerometer) + ")");
   }
   if (format == ExportFormat::kJson) return Tagged(Dump(**body), "application/json");
-  Result<Exported> exported = ExportLookup(**body, format);
+  Result<Exported> exported = ExportLookup(**body, format, target);
   if (!exported.ok()) return exported.status();
   Lookup file = TaggedExport(exported->body, exported->content_type);
   file.filename = DownloadName(serial, format);

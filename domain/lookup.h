@@ -41,21 +41,21 @@ class Lookups {
   // The lookup in `format` as cached at `version`, or nullptr: what may be served
   // without touching the store.
   std::shared_ptr<const Lookup> Cached(const std::string& serial, ExportFormat format,
-                                       std::int64_t version);
+                                       const ExportTarget& target, std::int64_t version);
 
   // Cached, or built and cached. kNotFound when the device has nothing to serve;
   // kInvalidInput when the format cannot hold what it has (an export's refusal).
   // When the store is unavailable, the last lookup built for the device and
   // format, if any (a partitioned replica may serve it while another writes).
   Result<std::shared_ptr<const Lookup>> Get(const std::string& serial, ExportFormat format,
-                                            std::int64_t version);
+                                            const ExportTarget& target, std::int64_t version);
 
   // Lookups evicted from the cache to make room for others (4096 at most are kept,
   // and as many last-known ones).
   std::uint64_t Evictions() const { return cache_.Evictions(); }
 
  private:
-  Result<Lookup> Build(const std::string& serial, ExportFormat format);
+  Result<Lookup> Build(const std::string& serial, ExportFormat format, const ExportTarget& target);
 
   Store& store_;
   VersionedCache<std::shared_ptr<const Lookup>> cache_{4096};  // shared, never copied

@@ -41,7 +41,7 @@ const std::vector<HttpApi::Route>& Table() {
   using namespace routes;
   static const std::vector<HttpApi::Route> table = {
       {"GET", "/v1/devices/{serial}/calibration", CurrentCalibration,
-       CurrentCalibrationFromMemory, Scope::kRead, {"format"}},
+       CurrentCalibrationFromMemory, Scope::kRead, {"format", "imu", "accel_id", "gyro_id"}},
       {"GET", "/livez", Livez, Always<Livez>, std::nullopt, {}},
       {"GET", "/readyz", Readyz, ReadyzFromMemory, std::nullopt, {}},
       {"GET", "/metrics", MetricsText, Always<MetricsText>, std::nullopt, {}},

@@ -8,7 +8,7 @@
 
 namespace imucal {
 
-std::optional<std::int64_t> ParseRunId(std::string_view text) {
+std::optional<std::int64_t> ParseWholeNumber(std::string_view text) {
   if (text.empty() || text.size() > 18 ||
       text.find_first_not_of("0123456789") != std::string_view::npos) {
     return std::nullopt;
@@ -21,7 +21,7 @@ std::optional<std::int64_t> ParseRunId(std::string_view text) {
 Result<PageRequest> ReadPage(const QueryParams& query, int max_limit) {
   PageRequest page;
   if (const auto it = query.find("limit"); it != query.end()) {
-    const std::optional<std::int64_t> limit = ParseRunId(it->second);
+    const std::optional<std::int64_t> limit = ParseWholeNumber(it->second);
     if (!limit || *limit < 1 || *limit > max_limit) {
       return Status::Malformed("query parameter limit: " + text::Quote(it->second) +
                                " must be a whole number from 1 to " + std::to_string(max_limit));
@@ -45,7 +45,7 @@ Result<RunCursor> DecodeRunCursor(std::string_view text) {
   };
   const std::size_t colon = text.find(':');
   if (colon == std::string_view::npos) return bad();
-  const std::optional<std::int64_t> id = ParseRunId(text.substr(0, colon));
+  const std::optional<std::int64_t> id = ParseWholeNumber(text.substr(0, colon));
   const std::string_view time = text.substr(colon + 1);
   double t = 0;
   const auto [end, error] = std::from_chars(time.data(), time.data() + time.size(), t);

@@ -21,8 +21,9 @@ struct PageRequest {
 // kMalformed naming the parameter.
 Result<PageRequest> ReadPage(const QueryParams& query, int max_limit);
 
-// A run id as a path holds it: 1 to 18 decimal digits, no sign; nullopt otherwise.
-std::optional<std::int64_t> ParseRunId(std::string_view text);
+// A whole number as a path or query holds it (a run id, a limit): 1 to 18 decimal
+// digits, no sign; nullopt otherwise.
+std::optional<std::int64_t> ParseWholeNumber(std::string_view text);
 
 // The cursor after `run` in a device's history (newest first), and back.
 std::string EncodeRunCursor(const StoredRun& run);

@@ -25,6 +25,23 @@ Result<ExportFormat> FormatOf(const Call& call) {
   return format;
 }
 
+// ?imu=, ?accel_id=, ?gyro_id= (ExportTarget): for the autopilots' files only.
+Result<ExportTarget> TargetOf(const Call& call, ExportFormat format) {
+  ExportTarget target;
+  for (const char* field : kExportTargetFields) {
+    const auto it = call.query.find(field);
+    if (it == call.query.end()) continue;
+    if (format != ExportFormat::kPx4 && format != ExportFormat::kArduPilot) {
+      return Status::Malformed(std::string("query parameter ") + field +
+                               " is for ?format=px4 and ?format=ardupilot only");
+    }
+    if (Status s = SetExportTarget(&target, field, it->second); !s.ok()) {
+      return Status::Malformed(std::string("query parameter ") + field + " " + s.message());
+    }
+  }
+  return target;
+}
+
 Reply LookupReply(const Lookup& lookup, const Call& call) {
   if (const auto match = call.Header("If-None-Match"); match && IfNoneMatch(*match, lookup.etag)) {
     return std::move(Reply::NotModified().Header("ETag", lookup.etag).Header("Cache-Control", "no-cache"));
@@ -174,7 +191,9 @@ Reply CurrentCalibration(ApiContext& c, const Call& call) {
   if (!serial.ok()) return Problem(serial.status());
   Result<ExportFormat> format = FormatOf(call);
   if (!format.ok()) return Problem(format.status());
-  Result<std::shared_ptr<const Lookup>> lookup = c.lookups.Get(*serial, *format, call.version);
+  Result<ExportTarget> target = TargetOf(call, *format);
+  if (!target.ok()) return Problem(target.status());
+  Result<std::shared_ptr<const Lookup>> lookup = c.lookups.Get(*serial, *format, *target, call.version);
   if (!lookup.ok()) return Problem(lookup.status());
   return LookupReply(**lookup, call);
 }
@@ -184,7 +203,9 @@ std::optional<Reply> CurrentCalibrationFromMemory(ApiContext& c, const Call& cal
   if (!serial.ok()) return Problem(serial.status());
   Result<ExportFormat> format = FormatOf(call);
   if (!format.ok()) return Problem(format.status());
-  const std::shared_ptr<const Lookup> lookup = c.lookups.Cached(*serial, *format, call.version);
+  Result<ExportTarget> target = TargetOf(call, *format);
+  if (!target.ok()) return Problem(target.status());
+  const std::shared_ptr<const Lookup> lookup = c.lookups.Cached(*serial, *format, *target, call.version);
   if (!lookup) return std::nullopt;
   return LookupReply(*lookup, call);
 }

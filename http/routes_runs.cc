@@ -99,7 +99,7 @@ Result<StoredRun> NamedRun(ApiContext& c, const Call& call) {
   Result<std::string> serial = Serial(call);
   if (!serial.ok()) return serial.status();
   const std::string& id_text = call.params["run_id"];
-  const std::optional<std::int64_t> id = ParseRunId(id_text);
+  const std::optional<std::int64_t> id = ParseWholeNumber(id_text);
   const auto missing = [&] {
     return Status::NotFound("device " + *serial + " has no run " + text::Quote(id_text));
   };

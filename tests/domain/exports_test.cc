@@ -81,14 +81,20 @@ TEST(ExportsTest, Px4ParametersFollowQGroundControlsFileAndPx4sConvention) {
     ASSERT_EQ(f.size(), 5u) << line;
     EXPECT_EQ(f[0], "1");
     EXPECT_EQ(f[1], "1");
-    EXPECT_EQ(f[4], "9") << "MAV_PARAM_TYPE_REAL32";
+    const bool integer = f[2].ends_with("_ENABLE");
+    EXPECT_EQ(f[4], integer ? "6" : "9") << "MAV_PARAM_TYPE_INT32 or _REAL32: " << line;
     params[f[2]] = std::stod(f[3]);
   }
   EXPECT_TRUE(header);
+  // With no thermal model, PX4's own thermal compensation is turned off: the
+  // offsets are the whole bias (AThermalCalibrationOnTheVehicleIsNotAppliedTwice).
   const std::vector<std::string> names = {"CAL_ACC0_XOFF",   "CAL_ACC0_YOFF",   "CAL_ACC0_ZOFF",
                                           "CAL_ACC0_XSCALE", "CAL_ACC0_YSCALE", "CAL_ACC0_ZSCALE",
-                                          "CAL_GYRO0_XOFF",  "CAL_GYRO0_YOFF",  "CAL_GYRO0_ZOFF"};
+                                          "CAL_GYRO0_XOFF",  "CAL_GYRO0_YOFF",  "CAL_GYRO0_ZOFF",
+                                          "TC_A_ENABLE",     "TC_G_ENABLE"};
   ASSERT_EQ(params.size(), names.size());
+  EXPECT_EQ(params["TC_A_ENABLE"], 0);
+  EXPECT_EQ(params["TC_G_ENABLE"], 0);
   for (const std::string& n : names) EXPECT_TRUE(params.count(n)) << n;
   ExpectAppliesLikeTheCorrection(params, [](const std::string& kind, char axis) {
     if (kind == "off") return std::string("CAL_ACC0_") + axis + "OFF";
@@ -152,6 +158,95 @@ std::map<std::string, double> Parameters(const std::string& body, char separator
     p[f[separator == '\t' ? 2 : 0]] = std::stod(f[separator == '\t' ? 3 : 1]);
   }
   return p;
+}
+
+// ?imu= and the device ids: the instance's names as each stack spells them (PX4
+// src/modules/sensors/module.yaml: CAL_ACCn_*, CAL_GYROn_*, CAL_ACCn_ID;
+// ArduPilot AP_InertialSensor.cpp var_info: INS_ACCOFFS, INS_ACC2OFFS, INS_ACC_ID,
+// INS_ACC2_ID, INS_GYR2OFFS, INS_GYR2_ID), ids as int32 (PX4 type 6).
+TEST(ExportsTest, AutopilotFilesNameTheInstanceAndTheSensorsDeviceIds) {
+  const ExportTarget second{1, 2818058, 2818059};
+  Result<Exported> px4 = ExportLookup(SampleLookup(), ExportFormat::kPx4, second);
+  ASSERT_TRUE(px4.ok()) << px4.status().message();
+  EXPECT_NE(px4->body.find("1\t1\tCAL_ACC1_ID\t2818058\t6\n"), std::string::npos) << px4->body;
+  EXPECT_NE(px4->body.find("1\t1\tCAL_GYRO1_ID\t2818059\t6\n"), std::string::npos) << px4->body;
+  const std::map<std::string, double> p = Parameters(px4->body, '\t');
+  for (const char* name : {"CAL_ACC1_XOFF", "CAL_ACC1_ZSCALE", "CAL_GYRO1_YOFF"}) {
+    EXPECT_EQ(p.count(name), 1u) << name;
+  }
+  EXPECT_EQ(p.count("CAL_ACC0_XOFF"), 0u);
+  EXPECT_EQ(px4->body.find("not set"), std::string::npos) << "both ids given";
+
+  Result<Exported> ardupilot = ExportLookup(SampleLookup(), ExportFormat::kArduPilot, second);
+  ASSERT_TRUE(ardupilot.ok());
+  const std::map<std::string, double> a = Parameters(ardupilot->body, ',');
+  for (const char* name : {"INS_ACC2OFFS_X", "INS_ACC2SCAL_Y", "INS_GYR2OFFS_Z"}) {
+    EXPECT_EQ(a.count(name), 1u) << name << "\n" << ardupilot->body;
+  }
+  EXPECT_EQ(a.at("INS_ACC2_ID"), 2818058);
+  EXPECT_EQ(a.at("INS_GYR2_ID"), 2818059);
+  EXPECT_NE(ardupilot->body.find("# Reboot after loading: the ids are compared"), std::string::npos);
+
+  // The first IMU: no number in ArduPilot's offsets and ids; the ids not given say
+  // what they are for.
+  Result<Exported> first = ExportLookup(SampleLookup(), ExportFormat::kArduPilot);
+  const std::map<std::string, double> f = Parameters(first->body, ',');
+  EXPECT_EQ(f.count("INS_ACCOFFS_X") + f.count("INS_ACCSCAL_X") + f.count("INS_GYROFFS_X"), 3u);
+  EXPECT_NE(first->body.find("# INS_ACC_ID and INS_GYR_ID not set"), std::string::npos) << first->body;
+  EXPECT_NE(first->body.find("3D Accel calibration needed"), std::string::npos);
+  EXPECT_NE(first->body.find("INS_GYR_CAL 1 (the default)"), std::string::npos);
+  EXPECT_NE(first->body.find("# No reboot needed"), std::string::npos);
+  Result<Exported> px4_first = ExportLookup(SampleLookup(), ExportFormat::kPx4);
+  EXPECT_NE(px4_first->body.find("# CAL_ACC0_ID and CAL_GYRO0_ID not set"), std::string::npos);
+}
+
+// PX4's thermal calibration on the vehicle leaves the gyroscope's bias at TREF in
+// TC_G0_X0 and CAL_GYRO0_xOFF zero (temperature_calibration/gyro.cpp), and
+// Gyroscope::Correct subtracts both: raw − thermal − CAL_GYRO0_xOFF. Loaded over
+// such a vehicle, a file of offsets that are the whole bias must leave the bias
+// subtracted once.
+TEST(ExportsTest, AThermalCalibrationOnTheVehicleIsNotAppliedTwice) {
+  const json l = SampleLookup();
+  std::map<std::string, double> vehicle = {{"TC_G_ENABLE", 1}, {"TC_G0_TREF", 25},
+                                           {"TC_G0_TMIN", 0},  {"TC_G0_TMAX", 50}};
+  for (int i = 0; i < 3; ++i) {
+    vehicle["TC_G0_X0_" + std::to_string(i)] = l["gyroscope"]["correction"]["offset"][i];
+    vehicle["TC_G0_X1_" + std::to_string(i)] = 1e-5;
+    vehicle["CAL_GYRO0_" + std::string(1, "XYZ"[i]) + "OFF"] = 0;
+  }
+  for (const auto& [name, value] : Parameters(ExportLookup(l, ExportFormat::kPx4)->body, '\t')) {
+    vehicle[name] = value;
+  }
+  const double temperature_c = 40, rate[3] = {0.1, -0.2, 0.05};
+  for (int i = 0; i < 3; ++i) {
+    const double raw = rate[i] + l["gyroscope"]["correction"]["offset"][i].get<double>();
+    const std::string a = std::to_string(i);
+    const double dt = std::clamp(temperature_c, vehicle["TC_G0_TMIN"], vehicle["TC_G0_TMAX"]) -
+                      vehicle["TC_G0_TREF"];
+    const double thermal =
+        vehicle["TC_G_ENABLE"] == 1 ? vehicle["TC_G0_X0_" + a] + vehicle["TC_G0_X1_" + a] * dt : 0;
+    const double corrected = raw - thermal - vehicle["CAL_GYRO0_" + std::string(1, "XYZ"[i]) + "OFF"];
+    EXPECT_NEAR(corrected, rate[i], 1e-12) << "axis " << i;
+  }
+}
+
+// PX4 (v1.12 and later, Accelerometer::set_offset and set_scale) loads an
+// accelerometer offset or scale only when it moves the one in use by more than 0.01
+// (vector length): at boot (0, 0, 0) and (1, 1, 1). The file says which of its
+// corrections that leaves unapplied.
+TEST(ExportsTest, Px4FilesSayWhichAccelerometerCorrectionsPx4WillNotLoad) {
+  json l = SampleLookup();  // scale (1.002, 0.998, 1.001): 0.003 from unity; offsets 0.037
+  std::string body = ExportLookup(l, ExportFormat::kPx4)->body;
+  EXPECT_NE(body.find("set_scale) load an accelerometer scale\n# only more than 0.01"), std::string::npos)
+      << body;
+  EXPECT_NE(body.find("this one is\n# 0.003 from it"), std::string::npos) << body;
+  EXPECT_EQ(body.find("set_offset)"), std::string::npos) << body;
+  l["accelerometer"]["correction"]["matrix"][0][0] = 1.02;
+  l["accelerometer"]["correction"]["offset"] = {0.003, 0.002, 0};
+  body = ExportLookup(l, ExportFormat::kPx4)->body;
+  EXPECT_EQ(body.find("set_scale)"), std::string::npos) << body;
+  EXPECT_NE(body.find("set_offset) load an accelerometer offset"), std::string::npos) << body;
+  EXPECT_NE(body.find("# Reboot after loading if TC_A_ENABLE or TC_G_ENABLE changed"), std::string::npos);
 }
 
 // The autopilots' documented onboard formulas, applied to the exported parameters,
@@ -458,6 +553,27 @@ TEST(ExportsTest, EkfNoiseOfSimulatedRecordingsFollowsTheTruth) {
 
 // RFC 4180: CRLF line ends, the same number of fields on every line, a field with
 // a comma or quote quoted with its quotes doubled.
+// The thermal parameters of the second IMU: PX4's TC_A1_* with TC_A1_ID (matched by
+// TemperatureCompensation::set_sensor_id), ArduPilot's INS_TCAL2_* and INS_ACC2_CALTEMP.
+TEST(ExportsTest, ThermalParametersAreTheInstancesToo) {
+  const json l = ThermalLookup(Model(2, 25, 0.02), Model(1, 25, 1e-3), 24.5, 23.0);
+  const ExportTarget second{1, 2818058, std::nullopt};
+  const std::map<std::string, double> px4 =
+      Parameters(ExportLookup(l, ExportFormat::kPx4, second)->body, '\t');
+  EXPECT_EQ(px4.at("TC_A1_ID"), 2818058);
+  EXPECT_EQ(px4.count("TC_G1_ID"), 0u) << "no gyroscope id given";
+  EXPECT_EQ(px4.count("TC_A1_X0_0") + px4.count("TC_G1_X1_2") + px4.count("TC_A1_TREF"), 3u);
+  EXPECT_EQ(px4.at("TC_A_ENABLE"), 1);
+  EXPECT_EQ(px4.count("TC_A0_X0_0"), 0u);
+  const std::string ardupilot = ExportLookup(l, ExportFormat::kArduPilot, second)->body;
+  const std::map<std::string, double> a = Parameters(ardupilot, ',');
+  EXPECT_EQ(a.at("INS_TCAL2_ENABLE"), 1);
+  EXPECT_EQ(a.count("INS_TCAL2_ACC1_X") + a.count("INS_TCAL2_GYR1_Z"), 2u);
+  EXPECT_EQ(a.at("INS_ACC2_CALTEMP"), 24.5);
+  EXPECT_EQ(a.at("INS_GYR2_CALTEMP"), 23.0);
+  EXPECT_NE(ardupilot.find("INS_TCAL2_ENABLE takes effect at boot"), std::string::npos) << ardupilot;
+}
+
 // A file whose settings are the same keeps its ETag when only its comments change
 // (here: the run it names), so a fleet polling with If-None-Match re-applies only a
 // change; any value changed, or a parameter left out, changes it. The tag is weak.

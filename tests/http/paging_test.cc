@@ -7,12 +7,12 @@ namespace imucal {
 namespace {
 
 TEST(PagingTest, RunIdsAreDecimalDigitsOnly) {
-  EXPECT_EQ(ParseRunId("1"), 1);
-  EXPECT_EQ(ParseRunId("000042"), 42);
+  EXPECT_EQ(ParseWholeNumber("1"), 1);
+  EXPECT_EQ(ParseWholeNumber("000042"), 42);
   // 18 digits, exactly: through a double the last digits would be lost.
-  EXPECT_EQ(ParseRunId("123456789012345678"), 123456789012345678);
+  EXPECT_EQ(ParseWholeNumber("123456789012345678"), 123456789012345678);
   for (const char* bad : {"", "-1", "+1", "1.0", "1e3", " 1", "0x10", "1234567890123456789", "abc"}) {
-    EXPECT_EQ(ParseRunId(bad), std::nullopt) << bad;
+    EXPECT_EQ(ParseWholeNumber(bad), std::nullopt) << bad;
   }
 }
 

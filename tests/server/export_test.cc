@@ -64,5 +64,37 @@ TEST_F(ServiceTest, TheLookupExportsParameterFilesAndTheHistory) {
             "query parameter format 'mavlink' is not one of json, px4, ardupilot, kalibr, csv");
 }
 
+// ?imu=, ?accel_id=, ?gyro_id=: the instance a file is numbered for and the ids it
+// sets, each its own cached answer; bad values refused, naming the parameter.
+TEST_F(ServiceTest, ParameterFilesAreForTheInstanceAndSensorsTheQueryNames) {
+  StartService();
+  ASSERT_EQ(Upload("SIM00001", SimulatedRunFiles(8))->status, 201);
+  const std::string base = "/v1/devices/SIM00001/calibration?format=";
+  httplib::Result px4 = Get(base + "px4&imu=2&accel_id=2818058&gyro_id=2818059", reader_);
+  ASSERT_EQ(px4->status, 200) << px4->body;
+  EXPECT_NE(px4->body.find("1\t1\tCAL_ACC2_ID\t2818058\t6\n"), std::string::npos) << px4->body;
+  EXPECT_NE(px4->body.find("1\t1\tCAL_GYRO2_XOFF\t"), std::string::npos) << px4->body;
+  httplib::Result plain = Get(base + "px4", reader_);
+  EXPECT_NE(plain->body.find("1\t1\tCAL_ACC0_XOFF\t"), std::string::npos) << "not the cached one";
+  EXPECT_NE(plain->get_header_value("ETag"), px4->get_header_value("ETag"));
+  httplib::Result ardupilot = Get(base + "ardupilot&imu=1&accel_id=2818058", reader_);
+  ASSERT_EQ(ardupilot->status, 200) << ardupilot->body;
+  EXPECT_NE(ardupilot->body.find("\nINS_ACC2_ID,2818058\n"), std::string::npos) << ardupilot->body;
+  for (const auto& [query, detail] :
+       {std::pair{"px4&imu=3", "query parameter imu '3' is not a whole number from 0 to 2 (the IMU "
+                               "instance, 0 the first)"},
+        std::pair{"px4&accel_id=-1", "query parameter accel_id '-1' is not a whole number from 0 to "
+                                     "16777215 (the accelerometer's device id, as the vehicle "
+                                     "reports it)"},
+        std::pair{"ardupilot&gyro_id=16777216", "query parameter gyro_id '16777216' is not a whole "
+                                                "number from 0 to 16777215 (the gyroscope's device "
+                                                "id, as the vehicle reports it)"},
+        std::pair{"json&imu=1", "query parameter imu is for ?format=px4 and ?format=ardupilot only"}}) {
+    httplib::Result r = Get(base + query, reader_);
+    EXPECT_EQ(r->status, 400) << query;
+    EXPECT_EQ(Json(r)["detail"], detail) << query;
+  }
+}
+
 }  // namespace
 }  // namespace imucal
