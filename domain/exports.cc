@@ -325,10 +325,13 @@ Result<AutopilotParts> PartsOf(const json& lookup) {
 }
 
 // The comment lines both files open with: the device and its runs, how the stack
-// applies the parameters, and what neither can hold.
-std::string Opening(const json& lookup, const AutopilotParts& p, const std::string& convention,
-                    const char* thermal_convention) {
-  return Header(lookup, "#") + convention + (p.thermal ? thermal_convention : "") +
+// (`stack`: its name and the code that applies them) applies the parameters, and
+// what neither can hold.
+std::string Opening(const json& lookup, const AutopilotParts& p, const InstanceNames& names,
+                    const char* stack, const char* thermal_convention) {
+  return Header(lookup, "#") + "# " + stack + ": corrected = (raw - " + names.accel_offset +
+         ") * " + names.accel_scale + "; gyroscope raw - " + names.gyro_offset + ".\n" +
+         (p.thermal ? thermal_convention : "") +
          "# Not representable: accelerometer misalignment up to " + Number(p.accel.dropped) +
          ", gyroscope scale and misalignment.\n";
 }
@@ -364,8 +367,16 @@ double Moved(const double* v, double from) {
   return std::sqrt(std::pow(v[0] - from, 2) + std::pow(v[1] - from, 2) + std::pow(v[2] - from, 2));
 }
 
-// QGroundControl's file: vehicle 1, component 1, name, value, type (6 int32, 9 float).
-// PX4's Accelerometer::set_offset and set_scale (src/lib/sensor_calibration, since
+std::string Px4Line(const std::string& name, const std::string& value, bool integer) {
+  return "1\t1\t" + name + "\t" + value + (integer ? "\t6\n" : "\t9\n");
+}
+
+std::string ArduPilotLine(const std::string& name, const std::string& value, bool) {
+  return name + "," + value + "\n";
+}
+
+// QGroundControl's file: vehicle 1, component 1, name, value, type (6 int32, 9 float:
+// Px4Line). PX4's Accelerometer::set_offset and set_scale (src/lib/sensor_calibration, since
 // PR #16920, v1.12) take a loaded value only when it moves the one in use by more
 // than 0.01 (vector length), and at boot that is (0, 0, 0) and (1, 1, 1): a smaller
 // correction stays unapplied, which the file says. The gyroscope's first load is
@@ -377,13 +388,8 @@ Result<Exported> Px4File(const json& lookup, const ExportTarget& target) {
   const InstanceNames names = {"CAL_ACC" + n + "_xOFF", "CAL_ACC" + n + "_xSCALE",
                                "CAL_GYRO" + n + "_xOFF", "CAL_ACC" + n + "_ID",
                                "CAL_GYRO" + n + "_ID", n};
-  const LineFormat line = [](const std::string& name, const std::string& value, bool integer) {
-    return "1\t1\t" + name + "\t" + value + (integer ? "\t6\n" : "\t9\n");
-  };
   std::string out = Opening(
-      lookup, *p,
-      "# PX4 (src/lib/sensor_calibration): corrected = (raw - " + names.accel_offset + ") * " +
-          names.accel_scale + "; gyroscope raw - " + names.gyro_offset + ".\n",
+      lookup, *p, names, "PX4 (src/lib/sensor_calibration)",
       "# Thermal (PX4 v1.12 and later, TemperatureCompensation.cpp): raw - (X0 + X1 dT + X2 dT^2\n"
       "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
       "# temperature the offsets were measured at.\n");
@@ -408,17 +414,17 @@ Result<Exported> Px4File(const json& lookup, const ExportTarget& target) {
   }
   out += "# Reboot after loading if TC_A_ENABLE or TC_G_ENABLE changed: they take effect at boot;\n"
          "# the others when loaded.\n#\n# Vehicle-Id\tComponent-Id\tName\tValue\tType\n";
-  out += CorrectionLines(*p, names, target, line);
+  out += CorrectionLines(*p, names, target, Px4Line);
   if (p->thermal) {
-    out += Px4Thermal(*p->thermal, names, target, line);
+    out += Px4Thermal(*p->thermal, names, target, Px4Line);
   } else {
-    out += line("TC_A_ENABLE", "0", true) + line("TC_G_ENABLE", "0", true);
+    out += Px4Line("TC_A_ENABLE", "0", true) + Px4Line("TC_G_ENABLE", "0", true);
   }
-  out += EkfLines(lookup, kPx4Ekf, line);
+  out += EkfLines(lookup, kPx4Ekf, Px4Line);
   return Exported{out, "text/plain; charset=utf-8"};
 }
 
-// Mission Planner's file: NAME,VALUE. The first IMU's names carry no number
+// Mission Planner's file: NAME,VALUE (ArduPilotLine). The first IMU's names carry no number
 // (INS_ACCOFFS_X, INS_ACC_ID), the second's and third's do (INS_ACC2OFFS_X); the
 // temperatures and thermal calibration are numbered from 1 for all
 // (AP_InertialSensor.cpp, var_info).
@@ -430,13 +436,8 @@ Result<Exported> ArduPilotFile(const json& lookup, const ExportTarget& target) {
                                "INS_GYR" + k + "OFFS_x",
                                "INS_ACC" + k + "_ID", "INS_GYR" + k + "_ID",
                                std::to_string(target.imu + 1)};
-  const LineFormat line = [](const std::string& name, const std::string& value, bool) {
-    return name + "," + value + "\n";
-  };
   std::string out = Opening(
-      lookup, *p,
-      "# ArduPilot (AP_InertialSensor_Backend): corrected = (raw - " + names.accel_offset + ") * " +
-          names.accel_scale + "; gyroscope raw - " + names.gyro_offset + ".\n",
+      lookup, *p, names, "ArduPilot (AP_InertialSensor_Backend)",
       "# Thermal (ArduPilot 4.1 and later, AP_InertialSensor_tempcal with its fixed 35 C\n"
       "# reference): raw - P(clamp(T) - 35) + P(clamp(INS_ACCn_CALTEMP) - 35) before the offsets,\n"
       "# P(d) = (c1 + (c2 + c3 d) d) d * 1e-6.\n");
@@ -452,10 +453,10 @@ Result<Exported> ArduPilotFile(const json& lookup, const ExportTarget& target) {
   out += reboot.empty() ? "# No reboot needed: these take effect when loaded.\n"
                         : "# Reboot after loading: " + reboot[0] +
                               (reboot.size() > 1 ? "; " + reboot[1] : "") + ".\n";
-  out += CorrectionLines(*p, names, target, line);
-  if (p->thermal) out += ArduPilotThermal(*p->thermal, names, line);
-  out += ArduPilotCalibrationTemperatures(lookup, names, line);
-  out += EkfLines(lookup, kArduPilotEkf, line);
+  out += CorrectionLines(*p, names, target, ArduPilotLine);
+  if (p->thermal) out += ArduPilotThermal(*p->thermal, names, ArduPilotLine);
+  out += ArduPilotCalibrationTemperatures(lookup, names, ArduPilotLine);
+  out += EkfLines(lookup, kArduPilotEkf, ArduPilotLine);
   return Exported{out, "text/plain; charset=utf-8"};
 }
 
