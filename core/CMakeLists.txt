@@ -5,6 +5,7 @@ add_library(imucal_core
   adjustment.cc
   correction.cc
   earth.cc
+  magnetometer.cc
   messages.cc
   multi_position.cc
   option_bounds.cc

@@ -16,6 +16,7 @@ add_executable(core_tests
   core/allan_test.cc
   core/chi_square_test.cc
   core/earth_test.cc
+  core/magnetometer_test.cc
   core/multi_position_test.cc
   core/outliers_test.cc
   core/position_summary_test.cc
