@@ -6,7 +6,7 @@ FROM debian:bookworm-slim AS build
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev libcpp-httplib-dev \
-      libssl-dev zlib1g-dev libsqlite3-dev libpq-dev libcairo2-dev \
+      libssl-dev zlib1g-dev libsqlite3-dev libpq-dev libcairo2-dev libgeographiclib-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./

@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 DEB_PACKAGES := cmake make g++ pkg-config libeigen3-dev nlohmann-json3-dev \
                 libcpp-httplib-dev libssl-dev zlib1g-dev libsqlite3-dev sqlite3 libpq-dev \
                 libgtest-dev libbenchmark-dev python3 python3-pandas python3-scipy \
-                libcairo2-dev fonts-dejavu-core
+                libcairo2-dev fonts-dejavu-core libgeographiclib-dev
 # The tests' own PostgreSQL server and load balancer (started and stopped by them),
 # poppler-utils to read back the certificates' PDF, curl for the documented examples,
 # prometheus for promtool, which lints the metrics.

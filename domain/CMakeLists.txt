@@ -47,3 +47,14 @@ if(IMUCAL_SERVICE)
     PUBLIC imucal_domain
     PRIVATE OpenSSL::Crypto PkgConfig::CAIRO)
 endif()
+
+# libimucal_field_model: the World Magnetic Model 2025 (domain/data/WMM2025.COF,
+# compiled in) on GeographicLib's MagneticModel, for the magnetometer's field.
+if(IMUCAL_SERVICE)
+  find_library(IMUCAL_GEOGRAPHICLIB GeographicLib REQUIRED)
+  file(READ "${CMAKE_CURRENT_SOURCE_DIR}/data/WMM2025.COF" IMUCAL_WMM2025_COF)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/WMM2025.COF)
+  configure_file(field_model_data.cc.in "${CMAKE_CURRENT_BINARY_DIR}/field_model_data.cc" @ONLY)
+  add_library(imucal_field_model field_model.cc "${CMAKE_CURRENT_BINARY_DIR}/field_model_data.cc")
+  target_link_libraries(imucal_field_model PUBLIC imucal_core PRIVATE ${IMUCAL_GEOGRAPHICLIB})
+endif()

@@ -55,13 +55,14 @@ if(IMUCAL_SERVICE)
   add_executable(domain_tests
     domain/calibration_json_test.cc
     domain/exports_test.cc
+    domain/field_model_test.cc
     domain/lookup_test.cc
     domain/rfc3339_test.cc
     domain/run_fields_test.cc
     domain/utf8_test.cc
     domain/versioned_cache_test.cc
   )
-  target_link_libraries(domain_tests PRIVATE imucal_domain_store GTest::gtest_main)
+  target_link_libraries(domain_tests PRIVATE imucal_domain_store imucal_field_model GTest::gtest_main)
   target_compile_definitions(domain_tests PRIVATE IMUCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(domain_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
