@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Dense>
 
@@ -115,15 +116,18 @@ NoiseTerm ReadTerm(const AllanPoint& p, double scale) {
 // K from the fitted model's random-walk part, σ² = c·τ with c = K²/3, and its
 // interval from c ± its standard error. The fit counts every point as independent,
 // but overlapping estimates a few cluster sizes apart share most of their
-// differences: at AllanClusterSizes' ten points a decade its covariance is scaled
-// by ten, about one independent point a decade. Over 120 simulated recordings the
-// errors so standardised have an RMS of 0.9 to 1.0 (AllanTest). `at`: the point
-// the part dominates with the most degrees of freedom.
-NoiseTerm FittedWalk(const NoiseModel& model, const AllanPoint& at) {
-  constexpr double kPointsPerDecade = 10;
+// differences, so its covariance is scaled by kCorrelation, a factor set by
+// simulation, not derived: with it the errors over their standard uncertainty have
+// an RMS of 0.9 to 1.0 on three-hour recordings of four noise mixes (AllanTest holds
+// 0.7 to 1.4 on 40). `at`: the point the part dominates with the most degrees of
+// freedom. nullopt when the fit's covariance gives no usable error (singular).
+std::optional<NoiseTerm> FittedWalk(const NoiseModel& model, const AllanPoint& at) {
+  constexpr double kCorrelation = 10;
   const auto k = [](double c) { return std::sqrt(3 * std::max(0.0, c)); };
   const double c = model.coefficients[2];
-  const double se = std::sqrt(model.covariance(2, 2) * kPointsPerDecade);
+  const double variance = model.covariance(2, 2) * kCorrelation;
+  if (!(std::isfinite(variance) && variance > 0)) return std::nullopt;
+  const double se = std::sqrt(variance);
   NoiseTerm term;
   term.resolved = true;
   term.value = k(c);
@@ -341,12 +345,15 @@ Result<AllanAnalysis> AnalyzeAllan(std::vector<double> rate, double tau0_s,
       white ? ReadTerm(*white, std::sqrt(white->tau_s))
             : Unresolved("no part of the curve follows the -1/2 slope of white noise; the "
                          "shortest cluster time is " + text::Format("%g s", tau0_s));
+  const std::optional<NoiseTerm> fitted = walk ? FittedWalk(model, *walk) : std::nullopt;
   out.rate_random_walk =
-      walk ? FittedWalk(model, *walk)
-           : Unresolved(text::Format(
-                 "the recording (%.0f s) is too short for the +1/2 slope of rate random walk "
-                 "to show: the curve reaches %g s without it; record several times longer",
-                 out.samples * tau0_s, longest_s));
+      fitted ? *fitted
+      : walk ? Unresolved("the noise model's fit gives no standard error for its random-walk part "
+                          "(its points are too few or too alike)")
+             : Unresolved(text::Format(
+                   "the recording (%.0f s) is too short for the +1/2 slope of rate random walk "
+                   "to show: the curve reaches %g s without it; record several times longer",
+                   out.samples * tau0_s, longest_s));
   // B is the lowest point where the curve has stopped falling as white noise does.
   // The last points rest on one or two independent differences: shown, not read.
   const auto readable_end =

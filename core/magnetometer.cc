@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <string>
 
 #include <Eigen/Dense>
 
@@ -62,12 +64,30 @@ Result<Ellipsoid> AlgebraicFit(const std::vector<Eigen::Vector3d>& mag) {
   return Ellipsoid{centre + mean, radius * root, radius};
 }
 
-// RMS of successive differences of the norms over √2: one sample's noise, which
-// turning the sensor does not change.
+// RMS of differences of the norms kNoiseLag samples apart over √2: one sample's
+// noise, which turning the sensor does not change. Not of successive samples: a log
+// faster than the sensor repeats readings, and a sensor that averages correlates
+// neighbours, and either would understate the noise.
+constexpr std::size_t kNoiseLag = 5;
 double NormNoise(const std::vector<double>& norms) {
   double sum = 0;
-  for (std::size_t i = 1; i < norms.size(); ++i) sum += std::pow(norms[i] - norms[i - 1], 2);
-  return std::sqrt(sum / static_cast<double>(norms.size() - 1) / 2);
+  for (std::size_t i = kNoiseLag; i < norms.size(); ++i) sum += std::pow(norms[i] - norms[i - kNoiseLag], 2);
+  return std::sqrt(sum / static_cast<double>(norms.size() - kNoiseLag) / 2);
+}
+
+// The 24 rotations that take axes to axes: starts for the mounting, which may be
+// turned by right angles (an external compass).
+std::vector<Eigen::Matrix3d> AxisRotations() {
+  std::vector<Eigen::Matrix3d> out;
+  const int permutations[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (const auto& p : permutations) {
+    for (int signs = 0; signs < 8; ++signs) {
+      Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
+      for (int row = 0; row < 3; ++row) r(row, p[row]) = (signs >> row) & 1 ? -1 : 1;
+      if (r.determinant() > 0) out.push_back(r);
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -81,9 +101,29 @@ int CoverageSection(const Eigen::Vector3d& direction) {
   return band * kCoverageSectors + sector;
 }
 
+Status MagnetometerOptions::Check() const {
+  if (field_strength && !(std::isfinite(*field_strength) && *field_strength > 0)) {
+    return Status::InvalidInput(text::Format("field_strength: %g must be a positive number", *field_strength));
+  }
+  if (!(sample_rate_hz > 0 && sample_rate_hz <= 100000)) {
+    return Status::InvalidInput(text::Format("sample_rate_hz: %g is outside 0 to 100000 Hz", sample_rate_hz));
+  }
+  if (min_samples < 20) return Status::InvalidInput("min_samples: at least 20");
+  return Status::Ok();
+}
+
 Result<MagnetometerCalibration> CalibrateMagnetometer(const std::vector<Eigen::Vector3d>& mag,
                                                       const std::vector<Eigen::Vector3d>& accel,
                                                       const MagnetometerOptions& options) {
+  if (Status s = options.Check(); !s.ok()) return s;
+  for (const auto& [samples, what] : {std::pair{&mag, "magnetometer"}, std::pair{&accel, "accelerometer"}}) {
+    for (std::size_t i = 0; i < samples->size(); ++i) {
+      if (!(*samples)[i].allFinite()) {
+        return Status::InvalidInput(std::string("the ") + what + "'s sample " + std::to_string(i + 1) +
+                                    " is missing or not a number: the calibration needs every one");
+      }
+    }
+  }
   if (mag.size() < options.min_samples) {
     return Status::InvalidInput(std::to_string(mag.size()) + " magnetometer samples are too few "
                                 "for a calibration (at least " +
@@ -168,9 +208,26 @@ Result<MagnetometerCalibration> CalibrateMagnetometer(const std::vector<Eigen::V
   }
   out.aligned_samples = pairs.size();
   out.matrix = out.soft_iron;
-  if (pairs.size() >= options.min_samples / 5) {
+  if (accel.empty()) {
+    out.alignment_basis = "not estimated: no accelerometer readings";
+  } else if (pairs.size() < std::max<std::size_t>(options.min_samples / 5, 4)) {
+    out.alignment_basis = "not estimated: the accelerometer was near g for too few seconds (" +
+                          std::to_string(pairs.size()) + " samples)";
+  } else {
+    // From the best of the 24 right-angle mountings, by the spread of f̂ · R ĥ.
+    Eigen::Matrix3d r0 = Eigen::Matrix3d::Identity();
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Matrix3d& r : AxisRotations()) {
+      double sum = 0, sum2 = 0;
+      for (const auto& [fh, hh] : pairs) {
+        const double c = fh.dot(r * hh);
+        sum += c, sum2 += c * c;
+      }
+      const double n = static_cast<double>(pairs.size());
+      if (const double spread = sum2 / n - std::pow(sum / n, 2); spread < best) best = spread, r0 = r;
+    }
     const auto dip = [&](const Eigen::VectorXd& q) {
-      const Eigen::Matrix3d r = Rotation(q.head<3>());
+      const Eigen::Matrix3d r = Rotation(q.head<3>()) * r0;
       Eigen::VectorXd res(static_cast<Eigen::Index>(pairs.size()));
       for (std::size_t i = 0; i < pairs.size(); ++i) {
         res[static_cast<Eigen::Index>(i)] = pairs[i].first.dot(r * pairs[i].second) - q[3];
@@ -178,10 +235,17 @@ Result<MagnetometerCalibration> CalibrateMagnetometer(const std::vector<Eigen::V
       return res;
     };
     Eigen::VectorXd q = Eigen::VectorXd::Zero(4);
-    for (const auto& [fh, hh] : pairs) q[3] += fh.dot(hh) / static_cast<double>(pairs.size());
+    for (const auto& [fh, hh] : pairs) q[3] += fh.dot(r0 * hh) / static_cast<double>(pairs.size());
     const LeastSquaresFit rotation = LevenbergMarquardt(dip, q, Eigen::Vector4d::Constant(1), 50);
-    out.alignment = Rotation(rotation.parameters.head<3>());
+    if (!rotation.converged || !rotation.parameters.allFinite()) {
+      return Status::InvalidInput(
+          "the mounting into the accelerometer's axes did not converge: the recording's still "
+          "orientations are too few or too alike; turn the sensor each side up in turn");
+    }
+    out.alignment = Rotation(rotation.parameters.head<3>()) * r0;
     out.matrix = out.alignment * out.soft_iron;
+    out.alignment_basis = "the dip constraint over " + std::to_string(pairs.size()) +
+                          " samples whose specific force, averaged over a second, is near g";
     const double c = std::clamp(rotation.parameters[3], -1.0, 1.0);
     out.inclination_deg = -std::asin(c) * kDeg;
     const Eigen::MatrixXd rc = rotation.Covariance();

@@ -24,7 +24,7 @@
 //     fixed, so f̂ · R ĥ = −sin(inclination), f̂ the specific force averaged over a
 //     second (a hand's accelerations average out; one sample's tilt f̂ by degrees),
 //     where its norm is near g; Levenberg-Marquardt over R (a rotation vector) and
-//     the constant.
+//     the constant, from the best of the 24 right-angle mountings.
 // F, the corrected field's norm, is the geometric mean of the ellipsoid's
 // semi-axes (so that W has unit determinant) unless given.
 #pragma once
@@ -32,6 +32,7 @@
 #include <array>
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -53,6 +54,7 @@ struct MagnetometerOptions {
   std::size_t min_samples = 500;
   double min_coverage = 0.4;      // share of the sections the field directions reach
   double max_disturbance = 3;     // norm residual RMS over its noise RMS
+  Status Check() const;           // field_strength > 0, sample_rate_hz 0 to 1e5, min_samples >= 20
 };
 
 struct MagnetometerCalibration {
@@ -60,6 +62,7 @@ struct MagnetometerCalibration {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();      // input unit
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();  // Ŵ, symmetric
   Eigen::Matrix3d alignment = Eigen::Matrix3d::Identity();  // R̂: magnetometer to accelerometer
+  std::string alignment_basis;  // how R̂ was estimated, or why not (then R̂ = I)
   double field_strength = 0;  // F, input unit
   std::optional<double> inclination_deg;  // measured: below the horizontal, + down
   // Standard errors: offset (input unit), soft iron (xx, yy, zz, xy, xz, yz;
@@ -76,10 +79,11 @@ struct MagnetometerCalibration {
   std::size_t samples = 0, aligned_samples = 0;
 };
 
-// `accel` may be empty (no rotation is then estimated: alignment I); otherwise one
-// per magnetometer sample, m/s². Errors (kInvalidInput), each with its reason:
-// too few samples, a coverage below min_coverage (naming the empty sections'
-// share), a field disturbed during the recording, a fit that is no ellipsoid.
+// `accel` may be empty (no rotation is then estimated: alignment I, and
+// alignment_basis says why); otherwise one per magnetometer sample, m/s². Errors
+// (kInvalidInput), each with its reason: options out of range, a sample not a
+// number, too few samples, a coverage below min_coverage, a field disturbed during
+// the recording, a fit that is no ellipsoid, a mounting that does not converge.
 Result<MagnetometerCalibration> CalibrateMagnetometer(const std::vector<Eigen::Vector3d>& mag,
                                                       const std::vector<Eigen::Vector3d>& accel,
                                                       const MagnetometerOptions& options);

@@ -394,13 +394,19 @@ Result<Exported> Px4File(const json& lookup, const ExportTarget& target) {
       "# + X3 dT^3) before the offsets, dT = clamp(T, TMIN, TMAX) - TREF; X0 makes it zero at the\n"
       "# temperature the offsets were measured at.\n");
   out += MissingIds(names, target,
-                    "(PX4 applies a calibration only to the sensor whose id it names,\n"
-                    "# FindCurrentCalibrationIndex, and will not arm without one)");
+                    std::string("(PX4 applies a calibration only to the sensor whose id it names,\n"
+                                "# FindCurrentCalibrationIndex, and will not arm without one") +
+                        (p->thermal ? "; its thermal model likewise, by TC_A" + n + "_ID and TC_G" +
+                                          n + "_ID)"
+                                    : ")"));
+  out += "# The first CAL_ACCn_ID that names a sensor is the one PX4 applies: clear any other\n"
+         "# slot that names the same sensor.\n";
   if (!p->thermal) {
-    out += "# TC_A_ENABLE and TC_G_ENABLE 0 (for every IMU): these offsets are the whole bias at\n"
+    out += "# TC_A_ENABLE and TC_G_ENABLE 0, for every IMU: these offsets are the whole bias at\n"
            "# the run's temperature, which a thermal calibration made on the vehicle (TC_G0_X0 is\n"
            "# its bias at TREF) would subtract a second time. A thermal run of the device exports\n"
-           "# its model with the offsets instead.\n";
+           "# its model with the offsets instead. On a vehicle with several IMUs, this also turns\n"
+           "# off the thermal models other files set: give every IMU one, or none.\n";
   }
   for (const auto& [what, moved, from] :
        {std::tuple{"offset", Moved(p->accel.offset, 0), "(0, 0, 0)"},

@@ -66,8 +66,12 @@ Result<Sets> ReadCof(const std::string& text) {
 Result<std::unique_ptr<const GeographicLib::MagneticModel>> Load() {
   Result<Sets> sets = ReadCof(kWmm2025Cof);
   if (!sets.ok()) return sets.status();
-  std::string dir = (std::filesystem::temp_directory_path() / "imucal-wmm-XXXXXX").string();
-  if (mkdtemp(dir.data()) == nullptr) return Status::Internal("cannot make a directory for the field model");
+  std::error_code error;
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path(error);
+  std::string dir = ((error ? std::filesystem::path("/tmp") : tmp) / "imucal-wmm-XXXXXX").string();
+  if (mkdtemp(dir.data()) == nullptr) {
+    return Status::Internal("cannot make a directory for the field model in " + dir);
+  }
   const auto remove = [&] {
     std::error_code ignored;
     std::filesystem::remove_all(dir, ignored);
@@ -97,7 +101,7 @@ Result<std::unique_ptr<const GeographicLib::MagneticModel>> Load() {
     auto model = std::make_unique<const GeographicLib::MagneticModel>("wmm2025", dir);
     remove();
     return std::unique_ptr<const GeographicLib::MagneticModel>(std::move(model));
-  } catch (const GeographicLib::GeographicErr& e) {
+  } catch (const std::exception& e) {  // GeographicErr, or an allocation's
     remove();
     return Status::Internal(std::string("GeographicLib cannot read the field model: ") + e.what());
   }

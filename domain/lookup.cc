@@ -15,10 +15,15 @@ namespace {
 
 using nlohmann::json;
 
-std::string CacheKey(const std::string& serial, ExportFormat format, const ExportTarget& target) {
-  const auto id = [](const std::optional<std::uint32_t>& v) { return v ? std::to_string(*v) : "-"; };
-  return serial + '\n' + std::string(Name(format)) + '\n' + std::to_string(target.imu) + ' ' +
-         id(target.accel_id) + ' ' + id(target.gyro_id);
+std::string CacheKey(const std::string& serial, ExportFormat format) {
+  return serial + '\n' + std::string(Name(format));
+}
+
+// Only the files without ids or instance are kept: a client choosing ids (2^24
+// each) could otherwise fill the cache and evict every device's kept lookup, the
+// one served while the store is unreachable. One with them is built per request.
+bool Cacheable(const ExportTarget& target) {
+  return target.imu == 0 && !target.accel_id && !target.gyro_id;
 }
 
 Lookup Tagged(std::string body, std::string content_type) {
@@ -109,26 +114,27 @@ Result<std::optional<json>> ComposeLookup(Store& store, const std::string& seria
 
 std::shared_ptr<const Lookup> Lookups::Cached(const std::string& serial, ExportFormat format,
                                               const ExportTarget& target, std::int64_t version) {
-  return cache_.Get(version, CacheKey(serial, format, target)).value_or(nullptr);
+  if (!Cacheable(target)) return nullptr;
+  return cache_.Get(version, CacheKey(serial, format)).value_or(nullptr);
 }
 
 Result<std::shared_ptr<const Lookup>> Lookups::Get(const std::string& serial, ExportFormat format,
                                                    const ExportTarget& target, std::int64_t version) {
   if (std::shared_ptr<const Lookup> cached = Cached(serial, format, target, version)) return cached;
+  const bool kept = Cacheable(target);
   Result<Lookup> built = Build(serial, format, target);
   if (!built.ok()) {
     // The database unreachable: nobody can change what a device applies through
     // it either, so what this replica last served stands (stale-if-error).
-    if (built.status().code() == StatusCode::kUnavailable) {
-      if (std::optional<std::shared_ptr<const Lookup>> last =
-              cache_.LastKnown(CacheKey(serial, format, target))) {
+    if (kept && built.status().code() == StatusCode::kUnavailable) {
+      if (std::optional<std::shared_ptr<const Lookup>> last = cache_.LastKnown(CacheKey(serial, format))) {
         return *last;
       }
     }
     return built.status();
   }
   auto lookup = std::make_shared<const Lookup>(std::move(built.value()));
-  cache_.Put(version, CacheKey(serial, format, target), lookup);
+  if (kept) cache_.Put(version, CacheKey(serial, format), lookup);
   return lookup;
 }
 

@@ -43,7 +43,8 @@ class Lookups {
   std::shared_ptr<const Lookup> Cached(const std::string& serial, ExportFormat format,
                                        const ExportTarget& target, std::int64_t version);
 
-  // Cached, or built and cached. kNotFound when the device has nothing to serve;
+  // Cached, or built and cached; a file for ids or an IMU instance (ExportTarget)
+  // is built each time and not kept. kNotFound when the device has nothing to serve;
   // kInvalidInput when the format cannot hold what it has (an export's refusal).
   // When the store is unavailable, the last lookup built for the device and
   // format, if any (a partitioned replica may serve it while another writes).

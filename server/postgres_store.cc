@@ -548,7 +548,7 @@ Result<std::optional<StoredRun>> PostgresStore::GetRun(const std::string& device
 Result<std::vector<StoredRun>> PostgresStore::RunsWithoutDigest(int limit) {
   Result<Connection> c = Acquire();
   if (!c.ok()) return c.status();
-  Result<ResultPtr> r = Exec(c->get(), RunQuery("WHERE c.digest IS NULL ORDER BY r.run_id LIMIT $1").c_str(),
+  Result<ResultPtr> r = Exec(c->get(), RunQuery("WHERE c.digest IS NULL ORDER BY c.run_id LIMIT $1").c_str(),
                              Params().Add(std::int64_t{limit}), "read runs without a digest");
   if (!r.ok()) return r.status();
   return ReadRuns(r->get());

@@ -433,7 +433,7 @@ Result<std::optional<StoredRun>> SqliteStore::GetRun(const std::string& device,
 
 Result<std::vector<StoredRun>> SqliteStore::RunsWithoutDigest(int limit) {
   Connection c = Acquire();
-  Statement s(c.get(), RunQuery("WHERE c.digest IS NULL ORDER BY r.run_id LIMIT ?").c_str());
+  Statement s(c.get(), RunQuery("WHERE c.digest IS NULL ORDER BY c.run_id LIMIT ?").c_str());
   s.Bind(1, std::int64_t{limit});
   return ReadRuns(s, "read runs without a digest");
 }

@@ -138,6 +138,33 @@ TEST(MagnetometerTest, RecoversHardAndSoftIronAndTheMountingOnHeldOutOrientation
   EXPECT_LT(worst_angle_deg, 0.25);
 }
 
+// An external compass mounted turned by right angles (yaw 90°, then upside down)
+// and off by a degree: the fit starts from the nearest right-angle mounting. Without
+// the accelerometer no mounting is estimated, and the result says so.
+TEST(MagnetometerTest, ARightAngleMountingIsFoundAndNoneWithoutTheAccelerometer) {
+  const World w;
+  std::mt19937_64 rng(9);
+  Magnetometer truth = RandomMagnetometer(rng, w);
+  truth.mount = truth.mount * Eigen::AngleAxisd(kPiRad / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                Eigen::AngleAxisd(kPiRad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Turned r = Record(GuidedTurns(rng, true), truth, w, rng);
+  Result<MagnetometerCalibration> cal = CalibrateMagnetometer(r.mag, r.accel, {});
+  ASSERT_TRUE(cal.ok()) << cal.status().message();
+  double worst_deg = 0;
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Matrix3d c = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    const Eigen::Vector3d h = c.transpose() * w.Field();
+    const Eigen::Vector3d m = cal->matrix * (truth.soft * (truth.mount * h) + truth.hard - cal->offset);
+    worst_deg = std::max(worst_deg, std::acos(std::min(1.0, m.normalized().dot(h.normalized()))) * 180 / kPiRad);
+  }
+  EXPECT_LT(worst_deg, 0.25);
+  EXPECT_NE(cal->alignment_basis.find("the dip constraint"), std::string::npos) << cal->alignment_basis;
+  cal = CalibrateMagnetometer(r.mag, {}, {});
+  ASSERT_TRUE(cal.ok());
+  EXPECT_EQ(cal->alignment_basis, "not estimated: no accelerometer readings");
+  EXPECT_FALSE(cal->inclination_deg.has_value());
+}
+
 TEST(MagnetometerTest, ATurnOnATableIsRefusedForItsCoverage) {
   const World w;
   std::mt19937_64 rng(5);
@@ -163,6 +190,11 @@ TEST(MagnetometerTest, ADisturbedFieldAndTooFewSamplesAreRefused) {
   ASSERT_FALSE(cal.ok());
   EXPECT_NE(cal.status().message().find("the field was disturbed during the recording"), std::string::npos)
       << cal.status().message();
+  r.accel[777].x() = std::nan("");
+  cal = CalibrateMagnetometer(r.mag, r.accel, {});
+  ASSERT_FALSE(cal.ok());
+  EXPECT_EQ(cal.status().message(),
+            "the accelerometer's sample 778 is missing or not a number: the calibration needs every one");
   const std::vector<Eigen::Vector3d> few(r.mag.begin(), r.mag.begin() + 100);
   cal = CalibrateMagnetometer(few, {}, {});
   ASSERT_FALSE(cal.ok());

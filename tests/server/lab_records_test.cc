@@ -319,9 +319,11 @@ TEST_F(LabRecordsTest, RunsStoredBeforeDigestsReadTheSameAfterTheMigration) {
   StopService();
   const std::string base = TestPostgresUri();
   const std::string undo = base.empty()
-      ? "sqlite3 " + db_path_ + " 'ALTER TABLE calibrations DROP COLUMN digest; PRAGMA user_version = 6;'"
-      : "psql '" + db_path_ + "' -qX -v ON_ERROR_STOP=1 -c 'ALTER TABLE calibrations DROP COLUMN digest' "
-        "-c 'UPDATE schema_migrations SET version = 6' >/dev/null";
+      ? "sqlite3 " + db_path_ + " 'DROP INDEX calibrations_without_digest; "
+        "ALTER TABLE calibrations DROP COLUMN digest; PRAGMA user_version = 6;'"
+      : "psql '" + db_path_ + "' -qX -v ON_ERROR_STOP=1 -c 'DROP INDEX calibrations_without_digest' "
+        "-c 'ALTER TABLE calibrations DROP COLUMN digest' -c 'UPDATE schema_migrations SET version = 6' "
+        ">/dev/null";
   Output(undo);
   ASSERT_NO_FATAL_FAILURE(StartService());
   Result<std::vector<StoredRun>> without = service_->store().RunsWithoutDigest(10);
