@@ -36,12 +36,19 @@ std::optional<Reply> Always(ApiContext& c, const Call& call) {
   return handler(c, call);
 }
 
+// The lookup's query: ?format= and what an autopilot's file is for (ExportTarget).
+std::vector<std::string_view> LookupQuery() {
+  std::vector<std::string_view> known = {"format"};
+  known.insert(known.end(), std::begin(kExportTargetFields), std::end(kExportTargetFields));
+  return known;
+}
+
 // The routes. The lookup fleets poll comes first.
 const std::vector<HttpApi::Route>& Table() {
   using namespace routes;
   static const std::vector<HttpApi::Route> table = {
       {"GET", "/v1/devices/{serial}/calibration", CurrentCalibration,
-       CurrentCalibrationFromMemory, Scope::kRead, {"format", "imu", "accel_id", "gyro_id"}},
+       CurrentCalibrationFromMemory, Scope::kRead, LookupQuery()},
       {"GET", "/livez", Livez, Always<Livez>, std::nullopt, {}},
       {"GET", "/readyz", Readyz, ReadyzFromMemory, std::nullopt, {}},
       {"GET", "/metrics", MetricsText, Always<MetricsText>, std::nullopt, {}},
